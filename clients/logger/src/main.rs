@@ -1,0 +1,68 @@
+//! The logger: records every channel of the pipeline into one MCAP file.
+//!
+//! Messages are JSON with a JSON Schema per channel, so Foxglove and the `mcap` Python package
+//! read them without shmfusion's types. Each message's MCAP log time is its header's
+//! `sample_ns` (when the measurement was taken) and its publish time the header's
+//! `publish_ns`; both are `CLOCK_MONOTONIC`, and the file's `shmfusion` metadata record holds
+//! the offset to wall-clock time. Chunks are closed at least once a second, so a crash loses at
+//! most the last second.
+
+mod recorder;
+
+use std::process::ExitCode;
+
+use shmfusion_config::Role;
+use shmfusion_runtime::any_subscriber::{self, AnySubscriber};
+use shmfusion_runtime::clock::monotonic_ns;
+use shmfusion_runtime::topology::published_channels;
+use shmfusion_runtime::{Inbox, ProcessContext};
+
+use recorder::Recorder;
+
+/// Longest time a message waits in an open chunk before the chunk is written out.
+const FLUSH_PERIOD_NS: u64 = 1_000_000_000;
+
+fn main() -> ExitCode {
+    shmfusion_runtime::run("logger", run)
+}
+
+fn run(context: ProcessContext) -> anyhow::Result<()> {
+    let Role::Logger(settings) = &context.process.role else {
+        anyhow::bail!("process `{}` is not a logger", context.name());
+    };
+    let path = match &context.output {
+        Some(path) => path.clone(),
+        None => recorder::default_path(&context.log_dir, &context.prefix),
+    };
+    let channels = published_channels(&context.config);
+    let subscribers = channels
+        .iter()
+        .map(|c| any_subscriber::subscribe(&context.bus, c))
+        .collect::<Result<Vec<Box<dyn AnySubscriber>>, _>>()?;
+    let mut recorder = Recorder::create(&path, settings, &context, &subscribers)?;
+    tracing::info!(path = %path.display(), channels = subscribers.len(), "recording");
+
+    let inbox = Inbox::new(&context.shutdown)?;
+    let _guards = subscribers
+        .iter()
+        .map(|s| inbox.watch(s.listener()))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let mut next_flush = monotonic_ns() + FLUSH_PERIOD_NS;
+    while !context.should_stop() {
+        let deadline = context.stop_at_ns.map_or(next_flush, |s| next_flush.min(s));
+        inbox.wait_until(deadline)?;
+        recorder.take(&subscribers)?;
+        if monotonic_ns() >= next_flush {
+            recorder.flush()?;
+            next_flush += FLUSH_PERIOD_NS;
+        }
+    }
+    // What was published before the stop and is still queued belongs in the file too.
+    recorder.take(&subscribers)?;
+    let counts = recorder.finish()?;
+    println!(
+        "{}",
+        serde_json::json!({ "process": context.name(), "path": path, "messages": counts })
+    );
+    Ok(())
+}

@@ -1,0 +1,149 @@
+//! The MCAP file being written.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+use mcap::records::{MessageHeader, Metadata};
+use mcap::{Compression as McapCompression, WriteOptions, Writer};
+use shm_types::LAYOUT_VERSION;
+use shmfusion_config::{Compression, LoggerSettings};
+use shmfusion_runtime::any_subscriber::AnySubscriber;
+use shmfusion_runtime::clock::monotonic_ns;
+use shmfusion_runtime::ProcessContext;
+
+/// `{log_dir}/{prefix}-{unix seconds}-{pid}.mcap`: unique per run without a calendar library.
+pub fn default_path(log_dir: &Path, prefix: &str) -> PathBuf {
+    let unix_s = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    log_dir.join(format!("{prefix}-{unix_s}-{}.mcap", std::process::id()))
+}
+
+pub struct Recorder {
+    path: PathBuf,
+    writer: Writer<BufWriter<File>>,
+    /// MCAP channel id of each subscriber, in the same order.
+    channel_ids: Vec<u16>,
+    counts: BTreeMap<String, u64>,
+}
+
+impl Recorder {
+    pub fn create(
+        path: &Path,
+        settings: &LoggerSettings,
+        context: &ProcessContext,
+        subscribers: &[Box<dyn AnySubscriber>],
+    ) -> anyhow::Result<Self> {
+        let with_path = |what: &str, e: &dyn std::fmt::Display| {
+            anyhow::anyhow!("{}: {what}: {e}", path.display())
+        };
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| with_path("cannot create the directory", &e))?;
+        }
+        let file = File::create(path).map_err(|e| with_path("cannot create", &e))?;
+        let compression = match settings.compression {
+            Compression::Zstd => Some(McapCompression::Zstd),
+            Compression::Lz4 => Some(McapCompression::Lz4),
+            Compression::None => None,
+        };
+        let mut writer = WriteOptions::new()
+            .compression(compression)
+            .chunk_size(Some(settings.chunk_size_bytes))
+            .profile("")
+            .library(format!("shmfusion {}", env!("CARGO_PKG_VERSION")))
+            .create(BufWriter::new(file))
+            .map_err(|e| with_path("cannot start the MCAP file", &e))?;
+        writer
+            .write_metadata(&run_metadata(context))
+            .map_err(|e| with_path("cannot write metadata", &e))?;
+        let mut channel_ids = Vec::with_capacity(subscribers.len());
+        for s in subscribers {
+            let schema = writer
+                .add_schema(s.schema_name(), "jsonschema", s.json_schema().as_bytes())
+                .map_err(|e| with_path("cannot add a schema", &e))?;
+            let published = s.published();
+            let metadata = BTreeMap::from([
+                ("owner".to_string(), published.owner.clone()),
+                ("nominal_rate_hz".to_string(), published.rate_hz.to_string()),
+            ]);
+            let id = writer
+                .add_channel(schema, &published.topic(), "json", &metadata)
+                .map_err(|e| with_path("cannot add a channel", &e))?;
+            channel_ids.push(id);
+        }
+        Ok(Self {
+            path: path.to_path_buf(),
+            writer,
+            channel_ids,
+            counts: BTreeMap::new(),
+        })
+    }
+
+    /// Writes every queued sample of every subscriber.
+    pub fn take(&mut self, subscribers: &[Box<dyn AnySubscriber>]) -> anyhow::Result<()> {
+        for (s, &channel_id) in subscribers.iter().zip(&self.channel_ids) {
+            let mut failure = None;
+            let writer = &mut self.writer;
+            let written = s.drain_json(&mut |header, json| {
+                let message = MessageHeader {
+                    channel_id,
+                    // MCAP sequences are 32-bit; the header's 64-bit one wraps here.
+                    sequence: header.seq as u32,
+                    log_time: header.sample_ns,
+                    publish_time: header.publish_ns,
+                };
+                if failure.is_none() {
+                    if let Err(e) = writer.write_to_known_channel(&message, json) {
+                        failure = Some(e);
+                    }
+                }
+            })?;
+            if let Some(e) = failure {
+                anyhow::bail!("{}: cannot write a message: {e}", self.path.display());
+            }
+            *self.counts.entry(s.published().topic()).or_default() += written as u64;
+        }
+        Ok(())
+    }
+
+    /// Closes the open chunk and pushes it to the file.
+    pub fn flush(&mut self) -> anyhow::Result<()> {
+        self.writer
+            .flush()
+            .map_err(|e| anyhow::anyhow!("{}: cannot flush: {e}", self.path.display()))
+    }
+
+    /// Writes the summary and closes the file; returns the message count per topic.
+    pub fn finish(mut self) -> anyhow::Result<BTreeMap<String, u64>> {
+        self.writer
+            .finish()
+            .map_err(|e| anyhow::anyhow!("{}: cannot finish: {e}", self.path.display()))?;
+        Ok(self.counts)
+    }
+}
+
+/// The `shmfusion` metadata record: what a reader needs to interpret the file.
+fn run_metadata(context: &ProcessContext) -> Metadata {
+    let unix_ns = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64);
+    let monotonic = monotonic_ns();
+    Metadata {
+        name: "shmfusion".to_string(),
+        metadata: BTreeMap::from([
+            ("prefix".to_string(), context.prefix.clone()),
+            ("layout_version".to_string(), LAYOUT_VERSION.to_string()),
+            ("clock".to_string(), "CLOCK_MONOTONIC".to_string()),
+            // Add to a log time to get Unix time (ns).
+            (
+                "unix_minus_monotonic_ns".to_string(),
+                (unix_ns as i128 - monotonic as i128).to_string(),
+            ),
+            ("motion_epoch_ns".to_string(), context.epoch_ns.to_string()),
+            ("config".to_string(), context.config.to_toml()),
+        ]),
+    }
+}

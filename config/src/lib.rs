@@ -1,0 +1,35 @@
+//! Configuration of the shmfusion pipeline: which processes `shmfusion up` starts and with what
+//! settings.
+//!
+//! The configuration is one TOML file; [`DEFAULT_TOML`] is the embedded default and the reference
+//! for its schema. [`Config::load`] and [`Config::parse`] read and validate it completely, so that
+//! a process never starts on a configuration another process would reject.
+//!
+//! Every problem is a [`ConfigError`] that displays as one line,
+//! `origin:line: key = value: message`, for example
+//! `config/bad.toml:12: process[2] (climate).rate_hz = 0: rate must be a positive number of hertz`.
+//! Process indices in key paths count `[[process]]` tables from 0, in file order.
+//!
+//! This crate does no I/O beyond reading the file it is given.
+
+mod document;
+mod error;
+mod fields;
+mod load;
+mod model;
+mod process;
+mod validate;
+mod write;
+
+pub use error::{ConfigError, MISSING};
+pub use model::{
+    ComplementarySettings, Compression, Config, ControllerSettings, FusionSettings, HealthSettings,
+    LoggerSettings, Process, Role, SensorKind, SensorSettings, Source, DEFAULT_CHUNK_SIZE_BYTES,
+    DEFAULT_STALE_AFTER_PERIODS, DEFAULT_TAU_S, MIN_CHUNK_SIZE_BYTES,
+};
+
+/// The embedded default configuration: every sensor simulated, so it runs on any machine.
+pub const DEFAULT_TOML: &str = include_str!("../default.toml");
+
+/// The [`Config::origin`] of the embedded default, as shown in its errors.
+pub const EMBEDDED_ORIGIN: &str = "<embedded default>";

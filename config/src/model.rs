@@ -1,0 +1,350 @@
+//! The validated configuration, as the rest of the pipeline sees it.
+//!
+//! These types hold only values that passed validation when they come from [`Config::parse`]:
+//! rates are positive and finite, names are unique, references resolve. They carry no line
+//! numbers; those matter only while the file is being read.
+
+use std::path::PathBuf;
+
+use serde::Serialize;
+
+/// Time constant of the complementary filter when the `[process.complementary]` table is absent.
+pub const DEFAULT_TAU_S: f64 = 0.5;
+
+/// How many nominal periods a publisher may stay silent before the health monitor calls it stale.
+pub const DEFAULT_STALE_AFTER_PERIODS: f64 = 3.0;
+
+/// MCAP chunk size when the logger's `chunk_size_bytes` is absent.
+pub const DEFAULT_CHUNK_SIZE_BYTES: u64 = 262_144;
+
+/// Smallest accepted MCAP chunk: below this the per-chunk overhead dominates the data.
+pub const MIN_CHUNK_SIZE_BYTES: u64 = 1024;
+
+/// The whole pipeline: one entry per process that `shmfusion up` starts.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Config {
+    /// Prefix of every iceoryx2 service name, so that pipelines with different prefixes never
+    /// see each other.
+    pub prefix: String,
+    /// Where the logger writes its MCAP files.
+    pub log_dir: PathBuf,
+    /// In file order; names are unique.
+    pub processes: Vec<Process>,
+    /// The file this came from, or `<embedded default>`; repeated in every error.
+    pub origin: String,
+}
+
+/// One process of the pipeline.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Process {
+    /// Unique within the configuration, so other processes can refer to it (a controller's
+    /// `estimator`).
+    pub name: String,
+    /// What it does; the file's `kind` plus that kind's settings.
+    pub role: Role,
+}
+
+/// What a process does, with the settings only that kind of process has.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Role {
+    /// A driver publishing one sensor's samples (`kind` = imu, magnetometer, ...).
+    Sensor(SensorSettings),
+    /// The fusion daemon, estimating state from the sensor samples.
+    Fusion(FusionSettings),
+    /// A client acting on a fusion process's estimate.
+    Controller(ControllerSettings),
+    /// The health monitor, watching every publisher's rate.
+    Health(HealthSettings),
+    /// The MCAP logger, recording every sample.
+    Logger(LoggerSettings),
+}
+
+impl Role {
+    /// The `kind` as written in the file: `"imu"`, `"fusion"`, `"logger"`, ...
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            Role::Sensor(sensor) => sensor.kind.name(),
+            Role::Fusion(_) => "fusion",
+            Role::Controller(_) => "controller",
+            Role::Health(_) => "health",
+            Role::Logger(_) => "logger",
+        }
+    }
+
+    /// The nominal loop or publish rate; `None` for the logger, which only reacts to samples.
+    pub fn rate_hz(&self) -> Option<f64> {
+        match self {
+            Role::Sensor(sensor) => Some(sensor.rate_hz),
+            Role::Fusion(fusion) => Some(fusion.rate_hz),
+            Role::Controller(controller) => Some(controller.rate_hz),
+            Role::Health(health) => Some(health.rate_hz),
+            Role::Logger(_) => None,
+        }
+    }
+}
+
+/// The sensors a driver process can publish.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SensorKind {
+    Imu,
+    Magnetometer,
+    Climate,
+    Ultrasonic,
+    Gnss,
+}
+
+impl SensorKind {
+    /// The `kind` value in the file.
+    pub fn name(&self) -> &'static str {
+        match self {
+            SensorKind::Imu => "imu",
+            SensorKind::Magnetometer => "magnetometer",
+            SensorKind::Climate => "climate",
+            SensorKind::Ultrasonic => "ultrasonic",
+            SensorKind::Gnss => "gnss",
+        }
+    }
+
+    /// Every sensor kind, in the order the default configuration lists them.
+    pub fn all() -> [SensorKind; 5] {
+        [
+            SensorKind::Imu,
+            SensorKind::Magnetometer,
+            SensorKind::Climate,
+            SensorKind::Ultrasonic,
+            SensorKind::Gnss,
+        ]
+    }
+
+    /// The inverse of [`SensorKind::name`].
+    pub fn from_name(name: &str) -> Option<SensorKind> {
+        SensorKind::all()
+            .into_iter()
+            .find(|kind| kind.name() == name)
+    }
+}
+
+/// Settings of a sensor driver process.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensorSettings {
+    pub kind: SensorKind,
+    /// Publish rate, hertz.
+    pub rate_hz: f64,
+    pub source: Source,
+}
+
+/// Where a driver gets its samples.
+///
+/// Only the simulator exists yet; replay, serial and I2C sources will be further variants, which
+/// is why this is an enum and `source` is a required key already.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Source {
+    /// Synthetic samples, so the pipeline runs on any machine without hardware.
+    Sim,
+}
+
+impl Source {
+    /// The `source` value in the file.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Source::Sim => "sim",
+        }
+    }
+
+    /// Every source, for error messages that list the accepted values.
+    pub fn all() -> [Source; 1] {
+        [Source::Sim]
+    }
+
+    /// The inverse of [`Source::name`].
+    pub fn from_name(name: &str) -> Option<Source> {
+        Source::all()
+            .into_iter()
+            .find(|source| source.name() == name)
+    }
+}
+
+/// Settings of the fusion daemon.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FusionSettings {
+    /// Estimator update rate, hertz.
+    pub rate_hz: f64,
+    pub complementary: ComplementarySettings,
+}
+
+/// The complementary filter's time constant, given directly or through the sensor noise figures
+/// (dissertation eq. 5.18).
+///
+/// Both forms are kept as written so that [`crate::Config::to_toml`] reproduces the file's
+/// intent: the noise figures document where the time constant comes from.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ComplementarySettings {
+    /// Time constant, seconds. Wins over the noise figures when both are given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tau_s: Option<f64>,
+    /// Accelerometer velocity random walk, m/s^(3/2).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub accel_vrw: Option<f64>,
+    /// Gyro angle random walk, rad/sqrt(s).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gyro_arw: Option<f64>,
+}
+
+impl ComplementarySettings {
+    /// The time constant in seconds for gravity `g` (m/s²).
+    ///
+    /// `tau_s` when given, else `accel_vrw / (g * gyro_arw)`, the variance-optimal crossover of
+    /// eq. 5.17. Validation guarantees one of the two forms; a hand-built value with neither
+    /// falls back to [`DEFAULT_TAU_S`] rather than produce NaN.
+    pub fn tau_s(&self, g: f64) -> f64 {
+        match (self.tau_s, self.accel_vrw, self.gyro_arw) {
+            (Some(tau_s), _, _) => tau_s,
+            (None, Some(accel_vrw), Some(gyro_arw)) => accel_vrw / (g * gyro_arw),
+            _ => DEFAULT_TAU_S,
+        }
+    }
+}
+
+impl Default for ComplementarySettings {
+    /// What a fusion process without a `[process.complementary]` table gets.
+    fn default() -> Self {
+        ComplementarySettings {
+            tau_s: Some(DEFAULT_TAU_S),
+            accel_vrw: None,
+            gyro_arw: None,
+        }
+    }
+}
+
+/// Settings of the controller client.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControllerSettings {
+    /// Control loop rate, hertz.
+    pub rate_hz: f64,
+    /// Name of the fusion process whose state estimate the controller acts on.
+    pub estimator: String,
+}
+
+/// Settings of the health monitor.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HealthSettings {
+    /// Report and table print rate, hertz.
+    pub rate_hz: f64,
+    /// A publisher silent for this many of its nominal periods is reported stale.
+    pub stale_after_periods: f64,
+}
+
+/// Settings of the MCAP logger.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoggerSettings {
+    pub compression: Compression,
+    /// MCAP chunk size, bytes; at least [`MIN_CHUNK_SIZE_BYTES`].
+    pub chunk_size_bytes: u64,
+}
+
+impl Default for LoggerSettings {
+    fn default() -> Self {
+        LoggerSettings {
+            compression: Compression::Zstd,
+            chunk_size_bytes: DEFAULT_CHUNK_SIZE_BYTES,
+        }
+    }
+}
+
+/// MCAP chunk compression.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Compression {
+    Zstd,
+    Lz4,
+    None,
+}
+
+impl Compression {
+    /// The `compression` value in the file.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Compression::Zstd => "zstd",
+            Compression::Lz4 => "lz4",
+            Compression::None => "none",
+        }
+    }
+
+    /// Every compression, for error messages that list the accepted values.
+    pub fn all() -> [Compression; 3] {
+        [Compression::Zstd, Compression::Lz4, Compression::None]
+    }
+
+    /// The inverse of [`Compression::name`].
+    pub fn from_name(name: &str) -> Option<Compression> {
+        Compression::all().into_iter().find(|c| c.name() == name)
+    }
+}
+
+impl Config {
+    /// The process called `name`.
+    pub fn process(&self, name: &str) -> Option<&Process> {
+        self.processes.iter().find(|process| process.name == name)
+    }
+
+    /// Every sensor driver process with its settings, in file order.
+    pub fn sensors(&self) -> impl Iterator<Item = (&Process, &SensorSettings)> {
+        self.processes
+            .iter()
+            .filter_map(|process| match &process.role {
+                Role::Sensor(sensor) => Some((process, sensor)),
+                _ => None,
+            })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip() {
+        for kind in SensorKind::all() {
+            assert_eq!(SensorKind::from_name(kind.name()), Some(kind));
+        }
+        for compression in Compression::all() {
+            assert_eq!(
+                Compression::from_name(compression.name()),
+                Some(compression)
+            );
+        }
+        assert_eq!(Source::from_name("sim"), Some(Source::Sim));
+        assert_eq!(SensorKind::from_name("fusion"), None);
+    }
+
+    #[test]
+    fn tau_prefers_the_explicit_time_constant() {
+        let both = ComplementarySettings {
+            tau_s: Some(0.25),
+            accel_vrw: Some(1.0),
+            gyro_arw: Some(1.0),
+        };
+        assert_eq!(both.tau_s(9.80665), 0.25);
+        let noise = ComplementarySettings {
+            tau_s: None,
+            accel_vrw: Some(2.0),
+            gyro_arw: Some(0.5),
+        };
+        assert_eq!(noise.tau_s(2.0), 2.0);
+        let neither = ComplementarySettings {
+            tau_s: None,
+            accel_vrw: None,
+            gyro_arw: None,
+        };
+        assert_eq!(neither.tau_s(9.80665), DEFAULT_TAU_S);
+    }
+
+    #[test]
+    fn logger_has_no_rate() {
+        let role = Role::Logger(LoggerSettings::default());
+        assert_eq!(role.rate_hz(), None);
+        assert_eq!(role.kind_name(), "logger");
+    }
+}

@@ -1,0 +1,251 @@
+//! Reading one `[[process]]` table.
+//!
+//! The `kind` decides which keys are allowed, so it is read first (after the name, which labels
+//! every later error); then each kind's reader takes exactly its keys. A key that belongs to a
+//! different kind is an error, not silently ignored: `rate_hz` on a logger would suggest a
+//! setting that does nothing.
+
+use toml::de::DeValue;
+use toml::Spanned;
+
+use crate::document::Document;
+use crate::fields::{with_article, Field, Result, Section};
+use crate::model::{
+    ComplementarySettings, Compression, ControllerSettings, FusionSettings, HealthSettings,
+    LoggerSettings, Process, Role, SensorKind, SensorSettings, Source, DEFAULT_STALE_AFTER_PERIODS,
+    MIN_CHUNK_SIZE_BYTES,
+};
+use crate::validate::{is_positive, is_valid_chunk_size, is_valid_name, NAME_RULE, RATE_RULE};
+
+/// Every accepted `kind`, in the order error messages list them.
+pub(crate) const KINDS: [&str; 9] = [
+    "imu",
+    "magnetometer",
+    "climate",
+    "ultrasonic",
+    "gnss",
+    "fusion",
+    "controller",
+    "health",
+    "logger",
+];
+
+const SENSOR_KEYS: &[&str] = &["name", "kind", "rate_hz", "source"];
+const FUSION_KEYS: &[&str] = &["name", "kind", "rate_hz", "complementary"];
+const CONTROLLER_KEYS: &[&str] = &["name", "kind", "rate_hz", "estimator"];
+const HEALTH_KEYS: &[&str] = &["name", "kind", "rate_hz", "stale_after_periods"];
+const LOGGER_KEYS: &[&str] = &["name", "kind", "compression", "chunk_size_bytes"];
+const COMPLEMENTARY_KEYS: &[&str] = &["tau_s", "accel_vrw", "gyro_arw"];
+
+/// Why a complementary table must hold one of the two forms.
+const COMPLEMENTARY_RULE: &str =
+    "give tau_s, or both accel_vrw and gyro_arw (then tau = accel_vrw / (g * gyro_arw))";
+
+/// A process as read, with the located fields the cross-process checks report on.
+pub(crate) struct Decoded<'a> {
+    pub process: Process,
+    /// The `name` key, for duplicate-name errors.
+    pub name: Field<'a>,
+    /// A controller's `estimator` key, resolved once every process is known.
+    pub estimator: Option<Field<'a>>,
+}
+
+/// Reads `process[index]`.
+pub(crate) fn decode<'a>(
+    doc: Document<'a>,
+    index: usize,
+    value: &'a Spanned<DeValue<'a>>,
+) -> Result<Decoded<'a>> {
+    let DeValue::Table(table) = value.get_ref() else {
+        return Err(doc.error(
+            Some(doc.line_of(value.span().start)),
+            format!("process[{index}]"),
+            doc.snippet(value.span()),
+            format!(
+                "expected a table ([[process]]), found {}",
+                with_article(value.get_ref().type_str())
+            ),
+        ));
+    };
+    let unnamed = Section::nested(doc, table, value.span(), format!("process[{index}]"));
+    let (field, name) = unnamed.required_string("name", "for every process")?;
+    if !is_valid_name(name) {
+        return Err(field.error(&doc, format!("process name must be {NAME_RULE}")));
+    }
+    // From here on every key path shows the name too: `process[2] (imu).rate_hz`.
+    let section = Section::nested(
+        doc,
+        table,
+        value.span(),
+        format!("process[{index}] ({name})"),
+    );
+    let (kind_field, kind) = section.required_string("kind", "for every process")?;
+    let mut estimator = None;
+    let role = if let Some(sensor) = SensorKind::from_name(kind) {
+        Role::Sensor(sensor_settings(&section, sensor)?)
+    } else {
+        match kind {
+            "fusion" => Role::Fusion(fusion_settings(&section)?),
+            "controller" => {
+                let (settings, field) = controller_settings(&section)?;
+                estimator = Some(field);
+                Role::Controller(settings)
+            }
+            "health" => Role::Health(health_settings(&section)?),
+            "logger" => Role::Logger(logger_settings(&section)?),
+            _ => {
+                return Err(kind_field.error(
+                    &doc,
+                    format!(
+                        "unknown kind `{kind}` (expected one of {})",
+                        KINDS.join(", ")
+                    ),
+                ))
+            }
+        }
+    };
+    let name_field = section.get("name").unwrap_or(field);
+    Ok(Decoded {
+        process: Process {
+            name: name.to_string(),
+            role,
+        },
+        name: name_field,
+        estimator,
+    })
+}
+
+/// "a process of kind imu", for messages.
+fn what(kind: &str) -> String {
+    format!("a process of kind {kind}")
+}
+
+/// The required `rate_hz`.
+fn rate(section: &Section<'_>, kind: &str) -> Result<f64> {
+    let (field, rate) = section.required_number("rate_hz", &format!("for {}", what(kind)))?;
+    if !is_positive(rate) {
+        return Err(field.error(&section.doc, RATE_RULE));
+    }
+    Ok(rate)
+}
+
+/// An optional positive number, `rule` being the message when it is not.
+fn optional_positive(section: &Section<'_>, name: &str, rule: &str) -> Result<Option<f64>> {
+    match section.number(name)? {
+        Some((field, x)) if !is_positive(x) => Err(field.error(&section.doc, rule)),
+        found => Ok(found.map(|(_, x)| x)),
+    }
+}
+
+fn sensor_settings(section: &Section<'_>, kind: SensorKind) -> Result<SensorSettings> {
+    section.deny_unknown(SENSOR_KEYS, &what(kind.name()))?;
+    let rate_hz = rate(section, kind.name())?;
+    let (field, name) = section.required_string("source", &format!("for {}", what(kind.name())))?;
+    let Some(source) = Source::from_name(name) else {
+        let names: Vec<&str> = Source::all().iter().map(Source::name).collect();
+        return Err(field.error(
+            &section.doc,
+            format!("unknown source `{name}` (expected {})", names.join(" or ")),
+        ));
+    };
+    Ok(SensorSettings {
+        kind,
+        rate_hz,
+        source,
+    })
+}
+
+fn fusion_settings(section: &Section<'_>) -> Result<FusionSettings> {
+    section.deny_unknown(FUSION_KEYS, &what("fusion"))?;
+    let rate_hz = rate(section, "fusion")?;
+    let complementary = match section.table("complementary")? {
+        Some(table) => complementary_settings(&table)?,
+        None => ComplementarySettings::default(),
+    };
+    Ok(FusionSettings {
+        rate_hz,
+        complementary,
+    })
+}
+
+fn complementary_settings(table: &Section<'_>) -> Result<ComplementarySettings> {
+    table.deny_unknown(COMPLEMENTARY_KEYS, "the complementary filter table")?;
+    let tau_s = optional_positive(
+        table,
+        "tau_s",
+        "time constant must be a positive number of seconds",
+    )?;
+    let noise_rule = "noise figure must be a positive number";
+    let accel_vrw = optional_positive(table, "accel_vrw", noise_rule)?;
+    let gyro_arw = optional_positive(table, "gyro_arw", noise_rule)?;
+    if tau_s.is_none() {
+        let absent = match (accel_vrw, gyro_arw) {
+            (Some(_), Some(_)) => None,
+            (None, None) => Some("tau_s"),
+            (None, Some(_)) => Some("accel_vrw"),
+            (Some(_), None) => Some("gyro_arw"),
+        };
+        if let Some(absent) = absent {
+            return Err(table.missing(absent, COMPLEMENTARY_RULE));
+        }
+    }
+    Ok(ComplementarySettings {
+        tau_s,
+        accel_vrw,
+        gyro_arw,
+    })
+}
+
+fn controller_settings<'a>(section: &Section<'a>) -> Result<(ControllerSettings, Field<'a>)> {
+    section.deny_unknown(CONTROLLER_KEYS, &what("controller"))?;
+    let rate_hz = rate(section, "controller")?;
+    let (field, estimator) = section.required_string(
+        "estimator",
+        "for a process of kind controller (the name of a fusion process)",
+    )?;
+    let settings = ControllerSettings {
+        rate_hz,
+        estimator: estimator.to_string(),
+    };
+    Ok((settings, field))
+}
+
+fn health_settings(section: &Section<'_>) -> Result<HealthSettings> {
+    section.deny_unknown(HEALTH_KEYS, &what("health"))?;
+    let rate_hz = rate(section, "health")?;
+    let stale_after_periods = optional_positive(
+        section,
+        "stale_after_periods",
+        "must be a positive number of periods",
+    )?
+    .unwrap_or(DEFAULT_STALE_AFTER_PERIODS);
+    Ok(HealthSettings {
+        rate_hz,
+        stale_after_periods,
+    })
+}
+
+fn logger_settings(section: &Section<'_>) -> Result<LoggerSettings> {
+    section.deny_unknown(LOGGER_KEYS, &what("logger"))?;
+    let mut settings = LoggerSettings::default();
+    if let Some((field, name)) = section.string("compression")? {
+        let Some(compression) = Compression::from_name(name) else {
+            return Err(field.error(
+                &section.doc,
+                format!("unknown compression `{name}` (expected zstd, lz4 or none)"),
+            ));
+        };
+        settings.compression = compression;
+    }
+    if let Some((field, bytes)) = section.integer("chunk_size_bytes")? {
+        if !is_valid_chunk_size(bytes) {
+            return Err(field.error(
+                &section.doc,
+                format!("chunk size must be at least {MIN_CHUNK_SIZE_BYTES} bytes"),
+            ));
+        }
+        // is_valid_chunk_size guarantees a positive value.
+        settings.chunk_size_bytes = bytes.unsigned_abs();
+    }
+    Ok(settings)
+}

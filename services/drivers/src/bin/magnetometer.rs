@@ -1,0 +1,4 @@
+//! The magnetometer driver process.
+fn main() -> std::process::ExitCode {
+    shmfusion_drivers::driver::main(shmfusion_config::SensorKind::Magnetometer)
+}

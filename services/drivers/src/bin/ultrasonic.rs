@@ -1,0 +1,4 @@
+//! The ultrasonic driver process.
+fn main() -> std::process::ExitCode {
+    shmfusion_drivers::driver::main(shmfusion_config::SensorKind::Ultrasonic)
+}

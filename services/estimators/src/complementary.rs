@@ -1,0 +1,273 @@
+//! Complementary attitude filter, dissertation §5.3.
+//!
+//! Each angle is the gyro's integrated rate through a high-pass plus the accelerometer's (or, for
+//! yaw, the magnetometer's) angle through a low-pass with the same time constant τ. Discretised by
+//! backward Euler, eq. 5.18:
+//!
+//! `β̂_{k+1} = k·(β̂_k + T0·ω_k) + (1 − k)·β^A_k`, with `k = τ/(τ + T0)`.
+//!
+//! ω is the Euler-angle rate of the angle (for level flight, the body rate about its axis). The
+//! optimum τ balances the accelerometer's white noise against the gyro's angle random walk,
+//! eq. 5.17: `τ = v_VRW/(g·θ_ARW)`. Angles are blended through their wrapped difference, so roll
+//! and yaw pass ±180° without a jump.
+
+use nalgebra::Vector3;
+
+use crate::attitude::{euler_rates, tilt_from_specific_force, wrap_pi, yaw_from_magnetic_field};
+
+/// The blending gain of eq. 5.18 for time constant `tau_s` and step `t0_s`.
+pub fn gain(tau_s: f64, t0_s: f64) -> f64 {
+    tau_s / (tau_s + t0_s)
+}
+
+/// The optimal time constant of eq. 5.17: `v_VRW/(g·θ_ARW)`, with `accel_vrw` in m/s^(3/2) and
+/// `gyro_arw` in rad/√s.
+pub fn optimal_tau(accel_vrw: f64, gyro_arw: f64, g: f64) -> f64 {
+    accel_vrw / (g * gyro_arw)
+}
+
+/// The angle error (rad, one sigma) left after filtering with `tau_s`, eq. 5.17:
+/// `σ = √((τ/2)·(θ_ARW² + v_VRW²/(g²τ²)))`.
+pub fn filtered_sigma(tau_s: f64, accel_vrw: f64, gyro_arw: f64, g: f64) -> f64 {
+    ((tau_s / 2.0) * (gyro_arw.powi(2) + accel_vrw.powi(2) / (g * g * tau_s * tau_s))).sqrt()
+}
+
+/// One angle of eq. 5.18: the previous estimate advanced by the rate, pulled toward the
+/// reference angle. Written through the wrapped difference, which equals
+/// `k·predicted + (1−k)·reference` whenever no wrap occurs.
+pub fn blend(previous: f64, rate: f64, reference: f64, t0_s: f64, k: f64) -> f64 {
+    let predicted = previous + t0_s * rate;
+    wrap_pi(predicted + (1.0 - k) * wrap_pi(reference - predicted))
+}
+
+/// Settings of [`ComplementaryFilter`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ComplementarySettings {
+    /// Time constant τ of the low- and high-pass pair, s.
+    pub tau_s: f64,
+    /// Steps longer than this (a gap in the IMU stream) re-initialise from the references
+    /// instead of integrating a rate over the gap, s.
+    pub max_step_s: f64,
+}
+
+impl Default for ComplementarySettings {
+    fn default() -> Self {
+        Self {
+            tau_s: 0.5,
+            max_step_s: 0.5,
+        }
+    }
+}
+
+/// Roll, pitch and yaw, rad.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Euler {
+    pub roll: f64,
+    pub pitch: f64,
+    pub yaw: f64,
+}
+
+/// The complementary filter's state.
+#[derive(Debug, Clone)]
+pub struct ComplementaryFilter {
+    settings: ComplementarySettings,
+    angles: Euler,
+    last_time_s: Option<f64>,
+}
+
+impl ComplementaryFilter {
+    pub fn new(settings: ComplementarySettings) -> Self {
+        Self {
+            settings,
+            angles: Euler::default(),
+            last_time_s: None,
+        }
+    }
+
+    pub fn settings(&self) -> &ComplementarySettings {
+        &self.settings
+    }
+
+    /// The current estimate; meaningless until [`Self::is_initialised`].
+    pub fn angles(&self) -> Euler {
+        self.angles
+    }
+
+    pub fn is_initialised(&self) -> bool {
+        self.last_time_s.is_some()
+    }
+
+    /// Takes one IMU sample at `time_s` (specific force `f`, m/s², and angular rate `w`, rad/s,
+    /// body FLU), with the newest magnetometer field `m` (µT, body) if there is a fresh one.
+    /// Without `m`, yaw is the integrated gyro alone. Returns false, and changes nothing, when
+    /// the sample is unusable (non-finite, no gravity direction, or time going backwards).
+    pub fn update(
+        &mut self,
+        time_s: f64,
+        f: &Vector3<f64>,
+        w: &Vector3<f64>,
+        m: Option<&Vector3<f64>>,
+    ) -> bool {
+        if !time_s.is_finite() || !w.iter().all(|v| v.is_finite()) {
+            return false;
+        }
+        let Some((roll_a, pitch_a)) = tilt_from_specific_force(f) else {
+            return false;
+        };
+        let step = self.last_time_s.map(|last| time_s - last);
+        if matches!(step, Some(dt) if dt <= 0.0) {
+            return false;
+        }
+        match step {
+            Some(t0) if t0 <= self.settings.max_step_s => {
+                let k = gain(self.settings.tau_s, t0);
+                let a = self.angles;
+                let rates = euler_rates(a.roll, a.pitch, w);
+                let roll = blend(a.roll, rates.x, roll_a, t0, k);
+                let pitch = blend(a.pitch, rates.y, pitch_a, t0, k);
+                let yaw = match m.and_then(|m| yaw_from_magnetic_field(m, roll, pitch)) {
+                    Some(yaw_m) => blend(a.yaw, rates.z, yaw_m, t0, k),
+                    None => wrap_pi(a.yaw + t0 * rates.z),
+                };
+                self.angles = Euler { roll, pitch, yaw };
+            }
+            // First sample, or after a gap: start from the references.
+            _ => {
+                let yaw = m
+                    .and_then(|m| yaw_from_magnetic_field(m, roll_a, pitch_a))
+                    .unwrap_or(self.angles.yaw);
+                self.angles = Euler {
+                    roll: roll_a,
+                    pitch: pitch_a,
+                    yaw,
+                };
+            }
+        }
+        self.last_time_s = Some(time_s);
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::attitude::quaternion_from_euler;
+
+    const G: f64 = 9.81;
+
+    // Digest fusion-lns.md §7, T1: accelerometer-only tilt noise, Gemini CAS211/291, T0 = 10 ms.
+    #[test]
+    fn t1_accelerometer_only_tilt_noise() {
+        let sigma_deg = (180.0 / std::f64::consts::PI) * 9.81e-4 / (9.81 * 0.01f64.sqrt());
+        assert!((sigma_deg - 0.0572958).abs() < 1e-7);
+    }
+
+    // T2: optimal tau, its gain at T0 = 0.01 and the filtered sigma (eq. 5.17).
+    #[test]
+    fn t2_optimal_tau_gain_and_sigma() {
+        let tau = optimal_tau(9.81e-4, 1.5961e-4, G);
+        assert!((tau - 0.626526).abs() < 1e-6, "{tau}");
+        assert!((gain(tau, 0.01) - 0.984290).abs() < 1e-6);
+        let sigma = filtered_sigma(tau, 9.81e-4, 1.5961e-4, G);
+        assert!((sigma - 1.26337e-4).abs() < 1e-9, "{sigma}");
+        // The optimum is the minimum, and equals sqrt(theta*v/g).
+        assert!((sigma - (1.5961e-4 * 9.81e-4 / G).sqrt()).abs() < 1e-12);
+        assert!(filtered_sigma(tau * 1.2, 9.81e-4, 1.5961e-4, G) > sigma);
+        assert!(filtered_sigma(tau / 1.2, 9.81e-4, 1.5961e-4, G) > sigma);
+        // The digest's second example: theta = 0.05 deg/s/sqrt(Hz).
+        let theta = 0.05f64.to_radians();
+        let tau = optimal_tau(9.81e-4, theta, G);
+        assert!((tau - 0.114592).abs() < 1e-6);
+        assert!((gain(tau, 0.01) - 0.919738).abs() < 1e-6);
+        assert!((filtered_sigma(tau, 9.81e-4, theta, G).to_degrees() - 0.016926).abs() < 1e-6);
+    }
+
+    // T3: step response of eq. 5.18 with zero rate and a unit reference: 1 - k^n.
+    #[test]
+    fn t3_step_response_of_eq_5_18() {
+        let k = 0.984290;
+        let mut beta = 0.0;
+        let mut out = vec![];
+        for _ in 0..10 {
+            beta = blend(beta, 0.0, 1.0, 0.01, k);
+            out.push(beta);
+        }
+        assert!((out[0] - 0.015710).abs() < 1e-6, "{}", out[0]);
+        assert!((out[9] - 0.146455).abs() < 1e-6, "{}", out[9]);
+        assert!((out[9] - (1.0 - k.powi(10))).abs() < 1e-12);
+    }
+
+    #[test]
+    fn blending_crosses_the_wrap_without_a_jump() {
+        let near_pi = std::f64::consts::PI - 0.01;
+        let out = blend(near_pi, 0.0, -near_pi, 0.01, 0.9);
+        // The reference is 0.02 rad away across the wrap, not 2π - 0.02.
+        assert!(wrap_pi(out - near_pi).abs() < 0.003, "{out}");
+    }
+
+    /// Tracks a slow roll-pitch-yaw motion with exact sensors within a small error.
+    #[test]
+    fn tracks_a_slow_rotation_with_exact_sensors() {
+        let field_n = Vector3::new(0.0, 18.964, -46.962);
+        let truth = |t: f64| {
+            (
+                0.4 * (0.5 * t).sin(),
+                0.3 * (0.3 * t).sin(),
+                0.8 * (0.2 * t).sin(),
+            )
+        };
+        let rates = |t: f64| {
+            (
+                0.2 * (0.5 * t).cos(),
+                0.09 * (0.3 * t).cos(),
+                0.16 * (0.2 * t).cos(),
+            )
+        };
+        let mut filter = ComplementaryFilter::new(ComplementarySettings::default());
+        let dt = 0.005;
+        let mut worst: f64 = 0.0;
+        for i in 0..4000 {
+            let t = i as f64 * dt;
+            let (r, p, y) = truth(t);
+            let (dr, dp, dy) = rates(t);
+            let q = quaternion_from_euler(r, p, y);
+            let f = q.inverse() * Vector3::new(0.0, 0.0, G);
+            let m = q.inverse() * field_n;
+            // Body rate from the Euler rates.
+            let w = Vector3::new(
+                dr - dy * p.sin(),
+                dp * r.cos() + dy * r.sin() * p.cos(),
+                -dp * r.sin() + dy * r.cos() * p.cos(),
+            );
+            assert!(filter.update(t, &f, &w, Some(&m)));
+            let a = filter.angles();
+            worst = worst
+                .max((a.roll - r).abs())
+                .max((a.pitch - p).abs())
+                .max(wrap_pi(a.yaw - y).abs());
+        }
+        assert!(
+            worst.to_degrees() < 0.05,
+            "worst error {}°",
+            worst.to_degrees()
+        );
+    }
+
+    #[test]
+    fn rejects_unusable_samples_without_changing_state() {
+        let mut filter = ComplementaryFilter::new(ComplementarySettings::default());
+        let f = Vector3::new(0.0, 0.0, G);
+        assert!(filter.update(0.0, &f, &Vector3::zeros(), None));
+        let before = filter.angles();
+        assert!(!filter.update(
+            0.01,
+            &Vector3::new(f64::NAN, 0.0, G),
+            &Vector3::zeros(),
+            None
+        ));
+        assert!(!filter.update(0.01, &f, &Vector3::new(0.0, f64::INFINITY, 0.0), None));
+        assert!(!filter.update(-1.0, &f, &Vector3::zeros(), None));
+        assert!(!filter.update(0.02, &Vector3::zeros(), &Vector3::zeros(), None));
+        assert_eq!(filter.angles(), before);
+    }
+}

@@ -1,0 +1,105 @@
+//! Subscribers of any payload type behind one interface, for the processes that treat every
+//! channel alike: the logger (samples as JSON) and the health monitor (headers only).
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::prelude::ipc;
+use schemars::JsonSchema;
+use serde::Serialize;
+use shm_types::{
+    Channel, ClimateSample, ControllerCommand, FusedState, GnssFix, Header, HealthReport,
+    ImuSample, MagSample, Payload, RangeSample,
+};
+
+use crate::bus::{Bus, BusError};
+use crate::subscriber::Subscriber;
+use crate::topology::PublishedChannel;
+
+/// A subscriber whose payload type is known only at run time.
+pub trait AnySubscriber {
+    fn published(&self) -> &PublishedChannel;
+    fn listener(&self) -> &Listener<ipc::Service>;
+    /// Sequence numbers skipped so far.
+    fn gaps(&self) -> u64;
+    /// Drains the queue, handing each sample's header to `f`.
+    fn drain_headers(&self, f: &mut dyn FnMut(&Header)) -> Result<usize, BusError>;
+    /// Drains the queue, handing each sample's header and its JSON encoding to `f`.
+    fn drain_json(&self, f: &mut dyn FnMut(&Header, &[u8])) -> Result<usize, BusError>;
+    /// The JSON Schema of the payload's JSON encoding.
+    fn json_schema(&self) -> String;
+    /// The schema's name: the payload's type name without the version.
+    fn schema_name(&self) -> &'static str;
+}
+
+struct Typed<T: Payload> {
+    published: PublishedChannel,
+    subscriber: Subscriber<T>,
+    schema_name: &'static str,
+    buffer: std::cell::RefCell<Vec<u8>>,
+}
+
+impl<T: Payload + Serialize + JsonSchema> AnySubscriber for Typed<T> {
+    fn published(&self) -> &PublishedChannel {
+        &self.published
+    }
+    fn listener(&self) -> &Listener<ipc::Service> {
+        self.subscriber.listener()
+    }
+    fn gaps(&self) -> u64 {
+        self.subscriber.gaps()
+    }
+    fn drain_headers(&self, f: &mut dyn FnMut(&Header)) -> Result<usize, BusError> {
+        self.subscriber.drain(|s| f(s.header()))
+    }
+    fn drain_json(&self, f: &mut dyn FnMut(&Header, &[u8])) -> Result<usize, BusError> {
+        let mut buffer = self.buffer.borrow_mut();
+        self.subscriber.drain(|s| {
+            buffer.clear();
+            // Serialising plain numbers and fixed names cannot fail; non-finite floats become
+            // null in JSON, which the schema allows.
+            if serde_json::to_writer(&mut *buffer, s).is_ok() {
+                f(s.header(), &buffer);
+            }
+        })
+    }
+    fn json_schema(&self) -> String {
+        let schema = schemars::generate::SchemaSettings::draft07()
+            .into_generator()
+            .into_root_schema_for::<T>();
+        serde_json::to_string(&schema).unwrap_or_else(|_| "{}".to_string())
+    }
+    fn schema_name(&self) -> &'static str {
+        self.schema_name
+    }
+}
+
+fn typed<T: Payload + Serialize + JsonSchema>(
+    bus: &Bus,
+    published: &PublishedChannel,
+    schema_name: &'static str,
+) -> Result<Box<dyn AnySubscriber>, BusError> {
+    Ok(Box::new(Typed::<T> {
+        subscriber: Subscriber::create(bus, &published.owner)?,
+        published: published.clone(),
+        schema_name,
+        buffer: Default::default(),
+    }))
+}
+
+/// Subscribes to `published` with the payload type of its channel.
+pub fn subscribe(
+    bus: &Bus,
+    published: &PublishedChannel,
+) -> Result<Box<dyn AnySubscriber>, BusError> {
+    match published.channel {
+        Channel::Imu => typed::<ImuSample>(bus, published, "shmfusion.ImuSample"),
+        Channel::Magnetometer => typed::<MagSample>(bus, published, "shmfusion.MagSample"),
+        Channel::Climate => typed::<ClimateSample>(bus, published, "shmfusion.ClimateSample"),
+        Channel::Ultrasonic => typed::<RangeSample>(bus, published, "shmfusion.RangeSample"),
+        Channel::Gnss => typed::<GnssFix>(bus, published, "shmfusion.GnssFix"),
+        Channel::Fused => typed::<FusedState>(bus, published, "shmfusion.FusedState"),
+        Channel::Command => {
+            typed::<ControllerCommand>(bus, published, "shmfusion.ControllerCommand")
+        }
+        Channel::Health => typed::<HealthReport>(bus, published, "shmfusion.HealthReport"),
+    }
+}

@@ -1,0 +1,280 @@
+//! The iceoryx2 side of a shmfusion process: one node, and the services it opens.
+//!
+//! Every channel is a publish-subscribe service for the samples plus an event service of the same
+//! name that wakes subscribers up, so that no process has to poll. All of them live under one
+//! iceoryx2 configuration whose file prefix is derived from the pipeline prefix: two pipelines
+//! with different prefixes share no file and cannot see each other's nodes or services.
+
+use iceoryx2::config::Config as IoxConfig;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::prelude::*;
+use iceoryx2::service::builder::event::EventOpenOrCreateError;
+use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError;
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
+use shm_types::{service_name, Channel, Payload, LAYOUT_VERSION};
+
+/// How many samples a subscriber queues before the oldest is overwritten. At the default rates
+/// this is more than a second of IMU data, so a subscriber that wakes up late loses nothing.
+pub const SUBSCRIBER_BUFFER: usize = 512;
+/// Publishers one service accepts: the driver plus room for fault-injection publishers.
+pub const MAX_PUBLISHERS: usize = 4;
+/// Subscribers one service accepts.
+pub const MAX_SUBSCRIBERS: usize = 16;
+/// Nodes (processes) that may open one service.
+pub const MAX_NODES: usize = 24;
+
+/// Why a port could not be opened.
+#[derive(Debug, thiserror::Error)]
+pub enum BusError {
+    #[error("prefix `{0}` cannot name iceoryx2 files (letters, digits, '_' and '-' only)")]
+    BadPrefix(String),
+    #[error("cannot create the iceoryx2 node `{name}`: {reason}")]
+    Node { name: String, reason: String },
+    #[error(
+        "service `{found}` was created with payload layout v{found_version}, but this process \
+         was built with layout v{ours}: rebuild every shmfusion process from the same source"
+    )]
+    LayoutMismatch {
+        found: String,
+        found_version: u32,
+        ours: u32,
+    },
+    #[error(
+        "service `{service}` holds a different payload type than this build's `{type_name}` \
+         (the layout changed without a version bump?): {reason}"
+    )]
+    IncompatibleType {
+        service: String,
+        type_name: &'static str,
+        reason: String,
+    },
+    #[error("cannot open service `{service}`: {reason}")]
+    Service { service: String, reason: String },
+    #[error("cannot create a port on `{service}`: {reason}")]
+    Port { service: String, reason: String },
+    #[error("`{service}`: {reason}")]
+    Io { service: String, reason: String },
+}
+
+/// The iceoryx2 file prefix of a pipeline prefix. Every shared-memory and static file of the
+/// pipeline starts with it, which is what lets tests check that nothing was left behind.
+pub fn file_prefix(prefix: &str) -> String {
+    format!("iox2_{prefix}_")
+}
+
+/// The iceoryx2 configuration of pipeline `prefix`.
+pub fn iceoryx_config(prefix: &str) -> Result<IoxConfig, BusError> {
+    let mut config = IoxConfig::default();
+    config.global.prefix = FileName::new(file_prefix(prefix).as_bytes())
+        .map_err(|_| BusError::BadPrefix(prefix.to_string()))?;
+    Ok(config)
+}
+
+/// A stable 32-bit id of a process name (FNV-1a), for [`shm_types::Header::source_id`].
+pub fn source_id(process: &str) -> u32 {
+    process.bytes().fold(0x811c_9dc5u32, |h, b| {
+        (h ^ b as u32).wrapping_mul(0x0100_0193)
+    })
+}
+
+/// One process's connection to the pipeline.
+pub struct Bus {
+    node: Node<ipc::Service>,
+    config: IoxConfig,
+    prefix: String,
+    process: String,
+}
+
+impl Bus {
+    /// Creates the node of `process` in pipeline `prefix`. The node carries the process name,
+    /// which is how the health monitor finds out whether a publisher is alive.
+    pub fn open(prefix: &str, process: &str) -> Result<Self, BusError> {
+        let config = iceoryx_config(prefix)?;
+        let node_error = |reason: String| BusError::Node {
+            name: process.to_string(),
+            reason,
+        };
+        let name = NodeName::new(process).map_err(|e| node_error(format!("{e:?}")))?;
+        let node = NodeBuilder::new()
+            .name(&name)
+            .config(&config)
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(|e| node_error(format!("{e:?}")))?;
+        Ok(Self {
+            node,
+            config,
+            prefix: prefix.to_string(),
+            process: process.to_string(),
+        })
+    }
+
+    pub fn node(&self) -> &Node<ipc::Service> {
+        &self.node
+    }
+
+    pub fn config(&self) -> &IoxConfig {
+        &self.config
+    }
+
+    pub fn prefix(&self) -> &str {
+        &self.prefix
+    }
+
+    /// The name of this process.
+    pub fn process(&self) -> &str {
+        &self.process
+    }
+
+    /// The service name of `channel` as published by process `owner`.
+    pub fn service_name(&self, channel: Channel, owner: &str) -> String {
+        service_name(&self.prefix, LAYOUT_VERSION, channel, owner)
+    }
+
+    /// Opens (or creates) the sample service and the wake-up event service of `T` published by
+    /// `owner`, after checking that no service of that channel exists with another layout.
+    pub(crate) fn open_channel<T: Payload>(
+        &self,
+        owner: &str,
+    ) -> Result<ChannelServices<T>, BusError> {
+        let name = self.service_name(T::CHANNEL, owner);
+        self.check_layout(T::CHANNEL, owner)?;
+        let service_error = |reason: String| BusError::Service {
+            service: name.clone(),
+            reason,
+        };
+        let iox_name = ServiceName::new(&name).map_err(|e| service_error(format!("{e:?}")))?;
+        let samples = self
+            .node
+            .service_builder(&iox_name)
+            .publish_subscribe::<T>()
+            .enable_safe_overflow(true)
+            .history_size(1)
+            .subscriber_max_buffer_size(SUBSCRIBER_BUFFER)
+            .subscriber_max_borrowed_samples(4)
+            .max_publishers(MAX_PUBLISHERS)
+            .max_subscribers(MAX_SUBSCRIBERS)
+            .max_nodes(MAX_NODES)
+            .open_or_create()
+            .map_err(|e| match e {
+                PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(open)
+                    if format!("{open:?}") == "IncompatibleTypes" =>
+                {
+                    BusError::IncompatibleType {
+                        service: name.clone(),
+                        // SAFETY: type_name returns the name given by the derive attribute.
+                        type_name: unsafe { <T as ZeroCopySend>::type_name() },
+                        reason: format!("{open:?}"),
+                    }
+                }
+                other => service_error(format!("{other:?}")),
+            })?;
+        let events = self
+            .node
+            .service_builder(&iox_name)
+            .event()
+            .max_notifiers(MAX_PUBLISHERS)
+            .max_listeners(MAX_SUBSCRIBERS)
+            .max_nodes(MAX_NODES)
+            .open_or_create()
+            .map_err(|e: EventOpenOrCreateError| service_error(format!("{e:?}")))?;
+        Ok(ChannelServices {
+            name,
+            samples,
+            events,
+        })
+    }
+
+    /// Refuses to go on when a service of the same channel and owner exists under another
+    /// layout version: that process and this one would never exchange a sample, and silence is
+    /// the worst way to find out.
+    fn check_layout(&self, channel: Channel, owner: &str) -> Result<(), BusError> {
+        let ours = LAYOUT_VERSION;
+        let version_marker = format!("{}/v", self.prefix);
+        let suffix = format!("/{}/{owner}", channel.name());
+        let mut mismatch = None;
+        ipc::Service::list(&self.config, |service| {
+            let name = service.static_details.name().as_str();
+            if let Some(rest) = name.strip_prefix(&version_marker) {
+                if let Some(version) = rest.strip_suffix(&suffix) {
+                    if let Ok(found_version) = version.parse::<u32>() {
+                        if found_version != ours {
+                            mismatch = Some(BusError::LayoutMismatch {
+                                found: name.to_string(),
+                                found_version,
+                                ours,
+                            });
+                            return CallbackProgression::Stop;
+                        }
+                    }
+                }
+            }
+            CallbackProgression::Continue
+        })
+        .map_err(|e| BusError::Service {
+            service: format!("{}/*{suffix}", self.prefix),
+            reason: format!("cannot list services: {e:?}"),
+        })?;
+        match mismatch {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+
+    /// A listener on the wake-up events of `T` published by `owner`, for a [`crate::Inbox`].
+    pub(crate) fn listener(
+        &self,
+        channel: &ChannelServices<impl Payload>,
+    ) -> Result<Listener<ipc::Service>, BusError> {
+        channel
+            .events
+            .listener_builder()
+            .create()
+            .map_err(|e| BusError::Port {
+                service: channel.name.clone(),
+                reason: format!("{e:?}"),
+            })
+    }
+
+    pub(crate) fn notifier(
+        &self,
+        channel: &ChannelServices<impl Payload>,
+    ) -> Result<Notifier<ipc::Service>, BusError> {
+        channel
+            .events
+            .notifier_builder()
+            .create()
+            .map_err(|e| BusError::Port {
+                service: channel.name.clone(),
+                reason: format!("{e:?}"),
+            })
+    }
+}
+
+/// The two services of one channel.
+pub(crate) struct ChannelServices<T: Payload> {
+    pub(crate) name: String,
+    pub(crate) samples: PubSubFactory<ipc::Service, T, ()>,
+    pub(crate) events: iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn source_ids_are_stable_and_distinct() {
+        assert_eq!(source_id("imu"), source_id("imu"));
+        assert_ne!(source_id("imu"), source_id("magnetometer"));
+        // FNV-1a of the empty string is its offset basis.
+        assert_eq!(source_id(""), 0x811c_9dc5);
+    }
+
+    #[test]
+    fn the_file_prefix_is_derived_from_the_pipeline_prefix() {
+        assert_eq!(file_prefix("sf-test_1"), "iox2_sf-test_1_");
+        assert!(iceoryx_config("sf-test_1").is_ok());
+        assert!(matches!(iceoryx_config("a/b"), Err(BusError::BadPrefix(_))));
+    }
+}

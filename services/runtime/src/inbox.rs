@@ -1,0 +1,104 @@
+//! Blocking until a channel has news or a deadline passes.
+//!
+//! A process attaches the wake-up listeners of its subscribers to one iceoryx2 WaitSet and sleeps
+//! in it; a publisher's notify wakes it. The WaitSet's timeout is only as fine as the kernel's
+//! select, so a deadline is finished with an absolute `clock_nanosleep`, which keeps fixed-rate
+//! loops on time to the microsecond.
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::prelude::*;
+use iceoryx2::waitset::{WaitSetGuard, WaitSetRunResult};
+
+use crate::clock::{monotonic_ns, sleep_until_ns};
+use crate::shutdown::Shutdown;
+
+/// Why [`Inbox::wait_until`] returned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Wake {
+    /// A watched channel signalled new samples.
+    News,
+    /// The deadline passed.
+    Deadline,
+    /// Shutdown was requested.
+    Shutdown,
+}
+
+/// The WaitSet of one process. Create it first, then [`Inbox::watch`] the listeners: the
+/// guards it returns keep them attached and must live as long as the loop.
+pub struct Inbox {
+    waitset: WaitSet<ipc::Service>,
+    shutdown: Shutdown,
+    watched: core::cell::Cell<usize>,
+}
+
+impl Inbox {
+    pub fn new(shutdown: &Shutdown) -> anyhow::Result<Self> {
+        let waitset = WaitSetBuilder::new()
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(|e| anyhow::anyhow!("cannot create the WaitSet: {e:?}"))?;
+        Ok(Self {
+            waitset,
+            shutdown: shutdown.clone(),
+            watched: core::cell::Cell::new(0),
+        })
+    }
+
+    /// Wakes this inbox whenever `listener` is notified.
+    pub fn watch<'w, 'l>(
+        &'w self,
+        listener: &'l Listener<ipc::Service>,
+    ) -> anyhow::Result<WatchGuard<'w, 'l>> {
+        self.watched.set(self.watched.get() + 1);
+        self.waitset
+            .attach_notification(listener)
+            .map_err(|e| anyhow::anyhow!("cannot attach a listener to the WaitSet: {e:?}"))
+    }
+
+    /// Blocks until news, `deadline_ns` (absolute `CLOCK_MONOTONIC`), or shutdown, whichever
+    /// comes first. Pending news is reported at once; consuming it is the caller's job
+    /// ([`crate::Subscriber::drain`]), otherwise the next call returns at once again.
+    pub fn wait_until(&self, deadline_ns: u64) -> anyhow::Result<Wake> {
+        loop {
+            if self.shutdown.requested() {
+                return Ok(Wake::Shutdown);
+            }
+            let now = monotonic_ns();
+            if now >= deadline_ns {
+                return Ok(Wake::Deadline);
+            }
+            let remaining = core::time::Duration::from_nanos(deadline_ns - now);
+            if self.watched.get() == 0 {
+                sleep_until_ns(deadline_ns);
+                continue;
+            }
+            let mut news = false;
+            let result = self
+                .waitset
+                .wait_and_process_once_with_timeout(
+                    |_| {
+                        news = true;
+                        CallbackProgression::Continue
+                    },
+                    remaining,
+                )
+                .map_err(|e| anyhow::anyhow!("WaitSet wait failed: {e:?}"))?;
+            if news {
+                return Ok(Wake::News);
+            }
+            match result {
+                // A signal: loop to look at the shutdown flag.
+                WaitSetRunResult::Interrupt | WaitSetRunResult::TerminationRequest => continue,
+                _ => {
+                    // Timed out, possibly a little early: finish the wait precisely.
+                    if monotonic_ns() < deadline_ns {
+                        sleep_until_ns(deadline_ns);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// What [`Inbox::watch`] returns: keeps one listener attached while it lives.
+pub type WatchGuard<'w, 'l> = WaitSetGuard<'w, 'l, ipc::Service>;

@@ -1,0 +1,200 @@
+//! Start-up and exit of every shmfusion process.
+//!
+//! Each binary is `fn main() -> ExitCode { shmfusion_runtime::run("imu", |ctx| ...) }`: this module
+//! parses the shared command line, sets up logging, loads and checks the configuration, finds the
+//! process's own entry, opens the bus and maps failures to exit codes (2 for bad configuration or
+//! command line, 3 for a payload-layout mismatch, 1 for anything else).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Parser;
+use shmfusion_config::{Config, ConfigError, Process};
+
+use crate::bus::{Bus, BusError};
+use crate::clock::monotonic_ns;
+use crate::shutdown::Shutdown;
+
+/// Exit status for bad configuration or command line.
+pub const EXIT_CONFIG: u8 = 2;
+/// Exit status for a payload-layout mismatch with the running pipeline.
+pub const EXIT_LAYOUT: u8 = 3;
+
+/// The command line every shmfusion process accepts (`shmfusion up` passes it on).
+#[derive(Debug, Parser)]
+pub struct ProcessArgs {
+    /// Configuration file; the embedded default when absent.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// This process's name in the configuration.
+    #[arg(long)]
+    pub name: String,
+    /// Overrides the configuration's service prefix.
+    #[arg(long)]
+    pub prefix: Option<String>,
+    /// Overrides the configuration's log directory.
+    #[arg(long)]
+    pub log_dir: Option<PathBuf>,
+    /// `CLOCK_MONOTONIC` nanoseconds at which simulated motion starts (so that every simulated
+    /// sensor of a pipeline moves together); now when absent.
+    #[arg(long)]
+    pub epoch_ns: Option<u64>,
+    /// Stops by itself after this many seconds.
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Output file, for the processes that write one (the logger); chosen by the process when
+    /// absent.
+    #[arg(long)]
+    pub output: Option<PathBuf>,
+}
+
+/// Everything a process body needs.
+pub struct ProcessContext {
+    pub config: Config,
+    pub process: Process,
+    pub prefix: String,
+    pub log_dir: PathBuf,
+    pub epoch_ns: u64,
+    pub shutdown: Shutdown,
+    pub bus: Bus,
+    /// `CLOCK_MONOTONIC` time at which `--duration` ends, if given.
+    pub stop_at_ns: Option<u64>,
+    /// `--output`, if given.
+    pub output: Option<PathBuf>,
+}
+
+impl ProcessContext {
+    pub fn name(&self) -> &str {
+        &self.process.name
+    }
+
+    /// Whether the loop should end: a signal came, or `--duration` is over.
+    pub fn should_stop(&self) -> bool {
+        if let Some(stop) = self.stop_at_ns {
+            if monotonic_ns() >= stop {
+                self.shutdown.request();
+            }
+        }
+        self.shutdown.requested()
+    }
+}
+
+/// A failure that decides the exit status.
+#[derive(Debug, thiserror::Error)]
+pub enum StartError {
+    #[error("{0}")]
+    Config(#[from] ConfigError),
+    #[error("{0}")]
+    Usage(String),
+}
+
+/// Sets up `tracing`: human-readable lines on stderr, or JSON lines when
+/// `SHMFUSION_LOG_FORMAT=json`; `RUST_LOG` filters (default `info`).
+pub fn init_logging() {
+    use tracing_subscriber::EnvFilter;
+    let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info"));
+    let json = std::env::var("SHMFUSION_LOG_FORMAT").is_ok_and(|v| v == "json");
+    let builder = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_target(false);
+    let _ = if json {
+        builder.json().try_init()
+    } else {
+        builder.compact().try_init()
+    };
+    // iceoryx2 logs through its own logger; keep it to warnings unless asked otherwise.
+    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Warn);
+}
+
+/// Parses the command line, loads the configuration and opens the bus for a process of `kind`,
+/// then runs `body`. Every error is logged as one line naming what was wrong.
+pub fn run(kind: &str, body: impl FnOnce(ProcessContext) -> anyhow::Result<()>) -> ExitCode {
+    init_logging();
+    let args = match ProcessArgs::try_parse() {
+        Ok(args) => args,
+        Err(e) => {
+            // clap formats help and usage errors itself; --help is not a failure.
+            let _ = e.print();
+            return if e.use_stderr() {
+                ExitCode::from(EXIT_CONFIG)
+            } else {
+                ExitCode::SUCCESS
+            };
+        }
+    };
+    let context = match start(kind, args) {
+        Ok(context) => context,
+        Err(e) => return report(kind, &e),
+    };
+    let name = context.name().to_string();
+    tracing::info!(process = %name, kind, prefix = %context.prefix, "started");
+    match body(context) {
+        Ok(()) => {
+            tracing::info!(process = %name, "stopped");
+            ExitCode::SUCCESS
+        }
+        Err(e) => report(kind, &e),
+    }
+}
+
+fn start(kind: &str, args: ProcessArgs) -> anyhow::Result<ProcessContext> {
+    let config = Config::load(args.config.as_deref())?;
+    let process = config.process(&args.name).cloned().ok_or_else(|| {
+        StartError::Usage(format!(
+            "{}: no process named `{}` (--name)",
+            config.origin, args.name
+        ))
+    })?;
+    if process.role.kind_name() != kind {
+        return Err(StartError::Usage(format!(
+            "{}: process `{}` is of kind `{}`, but this program runs `{kind}`",
+            config.origin,
+            process.name,
+            process.role.kind_name()
+        ))
+        .into());
+    }
+    if let Some(d) = args.duration {
+        if !(d.is_finite() && d > 0.0) {
+            return Err(StartError::Usage(format!(
+                "--duration {d}: must be a positive number of seconds"
+            ))
+            .into());
+        }
+    }
+    let prefix = args.prefix.unwrap_or_else(|| config.prefix.clone());
+    let log_dir = args.log_dir.unwrap_or_else(|| config.log_dir.clone());
+    let shutdown = Shutdown::install()?;
+    let bus = Bus::open(&prefix, &process.name)?;
+    let now = monotonic_ns();
+    Ok(ProcessContext {
+        stop_at_ns: args.duration.map(|d| now + (d * 1e9) as u64),
+        epoch_ns: args.epoch_ns.unwrap_or(now),
+        output: args.output,
+        config,
+        process,
+        prefix,
+        log_dir,
+        shutdown,
+        bus,
+    })
+}
+
+/// Logs `error` and picks the exit status from its kind.
+fn report(kind: &str, error: &anyhow::Error) -> ExitCode {
+    let code = if error.downcast_ref::<ConfigError>().is_some()
+        || error.downcast_ref::<StartError>().is_some()
+    {
+        EXIT_CONFIG
+    } else if matches!(
+        error.downcast_ref::<BusError>(),
+        Some(BusError::LayoutMismatch { .. } | BusError::IncompatibleType { .. })
+    ) {
+        EXIT_LAYOUT
+    } else {
+        1
+    };
+    tracing::error!("{kind}: {error:#}");
+    ExitCode::from(code)
+}

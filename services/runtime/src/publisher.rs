@@ -1,0 +1,86 @@
+//! A publisher that stamps every header and wakes subscribers up.
+
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher as IoxPublisher;
+use iceoryx2::prelude::*;
+use shm_types::Payload;
+
+use crate::bus::{source_id, Bus, BusError};
+use crate::clock::monotonic_ns;
+
+/// Publishes `T` on this process's own channel of `T`'s kind.
+pub struct Publisher<T: Payload> {
+    service: String,
+    publisher: IoxPublisher<ipc::Service, T, ()>,
+    notifier: Notifier<ipc::Service>,
+    next_seq: u64,
+    source_id: u32,
+}
+
+impl<T: Payload> Publisher<T> {
+    /// The publisher of `T` owned by this process (`{prefix}/v{N}/{channel}/{this process}`).
+    pub fn create(bus: &Bus) -> Result<Self, BusError> {
+        Self::create_for(bus, bus.process())
+    }
+
+    /// A publisher on the channel of another process: fault injection publishes into a driver's
+    /// service this way. Its samples carry this process's source id, so subscribers can tell.
+    pub fn create_for(bus: &Bus, owner: &str) -> Result<Self, BusError> {
+        let channel = bus.open_channel::<T>(owner)?;
+        let publisher = channel
+            .samples
+            .publisher_builder()
+            .max_loaned_samples(2)
+            .create()
+            .map_err(|e| BusError::Port {
+                service: channel.name.clone(),
+                reason: format!("{e:?}"),
+            })?;
+        let notifier = bus.notifier(&channel)?;
+        Ok(Self {
+            service: channel.name,
+            publisher,
+            notifier,
+            next_seq: 0,
+            source_id: source_id(bus.process()),
+        })
+    }
+
+    pub fn service(&self) -> &str {
+        &self.service
+    }
+
+    /// Sequence number the next sample will carry.
+    pub fn next_seq(&self) -> u64 {
+        self.next_seq
+    }
+
+    /// Sends `payload`. Its `header.sample_ns` must already hold the acquisition time; the
+    /// sequence number, source id and publish time are filled in here, the publish time as
+    /// late as possible, just before the sample is handed over.
+    pub fn publish(&mut self, payload: T) -> Result<(), BusError> {
+        let io_error = |what: &str, reason: String| BusError::Io {
+            service: self.service.clone(),
+            reason: format!("{what}: {reason}"),
+        };
+        let sample = self
+            .publisher
+            .loan_uninit()
+            .map_err(|e| io_error("loan", format!("{e:?}")))?;
+        let mut sample = sample.write_payload(payload);
+        {
+            let header = sample.payload_mut().header_mut();
+            header.seq = self.next_seq;
+            header.source_id = self.source_id;
+            header.publish_ns = monotonic_ns();
+        }
+        sample
+            .send()
+            .map_err(|e| io_error("send", format!("{e:?}")))?;
+        self.next_seq += 1;
+        self.notifier
+            .notify()
+            .map_err(|e| io_error("notify", format!("{e:?}")))?;
+        Ok(())
+    }
+}

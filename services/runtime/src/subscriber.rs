@@ -1,0 +1,152 @@
+//! A subscriber that counts what it missed.
+
+use std::cell::RefCell;
+use std::collections::HashMap;
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::subscriber::Subscriber as IoxSubscriber;
+use iceoryx2::prelude::*;
+use shm_types::Payload;
+
+use crate::bus::{Bus, BusError};
+
+/// Sequence bookkeeping per publisher (a service may have more than one: a restarted driver, or
+/// a fault injector).
+#[derive(Debug, Default, Clone)]
+pub struct SequenceTracker {
+    last_seq: HashMap<u32, u64>,
+    gaps: u64,
+    duplicates: u64,
+}
+
+impl SequenceTracker {
+    /// Records `seq` from `source`; returns how many samples were skipped before it.
+    pub fn record(&mut self, source: u32, seq: u64) -> u64 {
+        let skipped = match self.last_seq.get(&source) {
+            Some(&last) if seq > last => seq - last - 1,
+            // Equal or lower: a duplicate, or the publisher restarted from 0.
+            Some(&last) => {
+                if seq == last {
+                    self.duplicates += 1;
+                }
+                0
+            }
+            None => 0,
+        };
+        self.last_seq.insert(source, seq);
+        self.gaps += skipped;
+        skipped
+    }
+
+    pub fn gaps(&self) -> u64 {
+        self.gaps
+    }
+
+    pub fn duplicates(&self) -> u64 {
+        self.duplicates
+    }
+}
+
+/// Receives `T` from the channel of one publishing process.
+pub struct Subscriber<T: Payload> {
+    service: String,
+    owner: String,
+    subscriber: IoxSubscriber<ipc::Service, T, ()>,
+    listener: Listener<ipc::Service>,
+    tracker: RefCell<SequenceTracker>,
+}
+
+impl<T: Payload> Subscriber<T> {
+    /// Subscribes to the `T` channel of process `owner`.
+    pub fn create(bus: &Bus, owner: &str) -> Result<Self, BusError> {
+        let channel = bus.open_channel::<T>(owner)?;
+        let subscriber = channel
+            .samples
+            .subscriber_builder()
+            .buffer_size(crate::bus::SUBSCRIBER_BUFFER)
+            .create()
+            .map_err(|e| BusError::Port {
+                service: channel.name.clone(),
+                reason: format!("{e:?}"),
+            })?;
+        let listener = bus.listener(&channel)?;
+        Ok(Self {
+            service: channel.name,
+            owner: owner.to_string(),
+            subscriber,
+            listener,
+            tracker: RefCell::new(SequenceTracker::default()),
+        })
+    }
+
+    pub fn service(&self) -> &str {
+        &self.service
+    }
+
+    /// The process that publishes this channel.
+    pub fn owner(&self) -> &str {
+        &self.owner
+    }
+
+    /// The wake-up listener, for attaching to a WaitSet.
+    pub fn listener(&self) -> &Listener<ipc::Service> {
+        &self.listener
+    }
+
+    /// Hands every queued sample to `f`, oldest first, and returns how many there were. Also
+    /// consumes the pending wake-ups, so a WaitSet does not fire again for them.
+    pub fn drain(&self, mut f: impl FnMut(&T)) -> Result<usize, BusError> {
+        // Wake-ups first: a sample sent after this point raises a new one, so none is lost.
+        let _ = self.listener.try_wait(|_| {});
+        let mut count = 0;
+        loop {
+            let sample = self.subscriber.receive().map_err(|e| BusError::Io {
+                service: self.service.clone(),
+                reason: format!("receive: {e:?}"),
+            })?;
+            let Some(sample) = sample else { break };
+            let payload: &T = &sample;
+            let header = payload.header();
+            self.tracker
+                .borrow_mut()
+                .record(header.source_id, header.seq);
+            f(payload);
+            count += 1;
+        }
+        Ok(count)
+    }
+
+    /// The newest queued sample, dropping older ones (for a reader that wants only the latest).
+    pub fn latest(&self) -> Result<Option<T>, BusError> {
+        let mut newest = None;
+        self.drain(|s| newest = Some(*s))?;
+        Ok(newest)
+    }
+
+    /// Sequence numbers skipped so far.
+    pub fn gaps(&self) -> u64 {
+        self.tracker.borrow().gaps()
+    }
+
+    pub fn tracker(&self) -> SequenceTracker {
+        self.tracker.borrow().clone()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SequenceTracker;
+
+    #[test]
+    fn gaps_and_duplicates_are_counted_per_publisher() {
+        let mut t = SequenceTracker::default();
+        assert_eq!(t.record(1, 0), 0);
+        assert_eq!(t.record(1, 1), 0);
+        assert_eq!(t.record(2, 7), 0); // another publisher's first sample
+        assert_eq!(t.record(1, 4), 2);
+        assert_eq!(t.record(1, 4), 0);
+        assert_eq!(t.record(1, 0), 0); // restarted publisher
+        assert_eq!(t.gaps(), 2);
+        assert_eq!(t.duplicates(), 1);
+    }
+}

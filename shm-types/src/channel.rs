@@ -1,0 +1,142 @@
+use iceoryx2::prelude::ZeroCopySend;
+
+use crate::{
+    ClimateSample, ControllerCommand, FusedState, GnssFix, Header, HealthReport, ImuSample,
+    MagSample, RangeSample,
+};
+
+/// The version of every layout in this crate. Bump it (and the `v1` in every `type_name`) with
+/// any change to any payload.
+pub const LAYOUT_VERSION: u32 = 1;
+
+/// The kinds of channel a shmfusion pipeline has; each is one payload type.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Channel {
+    Imu,
+    Magnetometer,
+    Climate,
+    Ultrasonic,
+    Gnss,
+    Fused,
+    Command,
+    Health,
+}
+
+impl Channel {
+    /// The channel's segment in service names and log topics.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Channel::Imu => "imu",
+            Channel::Magnetometer => "magnetometer",
+            Channel::Climate => "climate",
+            Channel::Ultrasonic => "ultrasonic",
+            Channel::Gnss => "gnss",
+            Channel::Fused => "fused",
+            Channel::Command => "command",
+            Channel::Health => "health",
+        }
+    }
+
+    pub const ALL: [Channel; 8] = [
+        Channel::Imu,
+        Channel::Magnetometer,
+        Channel::Climate,
+        Channel::Ultrasonic,
+        Channel::Gnss,
+        Channel::Fused,
+        Channel::Command,
+        Channel::Health,
+    ];
+}
+
+/// The iceoryx2 service name of `channel` published by `process` under `prefix`:
+/// `{prefix}/v{version}/{channel}/{process}`.
+pub fn service_name(prefix: &str, version: u32, channel: Channel, process: &str) -> String {
+    format!("{prefix}/v{version}/{}/{process}", channel.name())
+}
+
+/// A payload that travels on one kind of channel.
+pub trait Payload: ZeroCopySend + Copy + Default + core::fmt::Debug + 'static {
+    const CHANNEL: Channel;
+    fn header(&self) -> &Header;
+    fn header_mut(&mut self) -> &mut Header;
+}
+
+macro_rules! payload {
+    ($($ty:ty => $channel:ident),* $(,)?) => {
+        $(impl Payload for $ty {
+            const CHANNEL: Channel = Channel::$channel;
+            fn header(&self) -> &Header {
+                &self.header
+            }
+            fn header_mut(&mut self) -> &mut Header {
+                &mut self.header
+            }
+        })*
+    };
+}
+
+payload! {
+    ImuSample => Imu,
+    MagSample => Magnetometer,
+    ClimateSample => Climate,
+    RangeSample => Ultrasonic,
+    GnssFix => Gnss,
+    FusedState => Fused,
+    ControllerCommand => Command,
+    HealthReport => Health,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn type_name<T: ZeroCopySend>() -> &'static str {
+        // SAFETY: type_name only returns the name given by the derive attribute.
+        unsafe { T::type_name() }
+    }
+
+    #[test]
+    fn type_names_carry_the_layout_version() {
+        let tag = format!("/v{LAYOUT_VERSION}/");
+        for name in [
+            type_name::<ImuSample>(),
+            type_name::<MagSample>(),
+            type_name::<ClimateSample>(),
+            type_name::<RangeSample>(),
+            type_name::<GnssFix>(),
+            type_name::<FusedState>(),
+            type_name::<ControllerCommand>(),
+            type_name::<HealthReport>(),
+        ] {
+            assert!(name.contains(&tag), "{name} lacks {tag}");
+        }
+    }
+
+    #[test]
+    fn service_names_are_prefixed_and_versioned() {
+        assert_eq!(
+            service_name("sf", LAYOUT_VERSION, Channel::Imu, "imu0"),
+            "sf/v1/imu/imu0"
+        );
+    }
+
+    #[test]
+    fn layouts_have_no_hidden_padding() {
+        use core::mem::size_of;
+        // Sum of field sizes equals the struct size: every byte is a named field.
+        assert_eq!(size_of::<Header>(), 8 * 3 + 4 + 4);
+        assert_eq!(size_of::<ImuSample>(), size_of::<Header>() + 8 * 7);
+        assert_eq!(size_of::<RangeSample>(), size_of::<Header>() + 8 * 4 + 8);
+        assert_eq!(size_of::<GnssFix>(), size_of::<Header>() + 8 * 9 + 8);
+    }
+
+    #[test]
+    fn payloads_serialise_to_json_with_string_names() {
+        let mut state = FusedState::default();
+        state.estimator = crate::FixedName::new("complementary");
+        let json = serde_json::to_value(state).unwrap();
+        assert_eq!(json["estimator"], "complementary");
+        assert_eq!(json["header"]["seq"], 0);
+    }
+}

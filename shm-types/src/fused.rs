@@ -1,0 +1,87 @@
+use iceoryx2::prelude::ZeroCopySend;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+use crate::{FixedName, Header, SensorIndex};
+
+/// Number of states whose variance a fused state carries: attitude (roll, pitch, yaw), velocity
+/// (3), position (3), gyro bias (3), accelerometer bias (3). An estimator that does not estimate
+/// a state leaves its variance negative (-1), meaning "not estimated".
+pub const COVARIANCE_STATES: usize = 15;
+
+/// Set in [`FusedState::status`] when the estimator detected divergence and reset itself.
+pub const STATUS_DIVERGED_RESET: u32 = 1 << 31;
+
+/// Status bits of one sensor kind in [`FusedState::status`]. Each kind has three bits, at
+/// `3 * SensorIndex`: used (it went into this estimate), stale (nothing new within its
+/// deadline) and rejected (its latest input failed the checks).
+pub mod sensor_status {
+    use super::SensorIndex;
+
+    pub const USED: u32 = 0b001;
+    pub const STALE: u32 = 0b010;
+    pub const REJECTED: u32 = 0b100;
+
+    /// The bit mask of `flag` (one of [`USED`], [`STALE`], [`REJECTED`]) for `sensor`.
+    pub const fn bit(sensor: SensorIndex, flag: u32) -> u32 {
+        flag << (3 * sensor as u32)
+    }
+}
+
+/// The fused estimate of one estimator at one fusion tick.
+#[repr(C)]
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema,
+)]
+#[type_name("shmfusion/v1/FusedState")]
+pub struct FusedState {
+    /// `sample_ns` is the time the estimate refers to: the time of the newest IMU sample used.
+    pub header: Header,
+    /// Which estimator produced this state (its name in the configuration).
+    pub estimator: FixedName,
+    /// Fusion tick number, counted from 0 on the daemon's absolute-deadline schedule.
+    pub tick: u64,
+    /// Sensor status bits ([`sensor_status`]) and [`STATUS_DIVERGED_RESET`].
+    pub status: u32,
+    pub reserved: u32,
+    /// Attitude, body to navigation frame, unit quaternion (w, x, y, z).
+    pub attitude_wxyz: [f64; 4],
+    pub roll_rad: f64,
+    pub pitch_rad: f64,
+    pub yaw_rad: f64,
+    /// Body angular rate (bias-corrected where the estimator knows the bias), rad/s, body frame.
+    pub angular_rate_rad_s: [f64; 3],
+    /// Acceleration of the body, gravity removed, navigation frame, m/s².
+    pub acceleration_m_s2: [f64; 3],
+    /// Velocity, navigation frame, m/s.
+    pub velocity_m_s: [f64; 3],
+    /// Position from the start point, navigation frame, m.
+    pub position_m: [f64; 3],
+    /// Variances, in the order of [`COVARIANCE_STATES`]; negative = not estimated.
+    pub covariance_diagonal: [f64; COVARIANCE_STATES],
+}
+
+/// What the controller stub commands after reading a fused state.
+#[repr(C)]
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema,
+)]
+#[type_name("shmfusion/v1/ControllerCommand")]
+pub struct ControllerCommand {
+    pub header: Header,
+    /// Sequence number of the fused state the command was computed from.
+    pub state_seq: u64,
+    /// Age of that state when the controller acted on it: its `sample_ns` to the controller's
+    /// tick, ns.
+    pub state_age_ns: u64,
+    /// Commanded body angular rate, rad/s (a level-and-heading hold).
+    pub body_rate_cmd_rad_s: [f64; 3],
+    /// Commanded forward speed, m/s.
+    pub forward_speed_cmd_m_s: f64,
+    /// Whether the state was usable (not stale, finite); if false the command is a stop.
+    pub state_valid: bool,
+    pub reserved: [u8; 7],
+}
+
+#[allow(dead_code)]
+const _STATUS_FITS: () = assert!(3 * (SensorIndex::Gnss as u32 + 1) <= 31);

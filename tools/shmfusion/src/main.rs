@@ -1,0 +1,61 @@
+//! `shmfusion`: the command-line front end. `shmfusion up` (or plain `shmfusion`) starts the
+//! pipeline of a configuration, every part its own process, and supervises it.
+
+mod up;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "shmfusion",
+    version,
+    about = "Sensor fusion over iceoryx2 shared memory"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Start every process of a configuration and supervise them until Ctrl-C, SIGTERM or
+    /// --duration.
+    Up(UpArgs),
+}
+
+#[derive(Debug, Default, clap::Args)]
+pub struct UpArgs {
+    /// Configuration file (default: the embedded config/default.toml).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Stop after this many seconds of running pipeline.
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Directory for the MCAP log and the run summary (default: the configuration's log_dir).
+    #[arg(long)]
+    pub log_dir: Option<PathBuf>,
+    /// Service prefix (default: the configuration's prefix).
+    #[arg(long)]
+    pub prefix: Option<String>,
+}
+
+fn main() -> ExitCode {
+    shmfusion_runtime::process::init_logging();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() {
+                ExitCode::from(shmfusion_runtime::process::EXIT_CONFIG)
+            } else {
+                ExitCode::SUCCESS
+            };
+        }
+    };
+    match cli.command.unwrap_or(Command::Up(UpArgs::default())) {
+        Command::Up(args) => up::run(args),
+    }
+}

@@ -1,0 +1,249 @@
+//! `shmfusion up`: starts every process of a configuration as a child, waits until each has
+//! joined the bus, supervises them (a crashed child is restarted with backoff), and stops them
+//! in order on Ctrl-C, SIGTERM or the end of `--duration`: drivers first, logger last, so the log
+//! holds everything that was published. Prints the MCAP path and writes a run summary beside it.
+
+mod child;
+mod nodes;
+mod plan;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use shmfusion_config::Config;
+use shmfusion_runtime::clock::monotonic_ns;
+use shmfusion_runtime::process::EXIT_CONFIG;
+use shmfusion_runtime::Shutdown;
+
+use crate::UpArgs;
+use child::{describe, Supervised};
+
+/// How long a child may take to create its iceoryx2 node.
+const JOIN_TIMEOUT: Duration = Duration::from_secs(10);
+/// How long a child may take to stop after SIGTERM before it is killed.
+const STOP_TIMEOUT: Duration = Duration::from_secs(5);
+const SUPERVISE_PERIOD: Duration = Duration::from_millis(20);
+
+pub fn run(args: UpArgs) -> ExitCode {
+    match up(args) {
+        Ok(code) => code,
+        Err(Failure::Usage(e)) => {
+            tracing::error!("{e:#}");
+            ExitCode::from(EXIT_CONFIG)
+        }
+        Err(Failure::Run(e)) => {
+            tracing::error!("{e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+enum Failure {
+    /// Bad configuration or command line: nothing was started.
+    Usage(anyhow::Error),
+    Run(anyhow::Error),
+}
+
+impl From<anyhow::Error> for Failure {
+    fn from(e: anyhow::Error) -> Self {
+        Failure::Run(e)
+    }
+}
+
+fn up(args: UpArgs) -> Result<ExitCode, Failure> {
+    let config = Config::load(args.config.as_deref()).map_err(|e| Failure::Usage(e.into()))?;
+    if let Some(d) = args.duration {
+        if !(d.is_finite() && d > 0.0) {
+            return Err(Failure::Usage(anyhow::anyhow!(
+                "--duration {d}: must be a positive number of seconds"
+            )));
+        }
+    }
+    let prefix = args.prefix.clone().unwrap_or_else(|| config.prefix.clone());
+    let valid_prefix = !prefix.is_empty()
+        && prefix.len() <= 32
+        && prefix
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-');
+    if !valid_prefix {
+        return Err(Failure::Usage(anyhow::anyhow!(
+            "--prefix {prefix}: use 1 to 32 letters, digits, '_' or '-'"
+        )));
+    }
+    let log_dir = args
+        .log_dir
+        .clone()
+        .unwrap_or_else(|| config.log_dir.clone());
+    std::fs::create_dir_all(&log_dir).map_err(|e| {
+        anyhow::anyhow!(
+            "{}: cannot create the log directory: {e}",
+            log_dir.display()
+        )
+    })?;
+    let iox_config =
+        shmfusion_runtime::bus::iceoryx_config(&prefix).map_err(|e| Failure::Usage(e.into()))?;
+    let running = nodes::alive(&iox_config)?;
+    if !running.is_empty() {
+        return Err(Failure::Usage(anyhow::anyhow!(
+            "prefix `{prefix}` is in use by a running pipeline (nodes {}); stop it or choose another --prefix",
+            running.join(", ")
+        )));
+    }
+
+    let unix_s = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let stem = format!("{prefix}-{unix_s}-{}", std::process::id());
+    let mcap_path = log_dir.join(format!("{stem}.mcap"));
+    let bin_dir = std::env::current_exe()
+        .map_err(|e| anyhow::anyhow!("cannot find this program's directory: {e}"))?
+        .parent()
+        .map(PathBuf::from)
+        .unwrap_or_default();
+    let shutdown =
+        Shutdown::install().map_err(|e| anyhow::anyhow!("cannot install signal handlers: {e}"))?;
+    let epoch_ns = monotonic_ns();
+    let specs = plan::children(&plan::Run {
+        config: &config,
+        config_path: args.config.as_deref(),
+        prefix: &prefix,
+        log_dir: &log_dir,
+        mcap_path: &mcap_path,
+        stem: &stem,
+        epoch_ns,
+        bin_dir: &bin_dir,
+    })
+    .map_err(Failure::Usage)?;
+
+    let mut children: Vec<Supervised> = Vec::new();
+    let started = start_all(specs, &iox_config, &shutdown, &mut children);
+    let outcome = match started {
+        Ok(()) => supervise(&mut children, &shutdown, args.duration),
+        Err(e) => Err(e),
+    };
+    stop_all(&mut children);
+    nodes::remove_dead(&iox_config);
+    nodes::remove_global_segment(&iox_config);
+
+    let summary = summary(&children, &mcap_path, &stem, &log_dir);
+    let summary_path = log_dir.join(format!("{stem}.summary.json"));
+    if let Err(e) = std::fs::write(&summary_path, format!("{summary:#}\n")) {
+        tracing::error!(
+            "{}: cannot write the run summary: {e}",
+            summary_path.display()
+        );
+    }
+    outcome?;
+    println!("{}", mcap_path.display());
+    let all_clean = children
+        .iter()
+        .all(|c| c.last_status.is_some_and(|s| s.success()));
+    Ok(if all_clean {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
+}
+
+/// Starts the children one by one, each after the previous has joined the bus.
+fn start_all(
+    specs: Vec<plan::ChildSpec>,
+    iox_config: &iceoryx2::config::Config,
+    shutdown: &Shutdown,
+    children: &mut Vec<Supervised>,
+) -> anyhow::Result<()> {
+    for spec in specs {
+        let name = spec.name.clone();
+        children.push(Supervised::start(spec)?);
+        let child = children.last_mut().expect("just pushed");
+        let deadline = Instant::now() + JOIN_TIMEOUT;
+        loop {
+            if shutdown.requested() {
+                return Ok(());
+            }
+            if nodes::alive(iox_config)?.contains(&name) {
+                break;
+            }
+            child.supervise_once_for_start()?;
+            if Instant::now() >= deadline {
+                anyhow::bail!("`{name}` did not join the bus within {JOIN_TIMEOUT:?}");
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+    tracing::info!(processes = children.len(), "pipeline up");
+    Ok(())
+}
+
+/// Supervises until shutdown or the end of `duration`.
+fn supervise(
+    children: &mut [Supervised],
+    shutdown: &Shutdown,
+    duration: Option<f64>,
+) -> anyhow::Result<()> {
+    let end = duration.map(|d| Instant::now() + Duration::from_secs_f64(d));
+    while !shutdown.requested() && end.is_none_or(|end| Instant::now() < end) {
+        for child in children.iter_mut() {
+            child.supervise()?;
+        }
+        std::thread::sleep(SUPERVISE_PERIOD);
+    }
+    Ok(())
+}
+
+/// Stops the children in reverse start order, rank by rank.
+fn stop_all(children: &mut [Supervised]) {
+    let mut ranks: Vec<u8> = children.iter().map(|c| c.spec.stop_rank).collect();
+    ranks.sort_unstable();
+    ranks.dedup();
+    for rank in ranks.into_iter().rev() {
+        for child in children.iter_mut().filter(|c| c.spec.stop_rank == rank) {
+            child.terminate();
+        }
+        for child in children.iter_mut().filter(|c| c.spec.stop_rank == rank) {
+            if let Err(e) = child.wait_stopped(STOP_TIMEOUT) {
+                tracing::error!(process = %child.spec.name, "cannot stop: {e}");
+            }
+        }
+    }
+}
+
+/// The run summary: every child's exit status and restarts, and the machine lines it printed.
+fn summary(
+    children: &[Supervised],
+    mcap_path: &std::path::Path,
+    stem: &str,
+    log_dir: &std::path::Path,
+) -> serde_json::Value {
+    let processes: Vec<_> = children
+        .iter()
+        .map(|c| {
+            let report = c
+                .spec
+                .stdout
+                .as_ref()
+                .and_then(|p| std::fs::read_to_string(p).ok())
+                .and_then(|text| {
+                    text.lines()
+                        .rev()
+                        .find_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+                });
+            serde_json::json!({
+                "name": c.spec.name,
+                "kind": c.spec.kind,
+                "pid": c.pid(),
+                "exit": c.last_status.map(describe),
+                "success": c.last_status.is_some_and(|s| s.success()),
+                "restarts": c.restarts,
+                "report": report,
+            })
+        })
+        .collect();
+    serde_json::json!({
+        "mcap": mcap_path,
+        "stem": stem,
+        "log_dir": log_dir,
+        "processes": processes,
+    })
+}

@@ -1,0 +1,91 @@
+//! What `up` starts: one child per configured process, in an order that has every subscriber
+//! waiting before its publishers start.
+
+use std::path::{Path, PathBuf};
+
+use shmfusion_config::{Config, Role};
+
+/// One process to start.
+#[derive(Debug, Clone)]
+pub struct ChildSpec {
+    pub name: String,
+    pub kind: &'static str,
+    pub program: PathBuf,
+    pub args: Vec<String>,
+    /// Stop order: higher stops first.
+    pub stop_rank: u8,
+    /// Where its standard output goes (`None`: inherited, for the health table).
+    pub stdout: Option<PathBuf>,
+}
+
+/// Start order (and reverse stop order): the logger first so it records from the start, the
+/// drivers last so nothing they publish goes unheard.
+fn start_rank(role: &Role) -> u8 {
+    match role {
+        Role::Logger(_) => 0,
+        Role::Health(_) => 1,
+        Role::Fusion(_) => 2,
+        Role::Controller(_) => 3,
+        Role::Sensor(_) => 4,
+    }
+}
+
+/// The shared settings of one run.
+pub struct Run<'a> {
+    pub config: &'a Config,
+    pub config_path: Option<&'a Path>,
+    pub prefix: &'a str,
+    pub log_dir: &'a Path,
+    pub mcap_path: &'a Path,
+    pub stem: &'a str,
+    pub epoch_ns: u64,
+    pub bin_dir: &'a Path,
+}
+
+/// The children of `run`, in start order.
+pub fn children(run: &Run) -> anyhow::Result<Vec<ChildSpec>> {
+    let mut specs = Vec::new();
+    for process in &run.config.processes {
+        let kind = process.role.kind_name();
+        let program = run.bin_dir.join(format!("shmfusion-{kind}"));
+        if !program.is_file() {
+            anyhow::bail!(
+                "cannot find the `{kind}` program at {} (build the workspace first: cargo build)",
+                program.display()
+            );
+        }
+        let mut args = vec![
+            "--name".to_string(),
+            process.name.clone(),
+            "--prefix".to_string(),
+            run.prefix.to_string(),
+            "--log-dir".to_string(),
+            run.log_dir.display().to_string(),
+            "--epoch-ns".to_string(),
+            run.epoch_ns.to_string(),
+        ];
+        if let Some(path) = run.config_path {
+            args.extend(["--config".to_string(), path.display().to_string()]);
+        }
+        if matches!(process.role, Role::Logger(_)) {
+            args.extend(["--output".to_string(), run.mcap_path.display().to_string()]);
+        }
+        let stdout = match process.role {
+            Role::Health(_) => None,
+            _ => Some(
+                run.log_dir
+                    .join(format!("{}.{}.out", run.stem, process.name)),
+            ),
+        };
+        specs.push(ChildSpec {
+            name: process.name.clone(),
+            kind,
+            program,
+            args,
+            stop_rank: start_rank(&process.role),
+            stdout,
+        });
+    }
+    specs.sort_by_key(|s| s.stop_rank);
+    Ok(specs)
+}
