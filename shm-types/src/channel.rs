@@ -58,6 +58,8 @@ pub fn service_name(prefix: &str, version: u32, channel: Channel, process: &str)
 /// A payload that travels on one kind of channel.
 pub trait Payload: ZeroCopySend + Copy + Default + core::fmt::Debug + 'static {
     const CHANNEL: Channel;
+    /// The layout version the payload was built with; part of its service name.
+    const LAYOUT: u32 = LAYOUT_VERSION;
     fn header(&self) -> &Header;
     fn header_mut(&mut self) -> &mut Header;
 }
@@ -93,7 +95,7 @@ mod tests {
 
     fn type_name<T: ZeroCopySend>() -> &'static str {
         // SAFETY: type_name only returns the name given by the derive attribute.
-        unsafe { T::type_name() }
+        unsafe { <T as ZeroCopySend>::type_name() }
     }
 
     #[test]

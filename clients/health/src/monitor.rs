@@ -81,7 +81,9 @@ impl Monitor {
         let mut report = HealthReport::default();
         let stale_after_periods = self.stale_after_periods;
         for (slot, t) in self.tracks.iter_mut().enumerate() {
-            let window_s = t.last_report_ns.map(|last| (now_ns - last) as f64 * 1e-9);
+            let window_s = t
+                .last_report_ns
+                .map(|last| now_ns.saturating_sub(last) as f64 * 1e-9);
             let rate_hz = match window_s {
                 Some(w) if w > 0.0 => (t.received - t.received_at_last_report) as f64 / w,
                 _ => 0.0,
@@ -225,7 +227,7 @@ mod tests {
         assert_eq!(r.entries[0].state, HealthState::Flood as u32);
         let dead = HashMap::from([("imu".to_string(), NodeLiveness::Dead)]);
         assert_eq!(
-            m.report(1_950_000_000, Some(&dead)).entries[0].state,
+            m.report(1_955_000_000, Some(&dead)).entries[0].state,
             HealthState::Dead as u32
         );
         assert_eq!(

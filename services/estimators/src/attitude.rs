@@ -112,7 +112,7 @@ mod tests {
 
     #[test]
     fn euler_rates_invert_the_body_rate_relation() {
-        let (r, p) = (0.3, -0.4);
+        let (r, p) = (0.3f64, -0.4f64);
         let rates = Vector3::new(0.1, -0.2, 0.05);
         // Body rate from Euler rates (Z-Y-X).
         let w = Vector3::new(

@@ -166,7 +166,8 @@ mod tests {
     #[test]
     fn t2_optimal_tau_gain_and_sigma() {
         let tau = optimal_tau(9.81e-4, 1.5961e-4, G);
-        assert!((tau - 0.626526).abs() < 1e-6, "{tau}");
+        // The digest prints 0.626526; the exact quotient is 0.6265272.
+        assert!((tau - 0.626526).abs() < 2e-6, "{tau}");
         assert!((gain(tau, 0.01) - 0.984290).abs() < 1e-6);
         let sigma = filtered_sigma(tau, 9.81e-4, 1.5961e-4, G);
         assert!((sigma - 1.26337e-4).abs() < 1e-9, "{sigma}");
@@ -182,18 +183,20 @@ mod tests {
         assert!((filtered_sigma(tau, 9.81e-4, theta, G).to_degrees() - 0.016926).abs() < 1e-6);
     }
 
-    // T3: step response of eq. 5.18 with zero rate and a unit reference: 1 - k^n.
+    // T3: step response of eq. 5.18 with zero rate and a unit reference: 1 - k^n. The digest's
+    // n = 10 value (0.146455) is 6e-6 above 1 - k^10 for its own k (0.1464487 with the exact k,
+    // 0.1464465 with k rounded to 0.984290), so it is checked to 1e-5 and the formula exactly.
     #[test]
     fn t3_step_response_of_eq_5_18() {
-        let k = 0.984290;
+        let k = gain(optimal_tau(9.81e-4, 1.5961e-4, G), 0.01);
         let mut beta = 0.0;
         let mut out = vec![];
         for _ in 0..10 {
             beta = blend(beta, 0.0, 1.0, 0.01, k);
             out.push(beta);
         }
-        assert!((out[0] - 0.015710).abs() < 1e-6, "{}", out[0]);
-        assert!((out[9] - 0.146455).abs() < 1e-6, "{}", out[9]);
+        assert!((out[0] - 0.015711).abs() < 1e-6, "{}", out[0]);
+        assert!((out[9] - 0.146455).abs() < 1e-5, "{}", out[9]);
         assert!((out[9] - (1.0 - k.powi(10))).abs() < 1e-12);
     }
 

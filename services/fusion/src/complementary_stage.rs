@@ -4,11 +4,15 @@
 use nalgebra::Vector3;
 use shm_types::{sensor_status, FixedName, FusedState, ImuSample, MagSample, SensorIndex};
 use shmfusion_config::ComplementarySettings as ConfiguredSettings;
-use shmfusion_estimators::attitude::quaternion_from_euler;
+use shmfusion_estimators::attitude::{euler_rates, quaternion_from_euler, wrap_pi};
 use shmfusion_estimators::complementary::{
-    filtered_sigma, ComplementaryFilter, ComplementarySettings,
+    filtered_sigma, ComplementaryFilter, ComplementarySettings, Euler,
 };
 use shmfusion_estimators::STANDARD_GRAVITY;
+
+/// The longest a state is carried forward past its newest IMU sample; beyond it the IMU is
+/// stale and flagged so.
+const MAX_EXTRAPOLATION_S: f64 = 0.05;
 
 /// A magnetometer field older than this (relative to the IMU sample) is not used for yaw.
 const MAG_MAX_AGE_NS: u64 = 100_000_000;
@@ -83,10 +87,22 @@ impl ComplementaryStage {
         (used, refused)
     }
 
-    /// The current estimate, or `None` before the first usable IMU sample.
-    pub fn state(&self, tick: u64, status: u32) -> Option<FusedState> {
+    /// The estimate at `time_ns` (the tick's deadline), or `None` before the first usable IMU
+    /// sample. The filter's angles refer to the newest IMU sample; they are carried forward to
+    /// the tick with that sample's rate, so every published state refers to its own tick time
+    /// whether or not a sample arrived since the last tick (the two clocks are not in step).
+    pub fn state(&self, tick: u64, time_ns: u64, status: u32) -> Option<FusedState> {
         let imu = self.newest_imu?;
+        let ahead_s = (time_ns as f64 - imu.header.sample_ns as f64) * 1e-9;
+        let ahead_s = ahead_s.clamp(0.0, MAX_EXTRAPOLATION_S);
         let a = self.filter.angles();
+        let w = Vector3::from(imu.angular_rate_rad_s);
+        let rates = euler_rates(a.roll, a.pitch, &w);
+        let a = Euler {
+            roll: wrap_pi(a.roll + rates.x * ahead_s),
+            pitch: wrap_pi(a.pitch + rates.y * ahead_s),
+            yaw: wrap_pi(a.yaw + rates.z * ahead_s),
+        };
         let q = quaternion_from_euler(a.roll, a.pitch, a.yaw);
         let f = Vector3::from(imu.specific_force_m_s2);
         let acceleration = q * f - Vector3::new(0.0, 0.0, STANDARD_GRAVITY);
@@ -105,7 +121,7 @@ impl ComplementaryStage {
             covariance_diagonal: covariance,
             ..Default::default()
         };
-        state.header.sample_ns = imu.header.sample_ns;
+        state.header.sample_ns = time_ns;
         Some(state)
     }
 }

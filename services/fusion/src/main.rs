@@ -26,8 +26,8 @@ fn main() -> ExitCode {
     shmfusion_runtime::run("fusion", run)
 }
 
-fn run(context: ProcessContext) -> anyhow::Result<()> {
-    let Role::Fusion(settings) = &context.process.role else {
+fn run(mut context: ProcessContext) -> anyhow::Result<()> {
+    let Role::Fusion(settings) = context.process.role.clone() else {
         anyhow::bail!("process `{}` is not a fusion daemon", context.name());
     };
     let inputs = Inputs::subscribe(&context.bus, &context.config)?;
@@ -37,6 +37,7 @@ fn run(context: ProcessContext) -> anyhow::Result<()> {
     let limits = ImuLimits::default();
 
     let start_ns = monotonic_ns();
+    context.count_duration_from(start_ns);
     let mut schedule = Schedule::new(start_ns, settings.rate_hz);
     let mut pending: Vec<ImuSample> = Vec::with_capacity(MAX_PENDING_IMU);
     let mut dropped_imu = 0u64;
@@ -111,24 +112,28 @@ fn run(context: ProcessContext) -> anyhow::Result<()> {
                     take_samples(&inputs, &mut complementary, &mut pending)?;
                 }
             }
-            Due::Tick { tick, .. } => {
+            Due::Tick { tick, deadline_ns } => {
                 take_samples(&inputs, &mut complementary, &mut pending)?;
                 let (used, refused) = complementary.run(&pending);
                 refused_imu += refused;
                 pending.clear();
                 let now = monotonic_ns();
-                last_tick_ns = now;
-                if let Some(state) = complementary.state(tick, used | inputs.status_bits(now)) {
+                last_tick_ns = deadline_ns;
+                let status = used | inputs.status_bits(now);
+                if let Some(state) = complementary.state(tick, deadline_ns, status) {
                     publisher.publish(state)?;
                 }
             }
         }
     }
+    // Wall time from the first deadline to the stop, measured apart from the schedule, so the
+    // tick count can be checked against it: a loop that drifts runs fewer ticks than it should.
     let summary = serde_json::json!({
         "process": context.name(),
         "ticks_run": schedule.ticks_run(),
         "ticks_skipped": schedule.ticks_skipped(),
-        "elapsed_s": seconds_between(start_ns, last_tick_ns),
+        "wall_s": seconds_between(start_ns, monotonic_ns()),
+        "last_deadline_s": seconds_between(start_ns, last_tick_ns),
         "rate_hz": settings.rate_hz,
         "published": publisher.next_seq(),
         "imu_dropped": dropped_imu,

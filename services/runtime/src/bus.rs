@@ -6,6 +6,7 @@
 //! with different prefixes share no file and cannot see each other's nodes or services.
 
 use iceoryx2::config::Config as IoxConfig;
+use iceoryx2::node::NodeView;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::prelude::*;
@@ -78,6 +79,44 @@ pub fn source_id(process: &str) -> u32 {
     })
 }
 
+/// Names of the live nodes of the pipeline configured by `config`.
+pub fn alive_nodes(config: &IoxConfig) -> Result<Vec<String>, BusError> {
+    let mut names = Vec::new();
+    Node::<ipc::Service>::list(config, |state| {
+        if let NodeState::Alive(view) = state {
+            if let Some(details) = view.details() {
+                names.push(details.name().as_str().to_string());
+            }
+        }
+        CallbackProgression::Continue
+    })
+    .map_err(|e| BusError::Node {
+        name: "(all)".to_string(),
+        reason: format!("cannot list the nodes: {e:?}"),
+    })?;
+    Ok(names)
+}
+
+/// Removes the pipeline's global management segment (a 16-byte node counter iceoryx2 keeps per
+/// domain) when no node of the pipeline is alive. The pipeline prefix makes the pipeline its
+/// own iceoryx2 domain, so nothing outside it uses the segment; a process that starts at this
+/// very moment creates a fresh one.
+pub fn remove_unused_domain_segment(config: &IoxConfig) {
+    match alive_nodes(config) {
+        Ok(nodes) if nodes.is_empty() => {
+            // SAFETY: iceoryx2 requires that no process uses the domain any more: no node of
+            // it is alive.
+            if let Err(e) =
+                unsafe { iceoryx2::testing::remove_global_mgmt_segment::<ipc::Service>(config) }
+            {
+                tracing::debug!("cannot remove the domain's management segment: {e:?}");
+            }
+        }
+        Ok(_) => {}
+        Err(e) => tracing::debug!("{e}"),
+    }
+}
+
 /// One process's connection to the pipeline.
 pub struct Bus {
     node: Node<ipc::Service>,
@@ -122,12 +161,20 @@ impl Bus {
         &self.prefix
     }
 
+    /// Leaves the pipeline: drops the node, and when it was the pipeline's last one, removes
+    /// the domain's management segment so that a stopped pipeline leaves no file behind.
+    pub fn close(self) {
+        let config = self.config.clone();
+        drop(self.node);
+        remove_unused_domain_segment(&config);
+    }
+
     /// The name of this process.
     pub fn process(&self) -> &str {
         &self.process
     }
 
-    /// The service name of `channel` as published by process `owner`.
+    /// The service name of `channel` as published by process `owner`, in this build's layout.
     pub fn service_name(&self, channel: Channel, owner: &str) -> String {
         service_name(&self.prefix, LAYOUT_VERSION, channel, owner)
     }
@@ -138,8 +185,8 @@ impl Bus {
         &self,
         owner: &str,
     ) -> Result<ChannelServices<T>, BusError> {
-        let name = self.service_name(T::CHANNEL, owner);
-        self.check_layout(T::CHANNEL, owner)?;
+        let name = service_name(&self.prefix, T::LAYOUT, T::CHANNEL, owner);
+        self.check_layout(T::CHANNEL, owner, T::LAYOUT)?;
         let service_error = |reason: String| BusError::Service {
             service: name.clone(),
             reason,
@@ -189,8 +236,7 @@ impl Bus {
     /// Refuses to go on when a service of the same channel and owner exists under another
     /// layout version: that process and this one would never exchange a sample, and silence is
     /// the worst way to find out.
-    fn check_layout(&self, channel: Channel, owner: &str) -> Result<(), BusError> {
-        let ours = LAYOUT_VERSION;
+    fn check_layout(&self, channel: Channel, owner: &str, ours: u32) -> Result<(), BusError> {
         let version_marker = format!("{}/v", self.prefix);
         let suffix = format!("/{}/{owner}", channel.name());
         let mut mismatch = None;

@@ -61,11 +61,19 @@ pub struct ProcessContext {
     pub stop_at_ns: Option<u64>,
     /// `--output`, if given.
     pub output: Option<PathBuf>,
+    /// `--duration` in nanoseconds, if given.
+    pub duration_ns: Option<u64>,
 }
 
 impl ProcessContext {
     pub fn name(&self) -> &str {
         &self.process.name
+    }
+
+    /// Counts `--duration` from `start_ns` instead of from start-up: a fixed-rate loop that
+    /// starts its schedule after connecting runs for exactly the duration.
+    pub fn count_duration_from(&mut self, start_ns: u64) {
+        self.stop_at_ns = self.duration_ns.map(|d| start_ns + d);
     }
 
     /// Whether the loop should end: a signal came, or `--duration` is over.
@@ -128,8 +136,13 @@ pub fn run(kind: &str, body: impl FnOnce(ProcessContext) -> anyhow::Result<()>) 
         Err(e) => return report(kind, &e),
     };
     let name = context.name().to_string();
+    let config = context.bus.config().clone();
     tracing::info!(process = %name, kind, prefix = %context.prefix, "started");
-    match body(context) {
+    let result = body(context);
+    // The body owned the bus; its node is gone now. The last process of a pipeline also
+    // removes the domain's management segment.
+    crate::bus::remove_unused_domain_segment(&config);
+    match result {
         Ok(()) => {
             tracing::info!(process = %name, "stopped");
             ExitCode::SUCCESS
@@ -172,6 +185,7 @@ fn start(kind: &str, args: ProcessArgs) -> anyhow::Result<ProcessContext> {
         stop_at_ns: args.duration.map(|d| now + (d * 1e9) as u64),
         epoch_ns: args.epoch_ns.unwrap_or(now),
         output: args.output,
+        duration_ns: args.duration.map(|d| (d * 1e9) as u64),
         config,
         process,
         prefix,

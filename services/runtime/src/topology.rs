@@ -59,11 +59,11 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_default_pipeline_publishes_nine_channels() {
+    fn the_default_pipeline_publishes_eight_channels() {
         let config = Config::load(None).unwrap();
         let channels = published_channels(&config);
         let topics: Vec<_> = channels.iter().map(|c| c.topic()).collect();
-        assert_eq!(topics.len(), 9, "{topics:?}");
+        assert_eq!(topics.len(), 8, "{topics:?}");
         assert!(topics.contains(&"/imu/imu".to_string()));
         assert!(topics.contains(&"/fused/fusion".to_string()));
         assert!(topics.contains(&"/command/controller".to_string()));

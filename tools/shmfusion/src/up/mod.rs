@@ -124,7 +124,7 @@ fn up(args: UpArgs) -> Result<ExitCode, Failure> {
     };
     stop_all(&mut children);
     nodes::remove_dead(&iox_config);
-    nodes::remove_global_segment(&iox_config);
+    shmfusion_runtime::bus::remove_unused_domain_segment(&iox_config);
 
     let summary = summary(&children, &mcap_path, &stem, &log_dir);
     let summary_path = log_dir.join(format!("{stem}.summary.json"));

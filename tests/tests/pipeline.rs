@@ -1,0 +1,169 @@
+//! `shmfusion up --duration 3` runs the whole default pipeline as separate processes; the MCAP
+//! log it leaves holds every channel at its rate, without gaps, with fused attitude matching the
+//! simulated motion, and nothing is left in shared memory.
+
+use shmfusion_drivers::sim::motion::body_state;
+use shmfusion_tests::{leftovers, read_log, run, unique_prefix};
+
+const DURATION_S: f64 = 3.0;
+
+#[test]
+fn up_runs_the_default_pipeline_and_logs_every_channel() {
+    let prefix = unique_prefix("pipe");
+    let dir = tempfile::tempdir().unwrap();
+    let log_dir = dir.path().join("logs");
+    let out = run(
+        "shmfusion",
+        &[
+            "up",
+            "--duration",
+            &DURATION_S.to_string(),
+            "--prefix",
+            &prefix,
+            "--log-dir",
+            log_dir.to_str().unwrap(),
+        ],
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success(),
+        "up failed: {:?}\n{stderr}",
+        out.status
+    );
+
+    // `up` prints the MCAP path, and every child exited with status 0.
+    let mcap_path = stdout
+        .lines()
+        .find(|l| l.ends_with(".mcap"))
+        .unwrap_or_else(|| panic!("no MCAP path printed:\n{stdout}"));
+    let summary_path = mcap_path.replace(".mcap", ".summary.json");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary_path).unwrap()).unwrap();
+    let processes = summary["processes"].as_array().unwrap();
+    assert_eq!(processes.len(), 9);
+    for p in processes {
+        assert_eq!(p["exit"], "exit 0", "{p}");
+        assert_eq!(p["restarts"], 0, "{p}");
+    }
+
+    let log = read_log(std::path::Path::new(mcap_path)).unwrap();
+    let expected = [
+        ("/imu/imu", 200.0),
+        ("/magnetometer/magnetometer", 50.0),
+        ("/climate/climate", 10.0),
+        ("/ultrasonic/ultrasonic", 10.0),
+        ("/gnss/gnss", 5.0),
+        ("/fused/fusion", 200.0),
+        ("/command/controller", 100.0),
+        ("/health/health", 1.0),
+    ];
+    assert_eq!(log.topics.len(), expected.len(), "{:?}", log.topics.keys());
+    for (topic, rate) in expected {
+        let messages = log
+            .topics
+            .get(topic)
+            .unwrap_or_else(|| panic!("{topic} missing"));
+        assert_eq!(log.message_encodings[topic], "json");
+        assert_eq!(log.schema_encodings[topic], "jsonschema");
+        // Within 10 % of rate × duration (at least one sample either way for the slow channels,
+        // whose count is a handful).
+        let nominal = rate * DURATION_S;
+        let tolerance = (0.1 * nominal).max(1.0);
+        let count = messages.len() as f64;
+        assert!(
+            (count - nominal).abs() <= tolerance,
+            "{topic}: {count} messages, expected {nominal} ± {tolerance}"
+        );
+        for pair in messages.windows(2) {
+            let (a, b) = (&pair[0], &pair[1]);
+            assert_eq!(b.sequence, a.sequence + 1, "{topic}: sequence gap");
+            assert!(
+                b.log_time > a.log_time,
+                "{topic}: sample time not increasing"
+            );
+            assert!(
+                b.publish_time > a.publish_time,
+                "{topic}: publish time not increasing"
+            );
+            assert_eq!(b.json["header"]["seq"].as_u64(), Some(b.sequence as u64));
+            assert_eq!(b.json["header"]["sample_ns"].as_u64(), Some(b.log_time));
+        }
+    }
+
+    // The fused attitude follows the simulated motion within 1°.
+    let epoch: u64 = log.metadata["shmfusion"]["motion_epoch_ns"]
+        .parse()
+        .unwrap();
+    let fused = &log.topics["/fused/fusion"];
+    let mut worst: f64 = 0.0;
+    for m in fused {
+        let t = (m.log_time as f64 - epoch as f64) * 1e-9;
+        let truth = body_state(t).euler;
+        let roll = m.json["roll_rad"].as_f64().unwrap();
+        let pitch = m.json["pitch_rad"].as_f64().unwrap();
+        worst = worst
+            .max((roll - truth[0]).abs())
+            .max((pitch - truth[1]).abs());
+    }
+    assert!(
+        worst.to_degrees() < 1.0,
+        "roll/pitch error up to {:.3}°",
+        worst.to_degrees()
+    );
+    // The motion really moved during the run (the test would be empty at rest).
+    let moved = fused
+        .iter()
+        .any(|m| m.json["roll_rad"].as_f64().unwrap().abs() > 0.05);
+    assert!(moved, "the simulated roll never exceeded 3°");
+
+    python_reader_agrees(std::path::Path::new(mcap_path), &log);
+    assert!(
+        leftovers(&prefix).is_empty(),
+        "left behind: {:?}",
+        leftovers(&prefix)
+    );
+}
+
+/// The `mcap` Python package (an independent reader) sees the same topics and counts. CI
+/// installs it (`.ci/run`); elsewhere the check is skipped, loudly, when it is missing.
+fn python_reader_agrees(path: &std::path::Path, log: &shmfusion_tests::Log) {
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/mcap_counts.py");
+    let probe = std::process::Command::new("python3")
+        .args(["-c", "import mcap"])
+        .output();
+    if !probe.is_ok_and(|o| o.status.success()) {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI must have the mcap Python package"
+        );
+        eprintln!("SKIPPED the Python MCAP cross-check: `pip install mcap` to run it");
+        return;
+    }
+    let out = std::process::Command::new("python3")
+        .arg(script)
+        .arg(path)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let seen: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for (topic, messages) in &log.topics {
+        let t = &seen["topics"][topic];
+        assert_eq!(
+            t["count"].as_u64(),
+            Some(messages.len() as u64),
+            "{topic}: {seen}"
+        );
+        assert_eq!(t["schema_encoding"], "jsonschema");
+        assert_eq!(t["message_encoding"], "json");
+    }
+    assert_eq!(seen["topics"].as_object().unwrap().len(), log.topics.len());
+    assert!(seen["metadata"]
+        .as_array()
+        .unwrap()
+        .contains(&"shmfusion".into()));
+}
