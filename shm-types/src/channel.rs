@@ -135,8 +135,10 @@ mod tests {
 
     #[test]
     fn payloads_serialise_to_json_with_string_names() {
-        let mut state = FusedState::default();
-        state.estimator = crate::FixedName::new("complementary");
+        let state = FusedState {
+            estimator: crate::FixedName::new("complementary"),
+            ..Default::default()
+        };
         let json = serde_json::to_value(state).unwrap();
         assert_eq!(json["estimator"], "complementary");
         assert_eq!(json["header"]["seq"], 0);

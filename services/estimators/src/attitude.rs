@@ -7,7 +7,8 @@ use nalgebra::{UnitQuaternion, Vector3};
 /// level f = (0, 0, +g)). Returns `None` when `f` has no usable direction.
 pub fn tilt_from_specific_force(f: &Vector3<f64>) -> Option<(f64, f64)> {
     let horizontal = (f.y * f.y + f.z * f.z).sqrt();
-    if !(f.norm() > 1e-6) || !f.iter().all(|v| v.is_finite()) {
+    // Written so that a NaN norm fails too.
+    if !f.iter().all(|v| v.is_finite()) || f.norm() <= 1e-6 {
         return None;
     }
     let roll = f.y.atan2(f.z);

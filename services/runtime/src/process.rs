@@ -40,7 +40,7 @@ pub struct ProcessArgs {
     #[arg(long)]
     pub epoch_ns: Option<u64>,
     /// Stops by itself after this many seconds.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub duration: Option<f64>,
     /// Output file, for the processes that write one (the logger); chosen by the process when
     /// absent.
@@ -115,21 +115,26 @@ pub fn init_logging() {
     iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Warn);
 }
 
+/// Parses the command line into `T`. On `--help` or `--version` it prints them and gives
+/// `Err(success)`; on a usage error it prints clap's message and gives `Err(2)`.
+pub fn parse_args<T: Parser>() -> Result<T, ExitCode> {
+    T::try_parse().map_err(|e| {
+        let _ = e.print();
+        if e.use_stderr() {
+            ExitCode::from(EXIT_CONFIG)
+        } else {
+            ExitCode::SUCCESS
+        }
+    })
+}
+
 /// Parses the command line, loads the configuration and opens the bus for a process of `kind`,
 /// then runs `body`. Every error is logged as one line naming what was wrong.
 pub fn run(kind: &str, body: impl FnOnce(ProcessContext) -> anyhow::Result<()>) -> ExitCode {
     init_logging();
-    let args = match ProcessArgs::try_parse() {
+    let args = match parse_args::<ProcessArgs>() {
         Ok(args) => args,
-        Err(e) => {
-            // clap formats help and usage errors itself; --help is not a failure.
-            let _ = e.print();
-            return if e.use_stderr() {
-                ExitCode::from(EXIT_CONFIG)
-            } else {
-                ExitCode::SUCCESS
-            };
-        }
+        Err(code) => return code,
     };
     let context = match start(kind, args) {
         Ok(context) => context,

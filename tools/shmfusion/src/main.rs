@@ -32,7 +32,7 @@ pub struct UpArgs {
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Stop after this many seconds of running pipeline.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub duration: Option<f64>,
     /// Directory for the MCAP log and the run summary (default: the configuration's log_dir).
     #[arg(long)]
@@ -44,16 +44,9 @@ pub struct UpArgs {
 
 fn main() -> ExitCode {
     shmfusion_runtime::process::init_logging();
-    let cli = match Cli::try_parse() {
+    let cli = match shmfusion_runtime::process::parse_args::<Cli>() {
         Ok(cli) => cli,
-        Err(e) => {
-            let _ = e.print();
-            return if e.use_stderr() {
-                ExitCode::from(shmfusion_runtime::process::EXIT_CONFIG)
-            } else {
-                ExitCode::SUCCESS
-            };
-        }
+        Err(code) => return code,
     };
     match cli.command.unwrap_or(Command::Up(UpArgs::default())) {
         Command::Up(args) => up::run(args),
