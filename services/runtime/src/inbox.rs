@@ -12,6 +12,9 @@ use iceoryx2::waitset::{WaitSetGuard, WaitSetRunResult};
 use crate::clock::{monotonic_ns, sleep_until_ns};
 use crate::shutdown::Shutdown;
 
+/// How long before a deadline the WaitSet hands over to `clock_nanosleep`.
+const TIMER_SLACK_NS: u64 = 1_500_000;
+
 /// Why [`Inbox::wait_until`] returned.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Wake {
@@ -67,11 +70,14 @@ impl Inbox {
             if now >= deadline_ns {
                 return Ok(Wake::Deadline);
             }
-            let remaining = core::time::Duration::from_nanos(deadline_ns - now);
-            if self.watched.get() == 0 {
+            // The WaitSet's timeout may be rounded up to the kernel's millisecond, so it only
+            // covers the wait up to `TIMER_SLACK_NS` before the deadline; an absolute sleep
+            // finishes it (samples that come meanwhile wait for the caller's next drain).
+            if self.watched.get() == 0 || deadline_ns - now <= TIMER_SLACK_NS {
                 sleep_until_ns(deadline_ns);
                 continue;
             }
+            let remaining = core::time::Duration::from_nanos(deadline_ns - now - TIMER_SLACK_NS);
             let mut news = false;
             let result = self
                 .waitset
@@ -89,12 +95,8 @@ impl Inbox {
             match result {
                 // A signal: loop to look at the shutdown flag.
                 WaitSetRunResult::Interrupt | WaitSetRunResult::TerminationRequest => continue,
-                _ => {
-                    // Timed out, possibly a little early: finish the wait precisely.
-                    if monotonic_ns() < deadline_ns {
-                        sleep_until_ns(deadline_ns);
-                    }
-                }
+                // Timed out: the loop finishes the wait with an absolute sleep.
+                _ => {}
             }
         }
     }
