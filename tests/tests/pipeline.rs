@@ -2,6 +2,7 @@
 //! log it leaves holds every channel at its rate, without gaps, with fused attitude matching the
 //! simulated motion, and nothing is left in shared memory.
 
+use shm_types::{sensor_status, SensorIndex};
 use shmfusion_drivers::sim::motion::body_state;
 use shmfusion_tests::{leftovers, read_log, run, unique_prefix};
 
@@ -66,14 +67,23 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
             .unwrap_or_else(|| panic!("{topic} missing"));
         assert_eq!(log.message_encodings[topic], "json");
         assert_eq!(log.schema_encodings[topic], "jsonschema");
-        // Within 10 % of rate × duration (at least one sample either way for the slow channels,
-        // whose count is a handful).
-        let nominal = rate * DURATION_S;
+        // Within 10 % of rate × the time the channel was published (at least one sample either
+        // way for the slow channels, whose count is a handful). Processes start in order and
+        // stop in reverse, so each channel's span is measured from its own log; the drivers,
+        // started last and stopped first, cover the whole --duration.
+        let span_s = (messages.last().unwrap().log_time - messages[0].log_time) as f64 * 1e-9;
+        // (The 1 Hz health report has only two or three samples in the run: its span says
+        // little; its count and gap-free sequence are checked.)
+        assert!(
+            rate * DURATION_S < 10.0 || span_s >= DURATION_S - 1.0,
+            "{topic}: published for only {span_s:.2} s"
+        );
+        let nominal = rate * span_s + 1.0;
         let tolerance = (0.1 * nominal).max(1.0);
         let count = messages.len() as f64;
         assert!(
             (count - nominal).abs() <= tolerance,
-            "{topic}: {count} messages, expected {nominal} ± {tolerance}"
+            "{topic}: {count} messages in {span_s:.3} s, expected {nominal:.1} ± {tolerance:.1}"
         );
         for pair in messages.windows(2) {
             let (a, b) = (&pair[0], &pair[1]);
@@ -97,18 +107,37 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
         .unwrap();
     let fused = &log.topics["/fused/fusion"];
     let mut worst: f64 = 0.0;
-    for m in fused {
+    let mut worst_at = String::new();
+    // A state whose IMU input went stale (the machine stalled the driver for more than 50 ms)
+    // says so in its status bits; it is judged by that flag, not by its angles.
+    let imu_stale = sensor_status::bit(SensorIndex::Imu, sensor_status::STALE) as u64;
+    let fresh: Vec<_> = fused
+        .iter()
+        .filter(|m| m.json["status"].as_u64().unwrap() & imu_stale == 0)
+        .collect();
+    assert!(
+        fresh.len() * 10 >= fused.len() * 9,
+        "{} of {} fused states had a stale IMU",
+        fused.len() - fresh.len(),
+        fused.len()
+    );
+    for m in fresh {
         let t = (m.log_time as f64 - epoch as f64) * 1e-9;
         let truth = body_state(t).euler;
         let roll = m.json["roll_rad"].as_f64().unwrap();
         let pitch = m.json["pitch_rad"].as_f64().unwrap();
-        worst = worst
-            .max((roll - truth[0]).abs())
-            .max((pitch - truth[1]).abs());
+        let error = (roll - truth[0]).abs().max((pitch - truth[1]).abs());
+        if error > worst {
+            worst_at = format!(
+                "t={t:.3}s roll {roll:.4} vs {:.4}, pitch {pitch:.4} vs {:.4}, status {}, tick {}",
+                truth[0], truth[1], m.json["status"], m.json["tick"]
+            );
+        }
+        worst = worst.max(error);
     }
     assert!(
         worst.to_degrees() < 1.0,
-        "roll/pitch error up to {:.3}°",
+        "roll/pitch error up to {:.3}° at {worst_at}",
         worst.to_degrees()
     );
     // The motion really moved during the run (the test would be empty at rest).

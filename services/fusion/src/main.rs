@@ -114,9 +114,13 @@ fn run(mut context: ProcessContext) -> anyhow::Result<()> {
             }
             Due::Tick { tick, deadline_ns } => {
                 take_samples(&inputs, &mut complementary, &mut pending)?;
-                let (used, refused) = complementary.run(&pending);
+                // The state of this tick is the estimate at its deadline: samples taken after it
+                // (the tick ran late) wait for the next tick.
+                pending.sort_by_key(|s| s.header.sample_ns);
+                let due = pending.partition_point(|s| s.header.sample_ns <= deadline_ns);
+                let (used, refused) = complementary.run(&pending[..due]);
                 refused_imu += refused;
-                pending.clear();
+                pending.drain(..due);
                 let now = monotonic_ns();
                 last_tick_ns = deadline_ns;
                 let status = used | inputs.status_bits(now);
