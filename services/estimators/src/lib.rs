@@ -3,6 +3,7 @@
 //! navigation ENU, Z-Y-X Euler angles); each module says where in the dissertation it comes from.
 
 pub mod attitude;
+pub mod calibration;
 pub mod complementary;
 pub mod plausibility;
 
