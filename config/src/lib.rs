@@ -12,6 +12,7 @@
 //!
 //! This crate does no I/O beyond reading the file it is given.
 
+pub mod device_source;
 mod document;
 mod error;
 mod fields;
@@ -21,6 +22,10 @@ mod process;
 mod validate;
 mod write;
 
+pub use device_source::{
+    DeviceSource, I2cDevice, I2cSettings, ReplayFormat, ReplaySettings, ReplayTiming, SerialFormat,
+    SerialSettings,
+};
 pub use error::{ConfigError, MISSING};
 pub use model::{
     ComplementarySettings, Compression, Config, ControllerSettings, FusionSettings, HealthSettings,

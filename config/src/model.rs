@@ -132,17 +132,24 @@ pub struct SensorSettings {
     /// Publish rate, hertz.
     pub rate_hz: f64,
     pub source: Source,
+    /// The settings of a non-simulated source (`[process.replay]`, `[process.serial]`,
+    /// `[process.i2c]`); `None` for `sim`.
+    pub device: Option<crate::device_source::DeviceSource>,
 }
 
-/// Where a driver gets its samples.
-///
-/// Only the simulator exists yet; replay, serial and I2C sources will be further variants, which
-/// is why this is an enum and `source` is a required key already.
+/// Where a driver gets its samples. Every source but `sim` has a settings table of the same name
+/// (see [`crate::device_source`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Source {
     /// Synthetic samples, so the pipeline runs on any machine without hardware.
     Sim,
+    /// A recording: x-io CSV, device lines or a shmfusion MCAP log.
+    Replay,
+    /// A device on a tty: device lines or NMEA.
+    Serial,
+    /// A chip on a Linux i2c-dev bus.
+    I2c,
 }
 
 impl Source {
@@ -150,12 +157,15 @@ impl Source {
     pub fn name(&self) -> &'static str {
         match self {
             Source::Sim => "sim",
+            Source::Replay => "replay",
+            Source::Serial => "serial",
+            Source::I2c => "i2c",
         }
     }
 
     /// Every source, for error messages that list the accepted values.
-    pub fn all() -> [Source; 1] {
-        [Source::Sim]
+    pub fn all() -> [Source; 4] {
+        [Source::Sim, Source::Replay, Source::Serial, Source::I2c]
     }
 
     /// The inverse of [`Source::name`].
@@ -315,7 +325,9 @@ mod tests {
                 Some(compression)
             );
         }
-        assert_eq!(Source::from_name("sim"), Some(Source::Sim));
+        for source in Source::all() {
+            assert_eq!(Source::from_name(source.name()), Some(source));
+        }
         assert_eq!(SensorKind::from_name("fusion"), None);
     }
 

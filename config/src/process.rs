@@ -30,7 +30,9 @@ pub(crate) const KINDS: [&str; 9] = [
     "logger",
 ];
 
-const SENSOR_KEYS: &[&str] = &["name", "kind", "rate_hz", "source"];
+const SENSOR_KEYS: &[&str] = &[
+    "name", "kind", "rate_hz", "source", "replay", "serial", "i2c",
+];
 const FUSION_KEYS: &[&str] = &["name", "kind", "rate_hz", "complementary"];
 const CONTROLLER_KEYS: &[&str] = &["name", "kind", "rate_hz", "estimator"];
 const HEALTH_KEYS: &[&str] = &["name", "kind", "rate_hz", "stale_after_periods"];
@@ -145,13 +147,15 @@ fn sensor_settings(section: &Section<'_>, kind: SensorKind) -> Result<SensorSett
         let names: Vec<&str> = Source::all().iter().map(Source::name).collect();
         return Err(field.error(
             &section.doc,
-            format!("unknown source `{name}` (expected {})", names.join(" or ")),
+            format!("unknown source `{name}` (expected {})", names.join(", ")),
         ));
     };
+    let device = crate::device_source::decode(section, kind, source, &field)?;
     Ok(SensorSettings {
         kind,
         rate_hz,
         source,
+        device,
     })
 }
 

@@ -6,6 +6,7 @@
 
 use serde::Serialize;
 
+use crate::device_source::{DeviceSource, SourceTable};
 use crate::model::{ComplementarySettings, Compression, Config, Role, Source};
 
 /// The file's top level, in the order people expect to read it.
@@ -36,6 +37,12 @@ struct ProcessTable<'a> {
     chunk_size_bytes: Option<i64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     complementary: Option<&'a ComplementarySettings>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    replay: Option<SourceTable>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    serial: Option<SourceTable>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    i2c: Option<SourceTable>,
 }
 
 impl<'a> ProcessTable<'a> {
@@ -50,9 +57,21 @@ impl<'a> ProcessTable<'a> {
             compression: None,
             chunk_size_bytes: None,
             complementary: None,
+            replay: None,
+            serial: None,
+            i2c: None,
         };
         match role {
-            Role::Sensor(sensor) => table.source = Some(sensor.source),
+            Role::Sensor(sensor) => {
+                table.source = Some(sensor.source);
+                let slot = match &sensor.device {
+                    Some(DeviceSource::Replay(_)) => &mut table.replay,
+                    Some(DeviceSource::Serial(_)) => &mut table.serial,
+                    Some(DeviceSource::I2c(_)) => &mut table.i2c,
+                    None => &mut None,
+                };
+                *slot = sensor.device.as_ref().map(SourceTable::new);
+            }
             Role::Fusion(fusion) => {
                 // A hand-built table with neither form means the default; writing it empty
                 // would not parse back.

@@ -437,15 +437,15 @@ fn unknown_kind() {
 fn unknown_source() {
     let text = edit(
         "rate_hz = 5.0\nsource = \"sim\"",
-        "rate_hz = 5.0\nsource = \"serial\"",
+        "rate_hz = 5.0\nsource = \"radio\"",
     );
     let err = rejected(&text);
     check(
         &err,
-        Some(line_of(&text, "\"serial\"")),
+        Some(line_of(&text, "\"radio\"")),
         "process[4] (gnss).source",
-        "\"serial\"",
-        "unknown source `serial` (expected sim)",
+        "\"radio\"",
+        "unknown source `radio` (expected sim, replay, serial, i2c)",
     );
 }
 

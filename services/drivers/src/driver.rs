@@ -11,6 +11,15 @@ pub fn run<T: Payload>(
     context: ProcessContext,
     mut acquire: impl FnMut(u64) -> T,
 ) -> anyhow::Result<()> {
+    run_fallible(context, move |t_ns| Some(acquire(t_ns)))
+}
+
+/// [`run`] for a source that can fail: a tick whose `acquire` gives `None` publishes nothing
+/// (the source has counted and logged why).
+pub fn run_fallible<T: Payload>(
+    context: ProcessContext,
+    mut acquire: impl FnMut(u64) -> Option<T>,
+) -> anyhow::Result<()> {
     let rate_hz = context
         .process
         .role
@@ -23,9 +32,10 @@ pub fn run<T: Payload>(
         match schedule.due(monotonic_ns()) {
             Due::Tick { .. } => {
                 let t_ns = monotonic_ns();
-                let mut sample = acquire(t_ns);
-                sample.header_mut().sample_ns = t_ns;
-                publisher.publish(sample)?;
+                if let Some(mut sample) = acquire(t_ns) {
+                    sample.header_mut().sample_ns = t_ns;
+                    publisher.publish(sample)?;
+                }
             }
             Due::Wait { deadline_ns } => {
                 // A signal cuts the sleep short; the loop condition then sees it.
@@ -44,7 +54,7 @@ pub fn run<T: Payload>(
 }
 
 /// Never sleeps past the end of `--duration`.
-fn stop_bound(context: &ProcessContext, deadline_ns: u64) -> u64 {
+pub(crate) fn stop_bound(context: &ProcessContext, deadline_ns: u64) -> u64 {
     context
         .stop_at_ns
         .map_or(deadline_ns, |stop| deadline_ns.min(stop))
@@ -53,14 +63,21 @@ fn stop_bound(context: &ProcessContext, deadline_ns: u64) -> u64 {
 /// The `main` of the driver binary for `kind`: runs the configured source of that sensor.
 pub fn main(kind: shmfusion_config::SensorKind) -> std::process::ExitCode {
     use crate::sim::sensors::{self, motion_time};
-    use shmfusion_config::{Role, SensorKind, Source};
+    use shmfusion_config::{DeviceSource, Role, SensorKind};
 
     shmfusion_runtime::run(kind.name(), move |context| {
         let Role::Sensor(settings) = &context.process.role else {
             anyhow::bail!("process `{}` is not a sensor", context.name());
         };
-        match settings.source {
-            Source::Sim => {}
+        match settings.device.clone() {
+            None => {}
+            Some(DeviceSource::Replay(replay)) => {
+                return crate::replay::run(context, kind, &replay)
+            }
+            Some(DeviceSource::Serial(serial)) => {
+                return crate::serial::run(context, kind, &serial)
+            }
+            Some(DeviceSource::I2c(i2c)) => return crate::i2c::run(context, &i2c),
         }
         let epoch = context.epoch_ns;
         let at = move |t_ns| motion_time(epoch, t_ns);

@@ -1,7 +1,13 @@
 //! Sensor drivers. Each driver samples its source at the configured rate on an absolute-deadline
 //! schedule, stamps the acquisition time, converts to SI units and publishes; calibration and
 //! filtering belong to the fusion daemon. The `sim` sources compute what a sensor on the
-//! simulated robot would read, from one deterministic motion shared by every driver.
+//! simulated robot would read, from one deterministic motion shared by every driver; the
+//! `replay`, `serial` and `i2c` sources read recordings and real devices.
 
+pub mod bad_input;
 pub mod driver;
+pub mod i2c;
+pub mod record_publisher;
+pub mod replay;
+pub mod serial;
 pub mod sim;

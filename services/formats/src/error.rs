@@ -14,26 +14,62 @@ pub enum Position {
     Message(u64),
 }
 
+/// What kind of problem a bad line has, for counting (a serial driver reports how many lines of
+/// each kind it skipped).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Problem {
+    /// Too many or too few fields.
+    FieldCount,
+    /// An NMEA checksum that is absent, malformed or does not match.
+    Checksum,
+    /// A field that is not a number, or not a possible value.
+    Value,
+    /// A line longer than the format allows.
+    Overlong,
+    /// Bytes that are not text.
+    Binary,
+    /// Anything else: not this format at all, a wrong header, a read error.
+    Format,
+}
+
+impl Problem {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Problem::FieldCount => "field_count",
+            Problem::Checksum => "checksum",
+            Problem::Value => "value",
+            Problem::Overlong => "overlong",
+            Problem::Binary => "binary",
+            Problem::Format => "format",
+        }
+    }
+}
+
 /// A problem with one line or field of a line: what a line parser knows before the caller adds
 /// the file and the line number. The serial driver uses it as it is.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("{}{message}", field.as_ref().map(|f| format!("{f}: ")).unwrap_or_default())]
 pub struct LineError {
+    pub problem: Problem,
     /// The field, e.g. `Gz (field 6)` or `GGA latitude`; `None` when the line as a whole is wrong.
     pub field: Option<String>,
     pub message: String,
 }
 
 impl LineError {
-    pub fn line(message: impl Into<String>) -> Self {
+    /// The line as a whole is wrong.
+    pub fn line(problem: Problem, message: impl Into<String>) -> Self {
         LineError {
+            problem,
             field: None,
             message: message.into(),
         }
     }
 
+    /// One field has an impossible value.
     pub fn field(field: impl Into<String>, message: impl Into<String>) -> Self {
         LineError {
+            problem: Problem::Value,
             field: Some(field.into()),
             message: message.into(),
         }
@@ -124,7 +160,7 @@ mod tests {
         let e = FormatError::at(
             Path::new("b.mcap"),
             Position::Message(3),
-            LineError::line("bad\nJSON"),
+            LineError::line(Problem::Format, "bad\nJSON"),
         );
         assert_eq!(e.to_string(), "b.mcap: message 3: bad JSON");
         assert_eq!(

@@ -1,6 +1,6 @@
 //! Reading the comma-separated fields of one text line.
 
-use crate::error::{quote, LineError};
+use crate::error::{quote, LineError, Problem};
 
 /// The fields of one line with their names, for errors that say which field was wrong.
 pub(crate) struct Fields<'a> {
@@ -13,12 +13,15 @@ impl<'a> Fields<'a> {
     pub fn split(line: &'a str, names: &'a [&'a str]) -> Result<Self, LineError> {
         let fields: Vec<&str> = line.split(',').map(str::trim).collect();
         if fields.len() != names.len() {
-            return Err(LineError::line(format!(
-                "expected {} comma-separated fields ({}), found {}",
-                names.len(),
-                names.join(","),
-                fields.len()
-            )));
+            return Err(LineError::line(
+                Problem::FieldCount,
+                format!(
+                    "expected {} comma-separated fields ({}), found {}",
+                    names.len(),
+                    names.join(","),
+                    fields.len()
+                ),
+            ));
         }
         Ok(Fields { fields, names })
     }

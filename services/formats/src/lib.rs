@@ -40,7 +40,7 @@ mod fields;
 use std::path::Path;
 
 pub use device::DeviceScale;
-pub use error::{FormatError, LineError, Position};
+pub use error::{FormatError, LineError, Position, Problem};
 pub use nmea::NmeaSettings;
 pub use ordered::{TimeOrdered, DEFAULT_HORIZON_NS};
 pub use record::Record;

@@ -21,7 +21,7 @@ use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader};
 use serde_json::Value;
 use shm_types::{ClimateSample, GnssFix, Header, ImuSample, MagSample, RangeSample};
 
-use crate::error::{FormatError, LineError, Position};
+use crate::error::{FormatError, LineError, Position, Problem};
 use crate::record::Record;
 
 /// The payloads this reader decodes, by schema name.
@@ -78,7 +78,11 @@ impl McapLog {
             0 => Position::File,
             n => Position::Message(n),
         };
-        FormatError::at(&self.path, position, LineError::line(message))
+        FormatError::at(
+            &self.path,
+            position,
+            LineError::line(Problem::Format, message),
+        )
     }
 
     /// The next sensor sample, `Ok(None)` at the end.
@@ -250,8 +254,8 @@ fn float(value: &Value, path: &str) -> Result<f64, LineError> {
 }
 
 fn decode(schema: SensorSchema, data: &[u8]) -> Result<Record, LineError> {
-    let value: Value =
-        serde_json::from_slice(data).map_err(|e| LineError::line(format!("not JSON: {e}")))?;
+    let value: Value = serde_json::from_slice(data)
+        .map_err(|e| LineError::line(Problem::Format, format!("not JSON: {e}")))?;
     let o = Object {
         value: &value,
         path: String::new(),

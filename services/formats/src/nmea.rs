@@ -24,7 +24,7 @@ use std::collections::VecDeque;
 
 use shm_types::{FixKind, GnssFix};
 
-use crate::error::{quote, LineError};
+use crate::error::{quote, LineError, Problem};
 use crate::record::{header_at, Record};
 use crate::text_file::LineFormat;
 
@@ -113,19 +113,22 @@ pub enum Sentence {
 pub fn parse_sentence(line: &str) -> Result<Sentence, LineError> {
     let line = line.trim_end();
     if line.len() > MAX_SENTENCE_BYTES {
-        return Err(LineError::line(format!(
-            "sentence too long ({} bytes, NMEA allows {MAX_SENTENCE_BYTES})",
-            line.len()
-        )));
+        return Err(LineError::line(
+            Problem::Overlong,
+            format!(
+                "sentence too long ({} bytes, NMEA allows {MAX_SENTENCE_BYTES})",
+                line.len()
+            ),
+        ));
     }
     let Some(body) = line.strip_prefix('$') else {
-        return Err(LineError::line(format!(
-            "not an NMEA sentence (no leading `$`): {}",
-            quote(line, 24)
-        )));
+        return Err(LineError::line(
+            Problem::Format,
+            format!("not an NMEA sentence (no leading `$`): {}", quote(line, 24)),
+        ));
     };
     let Some((body, checksum)) = body.rsplit_once('*') else {
-        return Err(LineError::line("no checksum (`*hh`)"));
+        return Err(LineError::line(Problem::Checksum, "no checksum (`*hh`)"));
     };
     let expected = u8::from_str_radix(checksum, 16)
         .ok()
@@ -138,10 +141,13 @@ pub fn parse_sentence(line: &str) -> Result<Sentence, LineError> {
         })?;
     let actual = body.bytes().fold(0u8, |x, b| x ^ b);
     if actual != expected {
-        return Err(LineError::field(
-            "checksum",
-            format!("is {expected:02X}, the sentence gives {actual:02X}"),
-        ));
+        return Err(LineError {
+            problem: Problem::Checksum,
+            ..LineError::field(
+                "checksum",
+                format!("is {expected:02X}, the sentence gives {actual:02X}"),
+            )
+        });
     }
     let fields: Vec<&str> = body.split(',').collect();
     let address = fields[0];
@@ -174,12 +180,15 @@ impl<'a> SentenceFields<'a> {
 
     fn need(&self, count: usize) -> Result<(), LineError> {
         if self.fields.len() < count {
-            return Err(LineError::line(format!(
-                "{} needs at least {} fields, found {}",
-                self.kind,
-                count - 1,
-                self.fields.len() - 1
-            )));
+            return Err(LineError::line(
+                Problem::FieldCount,
+                format!(
+                    "{} needs at least {} fields, found {}",
+                    self.kind,
+                    count - 1,
+                    self.fields.len() - 1
+                ),
+            ));
         }
         Ok(())
     }

@@ -5,7 +5,7 @@ use std::fs::File;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
-use crate::error::{FormatError, LineError, Position};
+use crate::error::{FormatError, LineError, Position, Problem};
 use crate::lines::{Line, LineSplitter};
 use crate::record::Record;
 
@@ -77,12 +77,14 @@ impl<R: Read, F: LineFormat> TextFile<R, F> {
             let result = match line {
                 Line::Text(text) if text.trim().is_empty() => Ok(()),
                 Line::Text(text) => format.parse(&text, records),
-                Line::Overlong { bytes } => Err(LineError::line(format!(
-                    "line too long ({bytes} bytes, at most {MAX_LINE_BYTES})"
-                ))),
-                Line::Binary { bytes } => Err(LineError::line(format!(
-                    "not a text line ({bytes} bytes of binary data)"
-                ))),
+                Line::Overlong { bytes } => Err(LineError::line(
+                    Problem::Overlong,
+                    format!("line too long ({bytes} bytes, at most {MAX_LINE_BYTES})"),
+                )),
+                Line::Binary { bytes } => Err(LineError::line(
+                    Problem::Binary,
+                    format!("not a text line ({bytes} bytes of binary data)"),
+                )),
             };
             pending.extend(records.drain(..).map(Ok));
             if let Err(e) = result {
@@ -100,7 +102,7 @@ impl<R: Read, F: LineFormat> TextFile<R, F> {
                 pending.push_back(Err(FormatError::at(
                     path,
                     line,
-                    LineError::line(format!("read error: {e}")),
+                    LineError::line(Problem::Format, format!("read error: {e}")),
                 )));
                 self.done = true;
             }

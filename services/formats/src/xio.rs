@@ -17,7 +17,7 @@ use std::collections::VecDeque;
 
 use shm_types::{ImuSample, MagSample};
 
-use crate::error::LineError;
+use crate::error::{LineError, Problem};
 use crate::fields::Fields;
 use crate::record::{header_at, seconds_to_ns, Record};
 use crate::text_file::LineFormat;
@@ -62,10 +62,13 @@ impl LineFormat for XioFormat {
 fn check_header(line: &str) -> Result<(), LineError> {
     let found: Vec<&str> = line.split(',').map(str::trim).collect();
     if found != COLUMNS {
-        return Err(LineError::line(format!(
-            "not an x-io sensor CSV header (expected `{}`)",
-            COLUMNS.join(",")
-        )));
+        return Err(LineError::line(
+            Problem::Format,
+            format!(
+                "not an x-io sensor CSV header (expected `{}`)",
+                COLUMNS.join(",")
+            ),
+        ));
     }
     Ok(())
 }

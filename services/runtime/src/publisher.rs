@@ -13,6 +13,8 @@ pub struct Publisher<T: Payload> {
     service: String,
     publisher: IoxPublisher<ipc::Service, T, ()>,
     notifier: Notifier<ipc::Service>,
+    /// Kept for [`Publisher::subscribers`].
+    samples: iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>,
     next_seq: u64,
     source_id: u32,
 }
@@ -41,6 +43,7 @@ impl<T: Payload> Publisher<T> {
             service: channel.name,
             publisher,
             notifier,
+            samples: channel.samples,
             next_seq: 0,
             source_id: source_id(bus.process()),
         })
@@ -48,6 +51,12 @@ impl<T: Payload> Publisher<T> {
 
     pub fn service(&self) -> &str {
         &self.service
+    }
+
+    /// Subscribers connected to the service now (a replay waits for its audience).
+    pub fn subscribers(&self) -> usize {
+        use iceoryx2::service::port_factory::PortFactory as _;
+        self.samples.dynamic_config().number_of_subscribers()
     }
 
     /// Sequence number the next sample will carry.

@@ -1,0 +1,87 @@
+//! One publisher for whatever sensor kind a driver process is, fed with [`Record`]s.
+//!
+//! Replay and serial sources produce `Record`s of several kinds (an x-io row is an IMU and a
+//! magnetometer sample); each driver process publishes only its own kind and passes over the rest.
+
+use shm_types::{ClimateSample, GnssFix, ImuSample, MagSample, RangeSample};
+use shmfusion_config::SensorKind;
+use shmfusion_formats::Record;
+use shmfusion_runtime::{Bus, BusError, Publisher};
+
+pub enum RecordPublisher {
+    Imu(Publisher<ImuSample>),
+    Magnetometer(Publisher<MagSample>),
+    Climate(Publisher<ClimateSample>),
+    Ultrasonic(Publisher<RangeSample>),
+    Gnss(Publisher<GnssFix>),
+}
+
+impl RecordPublisher {
+    /// The publisher of this process's own channel of `kind`.
+    pub fn create(bus: &Bus, kind: SensorKind) -> Result<Self, BusError> {
+        Ok(match kind {
+            SensorKind::Imu => RecordPublisher::Imu(Publisher::create(bus)?),
+            SensorKind::Magnetometer => RecordPublisher::Magnetometer(Publisher::create(bus)?),
+            SensorKind::Climate => RecordPublisher::Climate(Publisher::create(bus)?),
+            SensorKind::Ultrasonic => RecordPublisher::Ultrasonic(Publisher::create(bus)?),
+            SensorKind::Gnss => RecordPublisher::Gnss(Publisher::create(bus)?),
+        })
+    }
+
+    /// Whether `record` is of this publisher's kind.
+    pub fn accepts(&self, record: &Record) -> bool {
+        matches!(
+            (self, record),
+            (RecordPublisher::Imu(_), Record::Imu(_))
+                | (RecordPublisher::Magnetometer(_), Record::Magnetometer(_))
+                | (RecordPublisher::Climate(_), Record::Climate(_))
+                | (RecordPublisher::Ultrasonic(_), Record::Ultrasonic(_))
+                | (RecordPublisher::Gnss(_), Record::Gnss(_))
+        )
+    }
+
+    /// Publishes `record` as it is (its `sample_ns` must be set) if it is of this kind; returns
+    /// whether it was.
+    pub fn publish(&mut self, record: Record) -> Result<bool, BusError> {
+        match (self, record) {
+            (RecordPublisher::Imu(p), Record::Imu(s)) => p.publish(s)?,
+            (RecordPublisher::Magnetometer(p), Record::Magnetometer(s)) => p.publish(s)?,
+            (RecordPublisher::Climate(p), Record::Climate(s)) => p.publish(s)?,
+            (RecordPublisher::Ultrasonic(p), Record::Ultrasonic(s)) => p.publish(s)?,
+            (RecordPublisher::Gnss(p), Record::Gnss(s)) => p.publish(s)?,
+            _ => return Ok(false),
+        }
+        Ok(true)
+    }
+
+    pub fn service(&self) -> &str {
+        match self {
+            RecordPublisher::Imu(p) => p.service(),
+            RecordPublisher::Magnetometer(p) => p.service(),
+            RecordPublisher::Climate(p) => p.service(),
+            RecordPublisher::Ultrasonic(p) => p.service(),
+            RecordPublisher::Gnss(p) => p.service(),
+        }
+    }
+
+    pub fn subscribers(&self) -> usize {
+        match self {
+            RecordPublisher::Imu(p) => p.subscribers(),
+            RecordPublisher::Magnetometer(p) => p.subscribers(),
+            RecordPublisher::Climate(p) => p.subscribers(),
+            RecordPublisher::Ultrasonic(p) => p.subscribers(),
+            RecordPublisher::Gnss(p) => p.subscribers(),
+        }
+    }
+
+    /// Samples published so far.
+    pub fn published(&self) -> u64 {
+        match self {
+            RecordPublisher::Imu(p) => p.next_seq(),
+            RecordPublisher::Magnetometer(p) => p.next_seq(),
+            RecordPublisher::Climate(p) => p.next_seq(),
+            RecordPublisher::Ultrasonic(p) => p.next_seq(),
+            RecordPublisher::Gnss(p) => p.next_seq(),
+        }
+    }
+}
