@@ -10,6 +10,8 @@ use std::sync::atomic::{AtomicU32, Ordering};
 
 pub use shmfusion_runtime::bus::file_prefix;
 
+pub mod sources;
+
 /// A prefix no other test, and no earlier run of this test, uses.
 pub fn unique_prefix(tag: &str) -> String {
     static COUNTER: AtomicU32 = AtomicU32::new(0);

@@ -3,10 +3,11 @@
 //! Replay and serial sources produce `Record`s of several kinds (an x-io row is an IMU and a
 //! magnetometer sample); each driver process publishes only its own kind and passes over the rest.
 
+use shm_types::Payload;
 use shm_types::{ClimateSample, GnssFix, ImuSample, MagSample, RangeSample};
 use shmfusion_config::SensorKind;
 use shmfusion_formats::Record;
-use shmfusion_runtime::{Bus, BusError, Publisher};
+use shmfusion_runtime::{Bus, BusError, Publisher, Shutdown};
 
 pub enum RecordPublisher {
     Imu(Publisher<ImuSample>),
@@ -17,14 +18,28 @@ pub enum RecordPublisher {
 }
 
 impl RecordPublisher {
-    /// The publisher of this process's own channel of `kind`.
-    pub fn create(bus: &Bus, kind: SensorKind) -> Result<Self, BusError> {
+    /// The publisher of this process's own channel of `kind`; with `lossless`, on a service
+    /// that keeps every sample (see [`Publisher::create_lossless`]).
+    pub fn create(
+        bus: &Bus,
+        kind: SensorKind,
+        lossless: Option<&Shutdown>,
+    ) -> Result<Self, BusError> {
+        fn make<T: Payload>(
+            bus: &Bus,
+            lossless: Option<&Shutdown>,
+        ) -> Result<Publisher<T>, BusError> {
+            match lossless {
+                Some(shutdown) => Publisher::create_lossless(bus, shutdown.clone()),
+                None => Publisher::create(bus),
+            }
+        }
         Ok(match kind {
-            SensorKind::Imu => RecordPublisher::Imu(Publisher::create(bus)?),
-            SensorKind::Magnetometer => RecordPublisher::Magnetometer(Publisher::create(bus)?),
-            SensorKind::Climate => RecordPublisher::Climate(Publisher::create(bus)?),
-            SensorKind::Ultrasonic => RecordPublisher::Ultrasonic(Publisher::create(bus)?),
-            SensorKind::Gnss => RecordPublisher::Gnss(Publisher::create(bus)?),
+            SensorKind::Imu => RecordPublisher::Imu(make(bus, lossless)?),
+            SensorKind::Magnetometer => RecordPublisher::Magnetometer(make(bus, lossless)?),
+            SensorKind::Climate => RecordPublisher::Climate(make(bus, lossless)?),
+            SensorKind::Ultrasonic => RecordPublisher::Ultrasonic(make(bus, lossless)?),
+            SensorKind::Gnss => RecordPublisher::Gnss(make(bus, lossless)?),
         })
     }
 

@@ -50,6 +50,11 @@ pub enum BusError {
         type_name: &'static str,
         reason: String,
     },
+    #[error(
+        "service `{service}` already exists with queues that overwrite their oldest sample (a \
+         subscriber created it first), so it cannot be made lossless"
+    )]
+    Overwriting { service: String },
     #[error("cannot open service `{service}`: {reason}")]
     Service { service: String, reason: String },
     #[error("cannot create a port on `{service}`: {reason}")]
@@ -115,6 +120,16 @@ pub fn remove_unused_domain_segment(config: &IoxConfig) {
         Ok(_) => {}
         Err(e) => tracing::debug!("{e}"),
     }
+}
+
+/// What a new publish-subscribe service does when a subscriber's queue is full.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Delivery {
+    /// Overwrite the oldest queued sample (the default: a slow subscriber never stalls a
+    /// driver); an existing service is opened as it was created.
+    AsCreated,
+    /// Keep every sample: a publisher with backpressure waits for the subscriber. For replay.
+    Lossless,
 }
 
 /// One process's connection to the pipeline.
@@ -185,6 +200,15 @@ impl Bus {
         &self,
         owner: &str,
     ) -> Result<ChannelServices<T>, BusError> {
+        self.open_channel_with(owner, Delivery::AsCreated)
+    }
+
+    /// [`Bus::open_channel`] with the delivery behaviour `delivery` for a new service.
+    pub(crate) fn open_channel_with<T: Payload>(
+        &self,
+        owner: &str,
+        delivery: Delivery,
+    ) -> Result<ChannelServices<T>, BusError> {
         let name = service_name(&self.prefix, T::LAYOUT, T::CHANNEL, owner);
         self.check_layout(T::CHANNEL, owner, T::LAYOUT)?;
         let service_error = |reason: String| BusError::Service {
@@ -192,11 +216,17 @@ impl Bus {
             reason,
         };
         let iox_name = ServiceName::new(&name).map_err(|e| service_error(format!("{e:?}")))?;
-        let samples = self
+        let builder = self
             .node
             .service_builder(&iox_name)
-            .publish_subscribe::<T>()
-            .enable_safe_overflow(true)
+            .publish_subscribe::<T>();
+        // Without an explicit setting, a new service overwrites (the iceoryx2 default) and an
+        // existing one is taken as it was created, so a lossless replay's service can be opened.
+        let builder = match delivery {
+            Delivery::AsCreated => builder,
+            Delivery::Lossless => builder.enable_safe_overflow(false),
+        };
+        let samples = builder
             .history_size(1)
             .subscriber_max_buffer_size(SUBSCRIBER_BUFFER)
             .subscriber_max_borrowed_samples(4)
@@ -213,6 +243,13 @@ impl Bus {
                         // SAFETY: type_name returns the name given by the derive attribute.
                         type_name: unsafe { <T as ZeroCopySend>::type_name() },
                         reason: format!("{open:?}"),
+                    }
+                }
+                PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(open)
+                    if format!("{open:?}") == "IncompatibleOverflowBehavior" =>
+                {
+                    BusError::Overwriting {
+                        service: name.clone(),
                     }
                 }
                 other => service_error(format!("{other:?}")),

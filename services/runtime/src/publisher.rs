@@ -5,7 +5,20 @@ use iceoryx2::port::publisher::Publisher as IoxPublisher;
 use iceoryx2::prelude::*;
 use shm_types::Payload;
 
-use crate::bus::{source_id, Bus, BusError};
+use crate::bus::{source_id, Bus, BusError, ChannelServices, Delivery};
+use crate::shutdown::Shutdown;
+
+use iceoryx2::port::backpressure_strategy::BackpressureStrategy;
+use iceoryx2::port::{BackpressureAction, BackpressureInfo};
+
+type PublisherBuilder<'a, T> =
+    iceoryx2::service::port_factory::publisher::PortFactoryPublisher<'a, ipc::Service, T, ()>;
+
+/// How long a lossless publisher waits for a full subscriber before it gives up on it.
+pub const STUCK_SUBSCRIBER: std::time::Duration = std::time::Duration::from_secs(5);
+
+/// Sleep between two delivery attempts to a full subscriber.
+const BACKPRESSURE_POLL: std::time::Duration = std::time::Duration::from_micros(200);
 use crate::clock::monotonic_ns;
 
 /// Publishes `T` on this process's own channel of `T`'s kind.
@@ -29,9 +42,40 @@ impl<T: Payload> Publisher<T> {
     /// service this way. Its samples carry this process's source id, so subscribers can tell.
     pub fn create_for(bus: &Bus, owner: &str) -> Result<Self, BusError> {
         let channel = bus.open_channel::<T>(owner)?;
-        let publisher = channel
-            .samples
-            .publisher_builder()
+        Self::finish(bus, channel, |builder| builder)
+    }
+
+    /// The publisher of this process's own channel on a lossless service: when a subscriber's
+    /// queue is full, `publish` waits (sleeping, not spinning) until it has room. It gives up on
+    /// that subscriber for the one sample, with a warning, after [`STUCK_SUBSCRIBER`] or once
+    /// `shutdown` is requested, so a dead subscriber cannot hang the publisher. Fails with
+    /// [`BusError::Overwriting`] when the service already exists as an overwriting one.
+    pub fn create_lossless(bus: &Bus, shutdown: Shutdown) -> Result<Self, BusError> {
+        let channel = bus.open_channel_with::<T>(bus.process(), Delivery::Lossless)?;
+        Self::finish(bus, channel, move |builder| {
+            builder
+                .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
+                .set_backpressure_handler(move |info: &BackpressureInfo| {
+                    if shutdown.requested() || info.elapsed_time >= STUCK_SUBSCRIBER {
+                        tracing::warn!(
+                            waited_ms = info.elapsed_time.as_millis() as u64,
+                            "a subscriber's queue stayed full: one sample not delivered to it"
+                        );
+                        return BackpressureAction::DiscardData;
+                    }
+                    std::thread::sleep(BACKPRESSURE_POLL);
+                    BackpressureAction::Retry
+                })
+        })
+    }
+
+    /// Creates the port on `channel`, with `configure` applied to its builder.
+    fn finish(
+        bus: &Bus,
+        channel: ChannelServices<T>,
+        configure: impl FnOnce(PublisherBuilder<'_, T>) -> PublisherBuilder<'_, T>,
+    ) -> Result<Self, BusError> {
+        let publisher = configure(channel.samples.publisher_builder())
             .max_loaned_samples(2)
             .create()
             .map_err(|e| BusError::Port {

@@ -10,11 +10,16 @@
 //!
 //! Timing:
 //! * `original`: each sample is published at its new `sample_ns`.
-//! * `fast`: one sample after the other at `fast_rate_hz`, with the same `sample_ns` as in
-//!   `original`. "As fast as possible" is bounded on purpose: iceoryx2 overwrites the oldest
-//!   sample of a subscriber whose queue (512 samples) is full, so an unbounded burst would lose
-//!   samples at any subscriber not scheduled in time. At the default 2 kHz a subscriber may sleep
-//!   a quarter of a second without losing one.
+//! * `fast`: one sample after the other, at most `fast_rate_hz`, with the same `sample_ns` as in
+//!   `original`.
+//!
+//! No loss: the replay creates its service lossless (iceoryx2 without safe overflow) and
+//! publishes with backpressure: when a subscriber's 512-sample queue is full, the next sample
+//! waits for it instead of overwriting its oldest one. This needs the replay to create the
+//! service, i.e. to start before its subscribers (`wait_for_subscribers` then holds the first
+//! sample until they are there); if a subscriber created it first, the service overwrites and
+//! the replay says so in a warning. A subscriber stuck for 5 s is given up on, per sample, with
+//! a warning, so a dead one cannot hang the replay.
 //!
 //! With `wait_for_subscribers = N` the replay starts only when N subscribers are connected, so
 //! that a test or an offline run records the whole file. When the file is done the process
@@ -25,7 +30,7 @@ use std::time::Duration;
 use shmfusion_config::{ReplayFormat, ReplaySettings, ReplayTiming, SensorKind};
 use shmfusion_formats::Format;
 use shmfusion_runtime::clock::{monotonic_ns, sleep_until_ns};
-use shmfusion_runtime::ProcessContext;
+use shmfusion_runtime::{BusError, ProcessContext};
 
 use crate::bad_input::BadInput;
 use crate::driver::stop_bound;
@@ -52,7 +57,7 @@ pub fn run(
     kind: SensorKind,
     settings: &ReplaySettings,
 ) -> anyhow::Result<()> {
-    let mut publisher = RecordPublisher::create(&context.bus, kind)?;
+    let mut publisher = lossless_publisher(&context, kind)?;
     let records = shmfusion_formats::open(&settings.path, &format(&settings.format))?;
     // An MCAP log may hold several publishers of this kind; `process` picks one by the source
     // id its samples carry.
@@ -114,6 +119,26 @@ pub fn run(
         sleep_until_ns(stop_bound(&context, monotonic_ns() + 1_000_000_000));
     }
     Ok(())
+}
+
+/// A publisher on a lossless service; an overwriting one, with a warning, when a subscriber
+/// created the service first.
+fn lossless_publisher(
+    context: &ProcessContext,
+    kind: SensorKind,
+) -> anyhow::Result<RecordPublisher> {
+    match RecordPublisher::create(&context.bus, kind, Some(&context.shutdown)) {
+        Err(BusError::Overwriting { service }) => {
+            tracing::warn!(
+                service,
+                "a subscriber created the service before the replay: its queues overwrite, so a \
+                 subscriber that falls {} samples behind loses samples",
+                shmfusion_runtime::bus::SUBSCRIBER_BUFFER
+            );
+            Ok(RecordPublisher::create(&context.bus, kind, None)?)
+        }
+        other => Ok(other?),
+    }
 }
 
 /// Sleeps until `deadline_ns`; false when the process is to stop first.

@@ -102,7 +102,7 @@ pub fn run(
     kind: SensorKind,
     settings: &SerialSettings,
 ) -> anyhow::Result<()> {
-    let mut publisher = RecordPublisher::create(&context.bus, kind)?;
+    let mut publisher = RecordPublisher::create(&context.bus, kind, None)?;
     let mut decoder = Decoder::new(&settings.format);
     let mut splitter = LineSplitter::new(decoder.max_line_bytes());
     tracing::info!(
