@@ -366,6 +366,10 @@ pub struct FixAssembler {
     /// North and east velocity of the current epoch, from RMC or VTG.
     velocity: Option<(f64, f64)>,
     gga_seen: bool,
+    /// An RMC came while no GGA had been seen yet.
+    rmc_pending: bool,
+    /// The receiver sends RMC but no GGA: every valid RMC is a fix.
+    rmc_only: bool,
 }
 
 impl FixAssembler {
@@ -386,12 +390,17 @@ impl FixAssembler {
             }
             Sentence::Rmc(rmc) => {
                 let velocity = rmc.velocity.as_ref().and_then(GroundVelocity::north_east);
-                if self.gga_seen {
-                    self.velocity = velocity.filter(|_| rmc.valid);
-                    None
-                } else {
-                    Some(self.rmc_fix(rmc, velocity))
+                if self.rmc_only {
+                    return Some(self.rmc_fix(rmc, velocity));
                 }
+                // A second RMC with no GGA since the first: the receiver sends no GGA.
+                if self.rmc_pending && !self.gga_seen {
+                    self.rmc_only = true;
+                    return Some(self.rmc_fix(rmc, velocity));
+                }
+                self.rmc_pending = true;
+                self.velocity = velocity.filter(|_| rmc.valid);
+                None
             }
             Sentence::Vtg(velocity) => {
                 if let Some(v) = velocity.as_ref().and_then(GroundVelocity::north_east) {
@@ -542,9 +551,10 @@ mod tests {
 
     #[test]
     fn rmc_alone_gives_2d_fixes() {
-        let fix = FixAssembler::default()
-            .push(&parse_sentence(RMC).unwrap())
-            .unwrap();
+        let mut assembler = FixAssembler::default();
+        let rmc = parse_sentence(RMC).unwrap();
+        assert!(assembler.push(&rmc).is_none());
+        let fix = assembler.push(&rmc).unwrap();
         assert_eq!(fix.fix_kind, FixKind::Fix2d as u32);
         assert!(close(
             fix.latitude_rad.to_degrees(),

@@ -1,0 +1,200 @@
+//! Serial sources through pseudo-terminals: every kind of bad line is counted and skipped, good
+//! lines are published stamped at receipt, and a device that goes away is reopened.
+
+use std::path::Path;
+use std::time::Duration;
+
+use shm_types::{Channel, GnssFix, ImuSample};
+use shmfusion_runtime::clock::monotonic_ns;
+use shmfusion_runtime::{Bus, Subscriber};
+use shmfusion_tests::sources::{
+    collect, log_records, point_link, spawn_json_logging, wait_for_service, Pty,
+};
+use shmfusion_tests::{leftovers, unique_prefix, write_config};
+
+const WAIT: Duration = Duration::from_secs(10);
+
+fn serial_config(dir: &Path, prefix: &str, kind: &str, link: &Path, format: &str) -> String {
+    let text = format!(
+        "prefix = \"{prefix}\"\nlog_dir = \"{}\"\n\n[[process]]\nname = \"dev\"\nkind = \"{kind}\"\n\
+         rate_hz = 50.0\nsource = \"serial\"\n\n[process.serial]\npath = \"{}\"\nbaud = 115200\nformat = \"{format}\"\n",
+        dir.display(),
+        link.display()
+    );
+    write_config(dir, "serial.toml", &text)
+        .to_string_lossy()
+        .into_owned()
+}
+
+/// The `done` record's fields from the driver's JSON log.
+fn final_counts(stderr: &[u8]) -> serde_json::Value {
+    let done = log_records(stderr, "done");
+    assert_eq!(done.len(), 1, "{}", String::from_utf8_lossy(stderr));
+    done[0]["fields"].clone()
+}
+
+/// A device line with raw codes `i` on every axis, time `i`.
+fn device_line(i: i64) -> String {
+    format!("{i},{},16384,{},0,0,109,0,-436,{i}\r\n", -i, 2 * i)
+}
+
+#[test]
+fn device_lines_bad_lines_and_a_device_that_goes_away() {
+    let prefix = unique_prefix("tty");
+    let dir = tempfile::tempdir().unwrap();
+    let link = dir.path().join("tty");
+    let first = Pty::open();
+    point_link(&link, &first.slave_path);
+    let config = serial_config(dir.path(), &prefix, "imu", &link, "device");
+    let driver = spawn_json_logging("shmfusion-imu", &["--config", &config, "--name", "dev"]);
+    assert!(wait_for_service(&prefix, Channel::Imu, "dev", WAIT));
+    let bus = Bus::open(&prefix, "counter").unwrap();
+    let sub = Subscriber::<ImuSample>::create(&bus, "dev").unwrap();
+    assert!(
+        first.wait_for_raw_mode(WAIT),
+        "the driver never configured the tty"
+    );
+
+    let before = monotonic_ns();
+    let mut stream = Vec::new();
+    for i in 0..10 {
+        stream.extend(device_line(i).into_bytes());
+    }
+    stream.extend(b"1,2,3\r\n"); // field count
+    stream.extend(b"1,2,3,4,5,6,7,8,9,10,11\r\n"); // field count
+    stream.extend(b"1,2,x3,4,5,6,7,8,9,10\r\n"); // not a number
+    stream.extend(b"1,2,3.5,4,5,6,7,8,9,10\r\n"); // not an integer code
+    stream.extend("9".repeat(400).into_bytes()); // overlong ...
+    stream.extend(b"\r\n");
+    stream.extend([0xff, 0xfe, 0x00, 0x13, 0x80, b'\r', b'\n']); // binary garbage
+    stream.extend(b"\r\n"); // empty: ignored, not bad
+    for i in 10..20 {
+        stream.extend(device_line(i).into_bytes());
+    }
+    // Written in small pieces, as a UART delivers it.
+    for piece in stream.chunks(7) {
+        first.write(piece);
+    }
+    let samples = collect(&sub, 20, WAIT);
+    let after = monotonic_ns();
+    assert_eq!(samples.len(), 20);
+    for (i, s) in samples.iter().enumerate() {
+        let i = i as f64;
+        // Board (x, y, z) → FLU (y, −x, z); the codes are the line's.
+        assert!((s.specific_force_m_s2[0] - (-i) * 9.80665 / 16384.0).abs() < 1e-12);
+        assert!((s.specific_force_m_s2[1] + i * 9.80665 / 16384.0).abs() < 1e-12);
+        assert!((s.angular_rate_rad_s[1] + (2.0 * i / 131.0).to_radians()).abs() < 1e-12);
+        // Stamped at receipt, in this test's CLOCK_MONOTONIC window, in order.
+        assert!(s.header.sample_ns >= before && s.header.sample_ns <= after);
+    }
+    assert!(samples
+        .windows(2)
+        .all(|w| w[0].header.sample_ns <= w[1].header.sample_ns));
+
+    // The device goes away mid-line: the pty's other end closes (reads give EIO). A new
+    // device appears behind the same path; the driver reopens it and goes on.
+    first.write(b"5,5,5");
+    let second = Pty::open();
+    point_link(&link, &second.slave_path);
+    drop(first);
+    if !second.wait_for_raw_mode(WAIT) {
+        let out = driver.stop();
+        panic!(
+            "the driver never reopened the device ({:?}): {}",
+            out.status,
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    for i in 20..25 {
+        second.write(device_line(i).as_bytes());
+    }
+    let more = collect(&sub, 5, WAIT);
+    assert_eq!(more.len(), 5);
+    assert!((more[0].specific_force_m_s2[0] + 20.0 * 9.80665 / 16384.0).abs() < 1e-12);
+
+    let out = driver.stop();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let counts = final_counts(&out.stderr);
+    assert_eq!(counts["published"], 25, "{counts}");
+    assert_eq!(
+        counts["bad_by_kind"], "field_count=2 value=2 overlong=1 binary=1",
+        "{counts}"
+    );
+    assert_eq!(counts["reopens"], 1, "{counts}");
+    let gone = log_records(&out.stderr, "device went away");
+    assert!(!gone.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
+    // Bad lines are logged at a limited rate: six arrived within a second, one warning.
+    let warned = log_records(&out.stderr, "bad input skipped");
+    assert!(
+        !warned.is_empty() && warned.len() < 6,
+        "{} warnings",
+        warned.len()
+    );
+    assert_eq!(sub.gaps(), 0);
+    drop(sub);
+    bus.close();
+    assert!(leftovers(&prefix).is_empty(), "{:?}", leftovers(&prefix));
+}
+
+#[test]
+fn nmea_sentences_with_bad_checksums_and_garbage() {
+    let prefix = unique_prefix("nmea");
+    let dir = tempfile::tempdir().unwrap();
+    let link = dir.path().join("gps");
+    let pty = Pty::open();
+    point_link(&link, &pty.slave_path);
+    let config = serial_config(dir.path(), &prefix, "gnss", &link, "nmea");
+    let driver = spawn_json_logging("shmfusion-gnss", &["--config", &config, "--name", "dev"]);
+    assert!(wait_for_service(&prefix, Channel::Gnss, "dev", WAIT));
+    let bus = Bus::open(&prefix, "counter").unwrap();
+    let sub = Subscriber::<GnssFix>::create(&bus, "dev").unwrap();
+    assert!(pty.wait_for_raw_mode(WAIT));
+
+    // Real receiver output (u-blox order: RMC, VTG, GGA per epoch), with bad lines between.
+    let epoch = [
+        "$GPRMC,123519,A,4807.038,N,01131.000,E,022.4,084.4,230394,003.1,W*6A",
+        "$GPVTG,054.7,T,034.4,M,005.5,N,010.2,K*48",
+        "$GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,*47",
+        "$GPGSA,A,3,04,05,,09,12,,,24,,,,,2.5,1.3,2.1*39",
+    ];
+    let bad = [
+        "$GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,*48", // checksum
+        "$GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,",    // no checksum
+        "$GPGGA,123519,4807.038,N*27", // too few fields (checksum right)
+        "$GPGGA,123519,48x7.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,*0F", // not a number
+    ];
+    for line in epoch.iter().chain(&bad).chain(&epoch) {
+        pty.write(format!("{line}\r\n").as_bytes());
+    }
+    pty.write(&[0x00, 0xff, b'$', 0x80, b'\r', b'\n']);
+    pty.write(format!("${}*00\r\n", "A".repeat(120)).as_bytes());
+    let fixes = collect(&sub, 2, WAIT);
+    assert_eq!(fixes.len(), 2, "{fixes:?}");
+    for fix in &fixes {
+        assert!((fix.latitude_rad.to_degrees() - (48.0 + 7.038 / 60.0)).abs() < 1e-9);
+        assert!((fix.height_m - (545.4 + 46.9)).abs() < 1e-9);
+        assert_eq!((fix.fix_kind, fix.satellites), (2, 8));
+        // VTG came after RMC: its 5.5 kn on 54.7° is the velocity of the fix.
+        let speed = 5.5 * 1852.0 / 3600.0;
+        assert!((fix.velocity_ned_m_s[0] - speed * 54.7f64.to_radians().cos()).abs() < 1e-9);
+    }
+    let out = driver.stop();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let counts = final_counts(&out.stderr);
+    assert_eq!(counts["published"], 2, "{counts}");
+    assert_eq!(
+        counts["bad_by_kind"], "field_count=1 checksum=2 value=1 overlong=1 binary=1",
+        "{counts}"
+    );
+    drop(sub);
+    bus.close();
+    assert!(leftovers(&prefix).is_empty(), "{:?}", leftovers(&prefix));
+}
