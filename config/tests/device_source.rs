@@ -469,3 +469,14 @@ fn i2c_device_of_another_kind_and_bad_address() {
         "not a 7-bit device address",
     );
 }
+
+#[test]
+fn the_replay_example_parses() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/xio-replay.toml");
+    let config = Config::load(Some(std::path::Path::new(path))).unwrap_or_else(|e| panic!("{e}"));
+    let replays = config
+        .sensors()
+        .filter(|(_, s)| matches!(s.device, Some(DeviceSource::Replay(_))))
+        .count();
+    assert_eq!(replays, 2);
+}

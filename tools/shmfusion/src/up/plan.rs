@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use shmfusion_config::{Config, Role};
+use shmfusion_config::{Config, Role, Source};
 
 /// One process to start.
 #[derive(Debug, Clone)]
@@ -19,14 +19,17 @@ pub struct ChildSpec {
 }
 
 /// Start order (and reverse stop order): the logger first so it records from the start, the
-/// drivers last so nothing they publish goes unheard.
+/// drivers last so nothing they publish goes unheard. Replay drivers come before everything:
+/// their services must be created lossless before a subscriber opens them, and they hold their
+/// first sample until their subscribers are there (`wait_for_subscribers`).
 fn start_rank(role: &Role) -> u8 {
     match role {
-        Role::Logger(_) => 0,
-        Role::Health(_) => 1,
-        Role::Fusion(_) => 2,
-        Role::Controller(_) => 3,
-        Role::Sensor(_) => 4,
+        Role::Sensor(sensor) if sensor.source == Source::Replay => 0,
+        Role::Logger(_) => 1,
+        Role::Health(_) => 2,
+        Role::Fusion(_) => 3,
+        Role::Controller(_) => 4,
+        Role::Sensor(_) => 5,
     }
 }
 
