@@ -586,6 +586,7 @@ mod tests {
         let bad_sum = GGA.replace("*76", "*77");
         let e = parse_sentence(&bad_sum).unwrap_err();
         assert_eq!(e.field.as_deref(), Some("checksum"), "{e}");
+        assert_eq!(e.problem, Problem::Checksum);
         assert!(parse_sentence(GGA.split('*').next().unwrap()).is_err());
         assert!(parse_sentence("GPGGA,1*00").is_err());
         let e = parse_sentence(&with_checksum(

@@ -3,8 +3,8 @@
 //! termios through `nix`: raw mode (no line editing, no echo, no translation of CR or NL, 8 data
 //! bits), the configured baud rate, reads that return whatever has arrived. The descriptor is
 //! non-blocking and read after `poll`, so the driver can notice a stop request between bytes.
-//! A path that is not a terminal (a FIFO or a file holding a capture) is read as a plain byte
-//! stream, with a warning.
+//! A path that is not a terminal (a FIFO fed by another program) is read as a plain byte stream,
+//! with a warning; a regular file is refused (that is what replay is for).
 
 use std::os::fd::{AsFd, OwnedFd};
 use std::path::Path;
@@ -41,6 +41,17 @@ pub fn open_raw(path: &Path, baud: u32) -> anyhow::Result<OwnedFd> {
         Mode::empty(),
     )
     .map_err(|e| anyhow::anyhow!("{}: cannot open: {e}", path.display()))?;
+    // A regular file would be read again from the start at every "reopen".
+    let stat = nix::sys::stat::fstat(fd.as_fd())
+        .map_err(|e| anyhow::anyhow!("{}: cannot stat: {e}", path.display()))?;
+    if nix::sys::stat::SFlag::from_bits_truncate(stat.st_mode) & nix::sys::stat::SFlag::S_IFMT
+        == nix::sys::stat::SFlag::S_IFREG
+    {
+        anyhow::bail!(
+            "{}: is a regular file, not a device (a recording is replayed with source = \"replay\")",
+            path.display()
+        );
+    }
     match termios::tcgetattr(fd.as_fd()) {
         Ok(mut settings) => {
             termios::cfmakeraw(&mut settings);
@@ -64,4 +75,30 @@ pub fn open_raw(path: &Path, baud: u32) -> anyhow::Result<OwnedFd> {
         Err(e) => anyhow::bail!("{}: cannot read the tty settings: {e}", path.display()),
     }
     Ok(fd)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn regular_files_and_missing_paths_are_refused_with_the_path() {
+        let path = std::env::temp_dir().join(format!("shmfusion-tty-test-{}", std::process::id()));
+        std::fs::write(&path, b"1,2,3\n").unwrap();
+        let err = open_raw(&path, 115_200).unwrap_err().to_string();
+        std::fs::remove_file(&path).unwrap();
+        assert!(
+            err.contains("regular file") && err.contains(&*path.to_string_lossy()),
+            "{err}"
+        );
+        let err = open_raw(Path::new("/dev/shmfusion-no-such-tty"), 9600).unwrap_err();
+        assert!(err.to_string().contains("cannot open"), "{err}");
+    }
+
+    #[test]
+    fn every_configured_baud_rate_has_a_termios_constant() {
+        for baud in shmfusion_config::device_source::BAUD_RATES {
+            assert!(baud_rate(baud).is_some(), "{baud}");
+        }
+    }
 }
