@@ -5,9 +5,9 @@ use crate::{
     MagSample, RangeSample,
 };
 
-/// The version of every layout in this crate. Bump it (and the `v1` in every `type_name`) with
+/// The version of every layout in this crate. Bump it (and the `vN` in every `type_name`) with
 /// any change to any payload.
-pub const LAYOUT_VERSION: u32 = 1;
+pub const LAYOUT_VERSION: u32 = 2;
 
 /// The kinds of channel a shmfusion pipeline has; each is one payload type.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -119,7 +119,7 @@ mod tests {
     fn service_names_are_prefixed_and_versioned() {
         assert_eq!(
             service_name("sf", LAYOUT_VERSION, Channel::Imu, "imu0"),
-            "sf/v1/imu/imu0"
+            "sf/v2/imu/imu0"
         );
     }
 

@@ -33,7 +33,7 @@ pub mod sensor_status {
 #[derive(
     Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema,
 )]
-#[type_name("shmfusion/v1/FusedState")]
+#[type_name("shmfusion/v2/FusedState")]
 pub struct FusedState {
     /// `sample_ns` is the time the estimate refers to: the time of the newest IMU sample used.
     pub header: Header,
@@ -66,7 +66,7 @@ pub struct FusedState {
 #[derive(
     Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema,
 )]
-#[type_name("shmfusion/v1/ControllerCommand")]
+#[type_name("shmfusion/v2/ControllerCommand")]
 pub struct ControllerCommand {
     pub header: Header,
     /// Sequence number of the fused state the command was computed from.

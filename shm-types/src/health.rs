@@ -23,12 +23,47 @@ pub enum HealthState {
     Flood = 4,
 }
 
+/// Samples of one publisher that failed the screening every reader applies (see the runtime's
+/// `screen` module): counted by the health monitor, refused by the fusion daemon.
+#[repr(C)]
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend, Serialize, Deserialize, JsonSchema,
+)]
+#[type_name("shmfusion/v2/CorruptCounts")]
+pub struct CorruptCounts {
+    /// A NaN or infinite number in the payload.
+    pub non_finite: u64,
+    /// A finite value outside what the sensor can measure (or a sample time from the future).
+    pub out_of_range: u64,
+    /// A sample time older than the previous sample of the same publisher.
+    pub time_backwards: u64,
+    /// The same sequence number twice in a row from the same publisher.
+    pub duplicate_seq: u64,
+}
+
+impl CorruptCounts {
+    pub fn total(&self) -> u64 {
+        self.non_finite + self.out_of_range + self.time_backwards + self.duplicate_seq
+    }
+}
+
+/// Why a [`HealthReport`] was published.
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ReportTrigger {
+    /// The regular report at the configured rate.
+    Periodic = 0,
+    /// At least one publisher changed state; published at once, so every transition is on the
+    /// bus (and in the log) within one detection period of the monitor noticing it.
+    Transition = 1,
+}
+
 /// One publisher in a [`HealthReport`].
 #[repr(C)]
 #[derive(
     Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema,
 )]
-#[type_name("shmfusion/v1/HealthEntry")]
+#[type_name("shmfusion/v2/HealthEntry")]
 pub struct HealthEntry {
     /// The publishing process's configured name.
     pub name: FixedName,
@@ -45,6 +80,13 @@ pub struct HealthEntry {
     pub received: u64,
     /// Samples missing from the sequence numbers since the monitor started.
     pub sequence_gaps: u64,
+    /// The state before the last change (a [`HealthState`] as its number).
+    pub previous_state: u32,
+    pub reserved2: u32,
+    /// `CLOCK_MONOTONIC` ns at which the monitor saw the last change of state (0: never changed).
+    pub changed_ns: u64,
+    /// Corrupt samples received since the monitor started.
+    pub corrupt: CorruptCounts,
 }
 
 /// The health of every publisher of the pipeline.
@@ -52,11 +94,12 @@ pub struct HealthEntry {
 #[derive(
     Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema,
 )]
-#[type_name("shmfusion/v1/HealthReport")]
+#[type_name("shmfusion/v2/HealthReport")]
 pub struct HealthReport {
     pub header: Header,
     /// How many of `entries` are filled.
     pub count: u32,
-    pub reserved: u32,
+    /// A [`ReportTrigger`] as its number.
+    pub trigger: u32,
     pub entries: [HealthEntry; MAX_HEALTH_ENTRIES],
 }

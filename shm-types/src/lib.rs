@@ -47,7 +47,7 @@
 //!
 //! # Service names and layout version
 //! Every service is named `{prefix}/v{LAYOUT_VERSION}/{channel}/{process}`, for instance
-//! `shmfusion/v1/imu/imu`. [`LAYOUT_VERSION`] changes whenever any layout here changes, and the
+//! `shmfusion/v2/imu/imu`. [`LAYOUT_VERSION`] changes whenever any layout here changes, and the
 //! iceoryx2 type names carry it as well, so a process built from another layout finds either no
 //! service or a type mismatch; the runtime turns both into a clear refusal.
 
@@ -64,7 +64,9 @@ pub use fused::{
     sensor_status, ControllerCommand, FusedState, COVARIANCE_STATES, STATUS_DIVERGED_RESET,
 };
 pub use header::Header;
-pub use health::{HealthEntry, HealthReport, HealthState, MAX_HEALTH_ENTRIES};
+pub use health::{
+    CorruptCounts, HealthEntry, HealthReport, HealthState, ReportTrigger, MAX_HEALTH_ENTRIES,
+};
 pub use sensors::{
     ClimateSample, FixKind, GnssFix, ImuSample, MagSample, RangeSample, SensorIndex,
 };

@@ -1,6 +1,7 @@
 //! A process built from another payload layout is refused with a clear error, whichever of the
 //! two joins first.
 
+use shm_types::LAYOUT_VERSION;
 use shmfusion_tests::{leftovers, run, unique_prefix, Started};
 
 fn wait_for_service(prefix: &str) {
@@ -26,9 +27,9 @@ fn a_newer_layout_is_refused_by_a_running_driver_s_service() {
     let out = run("shmfusion-test-layout-v999", &[&prefix, "subscribe", "imu"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(3), "{stderr}");
-    assert!(stderr.contains(&format!("{prefix}/v1/imu/imu")), "{stderr}");
+    assert!(stderr.contains(&format!("{prefix}/v{LAYOUT_VERSION}/imu/imu")), "{stderr}");
     assert!(
-        stderr.contains("layout v1") && stderr.contains("layout v999"),
+        stderr.contains(&format!("layout v{LAYOUT_VERSION}")) && stderr.contains("layout v999"),
         "{stderr}"
     );
     let driver_out = driver.stop();

@@ -1,21 +1,31 @@
 //! The health monitor: for every publisher of the pipeline, its measured rate, the age of its
-//! newest sample, its sequence gaps and whether iceoryx2 lists its node as alive; classified
-//! OK / STALE / DEAD / FLOOD, printed as a compact table and published as a health report at the
-//! configured rate. Every change of state is logged.
+//! newest sample, its sequence gaps, its corrupt samples and whether iceoryx2 lists its node as
+//! alive; classified OK / STALE / DEAD / FLOOD.
+//!
+//! It evaluates every [`DETECTION_PERIOD_NS`] (a kill shows as DEAD within that period of
+//! iceoryx2 seeing the node dead), logs every change of state and publishes a health report at
+//! once when one happens (so every transition is on the bus and in the MCAP log), besides the
+//! regular report and table at the configured rate.
 
 mod liveness;
 mod monitor;
 
 use std::process::ExitCode;
 
-use shm_types::HealthReport;
+use shm_types::{HealthReport, ReportTrigger};
 use shmfusion_config::Role;
 use shmfusion_runtime::any_subscriber::{self, AnySubscriber};
 use shmfusion_runtime::clock::monotonic_ns;
+use shmfusion_runtime::screen::OrderCheck;
 use shmfusion_runtime::topology::published_channels;
 use shmfusion_runtime::{Inbox, ProcessContext, Publisher};
 
 use monitor::Monitor;
+
+/// How often publishers are classified and iceoryx2's node list is read. The bound for
+/// a kill is max(3 periods, 50 ms); 10 ms keeps the detection well inside it for every channel
+/// at a cost of one node listing (a directory read and a lock probe per node) per period.
+pub const DETECTION_PERIOD_NS: u64 = 10_000_000;
 
 fn main() -> ExitCode {
     shmfusion_runtime::run("health", run)
@@ -34,34 +44,54 @@ fn run(context: ProcessContext) -> anyhow::Result<()> {
         .map(|c| any_subscriber::subscribe(&context.bus, c))
         .collect::<Result<Vec<Box<dyn AnySubscriber>>, _>>()?;
     let mut reports = Publisher::<HealthReport>::create(&context.bus)?;
-    let mut monitor = Monitor::new(&watched, settings.stale_after_periods);
+    let mut monitor = Monitor::new(&watched, settings.stale_after_periods, monotonic_ns());
 
+    // Sample order per publisher, for the screening (kept apart from the monitor so that a
+    // drain can borrow both).
+    let mut orders = vec![OrderCheck::default(); subscribers.len()];
     let inbox = Inbox::new(&context.shutdown)?;
     let _guards = subscribers
         .iter()
         .map(|s| inbox.watch(s.listener()))
         .collect::<anyhow::Result<Vec<_>>>()?;
-    let period_ns = (1e9 / settings.rate_hz) as u64;
-    let mut next_report = monotonic_ns() + period_ns;
+    let report_period_ns = (1e9 / settings.rate_hz) as u64;
+    let mut next_report = monotonic_ns() + report_period_ns;
+    let mut next_detection = monotonic_ns();
     while !context.should_stop() {
         let deadline = context
             .stop_at_ns
-            .map_or(next_report, |s| next_report.min(s));
+            .map_or(next_report, |s| next_report.min(s))
+            .min(next_detection);
         inbox.wait_until(deadline)?;
         for (index, s) in subscribers.iter().enumerate() {
-            s.drain_headers(&mut |header| monitor.saw(index, header))?;
+            s.drain_screened(&mut orders[index], &mut |header, fault| {
+                monitor.saw(index, header, fault)
+            })?;
             monitor.set_gaps(index, s.gaps());
         }
         let now = monotonic_ns();
-        if now >= next_report {
+        if now >= next_detection {
             let alive = liveness::alive_nodes(context.bus.config());
-            let report = monitor.report(now, alive.as_ref());
+            if !monitor.evaluate(now, alive.as_ref()).is_empty() {
+                reports.publish(monitor.report(now, ReportTrigger::Transition))?;
+            }
+            next_detection = advance(next_detection, now, DETECTION_PERIOD_NS);
+        }
+        if now >= next_report {
+            let report = monitor.report(now, ReportTrigger::Periodic);
             print!("{}", monitor::table(&report));
             reports.publish(report)?;
-            while next_report <= now {
-                next_report += period_ns;
-            }
+            next_report = advance(next_report, now, report_period_ns);
         }
     }
     Ok(())
+}
+
+/// The first deadline of the schedule `deadline + k·period` after `now` (missed ones are
+/// skipped, not caught up).
+fn advance(mut deadline: u64, now: u64, period: u64) -> u64 {
+    while deadline <= now {
+        deadline += period;
+    }
+    deadline
 }

@@ -1,8 +1,16 @@
 //! The health bookkeeping of every watched publisher, and its classification.
+//!
+//! The monitor is evaluated at its detection rate (every [`crate::DETECTION_PERIOD_NS`]), not
+//! only when it reports: a kill is seen within one detection period of iceoryx2 listing the node
+//! dead, a silence within one detection period of passing its stale deadline.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, VecDeque};
 
-use shm_types::{FixedName, Header, HealthEntry, HealthReport, HealthState, MAX_HEALTH_ENTRIES};
+use shm_types::{
+    CorruptCounts, FixedName, Header, HealthEntry, HealthReport, HealthState, ReportTrigger,
+    MAX_HEALTH_ENTRIES,
+};
+use shmfusion_runtime::screen::{self, Fault};
 use shmfusion_runtime::topology::PublishedChannel;
 
 use crate::liveness::NodeLiveness;
@@ -11,26 +19,66 @@ use crate::liveness::NodeLiveness;
 const FLOOD_FACTOR: f64 = 2.0;
 /// The shortest silence that counts as stale.
 const MIN_STALE_NS: u64 = 50_000_000;
+/// The rate is measured over this sliding window (long enough for a 5 Hz channel to show a
+/// handful of samples, short enough that a flood shows within a fraction of it).
+const RATE_WINDOW_NS: u64 = 1_000_000_000;
+/// The rate is not judged before this much of the window has passed.
+const MIN_RATE_WINDOW_NS: u64 = 200_000_000;
 
 struct Track {
     label: String,
     owner: String,
     nominal_rate_hz: f64,
+    stale_after_ns: u64,
     received: u64,
-    received_at_last_report: u64,
-    last_report_ns: Option<u64>,
+    /// Receive counts of the rate window, one per evaluation: (time, received so far).
+    window: VecDeque<(u64, u64)>,
     newest_publish_ns: Option<u64>,
     gaps: u64,
+    corrupt: CorruptCounts,
+    corrupt_at_last_report: u64,
     state: HealthState,
+    previous_state: HealthState,
+    changed_ns: u64,
+    rate_hz: f64,
+    node_alive: bool,
+}
+
+impl Track {
+    /// The rate over the sliding window ending at `now_ns`, or `None` while the window is short.
+    fn measure_rate(&mut self, now_ns: u64) -> Option<f64> {
+        self.window.push_back((now_ns, self.received));
+        while self
+            .window
+            .front()
+            .is_some_and(|&(t, _)| now_ns - t > RATE_WINDOW_NS)
+        {
+            self.window.pop_front();
+        }
+        let &(oldest_ns, oldest_count) = self.window.front()?;
+        let span_ns = now_ns - oldest_ns;
+        if span_ns < MIN_RATE_WINDOW_NS {
+            return None;
+        }
+        Some((self.received - oldest_count) as f64 / (span_ns as f64 * 1e-9))
+    }
+}
+
+/// One change of state, as logged.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Transition {
+    pub publisher: String,
+    pub from: HealthState,
+    pub to: HealthState,
 }
 
 pub struct Monitor {
     tracks: Vec<Track>,
-    stale_after_periods: f64,
+    started_ns: u64,
 }
 
 impl Monitor {
-    pub fn new(watched: &[PublishedChannel], stale_after_periods: f64) -> Self {
+    pub fn new(watched: &[PublishedChannel], stale_after_periods: f64, now_ns: u64) -> Self {
         if watched.len() > MAX_HEALTH_ENTRIES {
             tracing::warn!(
                 watched = watched.len(),
@@ -43,91 +91,126 @@ impl Monitor {
                 label: c.topic(),
                 owner: c.owner.clone(),
                 nominal_rate_hz: c.rate_hz,
+                // Never below 50 ms: a scheduler hiccup on a loaded machine is not a stall.
+                stale_after_ns: ((stale_after_periods * 1e9 / c.rate_hz) as u64)
+                    .max(MIN_STALE_NS),
                 received: 0,
-                received_at_last_report: 0,
-                last_report_ns: None,
+                window: VecDeque::new(),
                 newest_publish_ns: None,
                 gaps: 0,
+                corrupt: CorruptCounts::default(),
+                corrupt_at_last_report: 0,
                 state: HealthState::Waiting,
+                previous_state: HealthState::Waiting,
+                changed_ns: 0,
+                rate_hz: 0.0,
+                node_alive: false,
             })
             .collect();
         Self {
             tracks,
-            stale_after_periods,
+            started_ns: now_ns,
         }
     }
 
-    /// Records one sample of publisher `index`.
-    pub fn saw(&mut self, index: usize, header: &Header) {
+    /// Records one sample of publisher `index` and its screening verdict.
+    pub fn saw(&mut self, index: usize, header: &Header, fault: Option<Fault>) {
         let t = &mut self.tracks[index];
         t.received += 1;
         t.newest_publish_ns = Some(
             t.newest_publish_ns
                 .map_or(header.publish_ns, |p| p.max(header.publish_ns)),
         );
+        if let Some(fault) = fault {
+            if t.corrupt.total() == 0 {
+                tracing::warn!(publisher = %t.label, ?fault, seq = header.seq, "corrupt sample");
+            }
+            screen::count(&mut t.corrupt, fault);
+        }
     }
 
     pub fn set_gaps(&mut self, index: usize, gaps: u64) {
         self.tracks[index].gaps = gaps;
     }
 
-    /// Classifies every publisher at `now_ns` and builds the report. `nodes` is iceoryx2's node
-    /// listing (`None` if it failed: then liveness is judged by silence alone).
-    pub fn report(
+    /// Classifies every publisher at `now_ns`; returns the changes of state, each already
+    /// logged. `nodes` is iceoryx2's node listing (`None` if it failed: then liveness is judged
+    /// by silence alone).
+    pub fn evaluate(
         &mut self,
         now_ns: u64,
         nodes: Option<&HashMap<String, NodeLiveness>>,
-    ) -> HealthReport {
-        let mut report = HealthReport::default();
-        let stale_after_periods = self.stale_after_periods;
-        for (slot, t) in self.tracks.iter_mut().enumerate() {
-            let window_s = t
-                .last_report_ns
-                .map(|last| now_ns.saturating_sub(last) as f64 * 1e-9);
-            let rate_hz = match window_s {
-                Some(w) if w > 0.0 => (t.received - t.received_at_last_report) as f64 / w,
-                _ => 0.0,
-            };
-            t.received_at_last_report = t.received;
-            t.last_report_ns = Some(now_ns);
+    ) -> Vec<Transition> {
+        let mut transitions = Vec::new();
+        for t in &mut self.tracks {
+            let rate = t.measure_rate(now_ns);
+            t.rate_hz = rate.unwrap_or(0.0);
             let age_ns = t.newest_publish_ns.map(|p| now_ns.saturating_sub(p));
             let node = nodes.map(|n| n.get(&t.owner).copied());
-            let node_alive = matches!(node, Some(Some(NodeLiveness::Alive)));
-            // Never below 50 ms: a scheduler hiccup on a loaded machine is not a stalled publisher.
-            let stale_after_ns =
-                ((stale_after_periods * 1e9 / t.nominal_rate_hz) as u64).max(MIN_STALE_NS);
-            let state = classify(
-                node,
-                age_ns,
-                stale_after_ns,
-                rate_hz,
-                t.nominal_rate_hz,
-                window_s.is_some(),
-            );
+            t.node_alive = matches!(node, Some(Some(NodeLiveness::Alive)));
+            let state = classify(node, age_ns, t.stale_after_ns, rate, t.nominal_rate_hz);
             if state != t.state {
-                tracing::info!(
+                let since_start_ms = now_ns.saturating_sub(self.started_ns) as f64 * 1e-6;
+                tracing::warn!(
                     publisher = %t.label,
                     from = ?t.state,
                     to = ?state,
                     age_ms = age_ns.map(|a| a as f64 * 1e-6),
+                    rate_hz = t.rate_hz,
+                    since_start_ms,
                     "health changed"
                 );
+                transitions.push(Transition {
+                    publisher: t.label.clone(),
+                    from: t.state,
+                    to: state,
+                });
+                t.previous_state = t.state;
                 t.state = state;
+                t.changed_ns = now_ns;
             }
-            if slot < MAX_HEALTH_ENTRIES {
-                report.entries[slot] = HealthEntry {
-                    name: FixedName::new(&t.label),
-                    state: state as u32,
-                    node_alive,
-                    nominal_rate_hz: t.nominal_rate_hz,
-                    rate_hz,
-                    last_seen_age_ns: age_ns.unwrap_or(u64::MAX),
-                    received: t.received,
-                    sequence_gaps: t.gaps,
-                    ..Default::default()
-                };
-                report.count += 1;
+        }
+        transitions
+    }
+
+    /// The report of the latest evaluation, built at `now_ns`. A periodic report also logs
+    /// the corrupt samples counted since the previous one.
+    pub fn report(&mut self, now_ns: u64, trigger: ReportTrigger) -> HealthReport {
+        let mut report = HealthReport {
+            trigger: trigger as u32,
+            ..Default::default()
+        };
+        for (slot, t) in self.tracks.iter_mut().enumerate() {
+            if trigger == ReportTrigger::Periodic && t.corrupt.total() > t.corrupt_at_last_report
+            {
+                tracing::warn!(
+                    publisher = %t.label,
+                    new = t.corrupt.total() - t.corrupt_at_last_report,
+                    counts = ?t.corrupt,
+                    "corrupt samples"
+                );
+                t.corrupt_at_last_report = t.corrupt.total();
             }
+            if slot >= MAX_HEALTH_ENTRIES {
+                continue;
+            }
+            report.entries[slot] = HealthEntry {
+                name: FixedName::new(&t.label),
+                state: t.state as u32,
+                node_alive: t.node_alive,
+                nominal_rate_hz: t.nominal_rate_hz,
+                rate_hz: t.rate_hz,
+                last_seen_age_ns: t
+                    .newest_publish_ns
+                    .map_or(u64::MAX, |p| now_ns.saturating_sub(p)),
+                received: t.received,
+                sequence_gaps: t.gaps,
+                previous_state: t.previous_state as u32,
+                changed_ns: t.changed_ns,
+                corrupt: t.corrupt,
+                ..Default::default()
+            };
+            report.count += 1;
         }
         report.header.sample_ns = now_ns;
         report
@@ -135,14 +218,13 @@ impl Monitor {
 }
 
 /// The verdict on one publisher. `node` is `None` when liveness is unknown, `Some(None)` when
-/// its node is not listed at all.
+/// its node is not listed at all; `rate_hz` is `None` while the rate window is too short.
 fn classify(
     node: Option<Option<NodeLiveness>>,
     age_ns: Option<u64>,
     stale_after_ns: u64,
-    rate_hz: f64,
+    rate_hz: Option<f64>,
     nominal_rate_hz: f64,
-    rate_known: bool,
 ) -> HealthState {
     match (node, age_ns) {
         (Some(Some(NodeLiveness::Dead)), _) => HealthState::Dead,
@@ -150,36 +232,42 @@ fn classify(
         (Some(None), Some(_)) => HealthState::Dead,
         (_, None) => HealthState::Waiting,
         (_, Some(age)) if age > stale_after_ns => HealthState::Stale,
-        _ if rate_known && rate_hz > FLOOD_FACTOR * nominal_rate_hz => HealthState::Flood,
+        _ if rate_hz.is_some_and(|r| r > FLOOD_FACTOR * nominal_rate_hz) => HealthState::Flood,
         _ => HealthState::Ok,
+    }
+}
+
+/// The name of a [`HealthState`] number, for people.
+pub fn state_name(state: u32) -> &'static str {
+    match state {
+        1 => "OK",
+        2 => "STALE",
+        3 => "DEAD",
+        4 => "FLOOD",
+        _ => "WAITING",
     }
 }
 
 /// The compact table printed once per report.
 pub fn table(report: &HealthReport) -> String {
-    let mut out =
-        String::from("publisher                state    rate/nominal Hz   age ms   gaps\n");
+    let mut out = String::from(
+        "publisher                state    rate/nominal Hz   age ms   gaps corrupt\n",
+    );
     for e in &report.entries[..report.count as usize] {
-        let state = match e.state {
-            1 => "OK",
-            2 => "STALE",
-            3 => "DEAD",
-            4 => "FLOOD",
-            _ => "WAITING",
-        };
         let age = if e.last_seen_age_ns == u64::MAX {
             "-".to_string()
         } else {
             format!("{:.1}", e.last_seen_age_ns as f64 * 1e-6)
         };
         out.push_str(&format!(
-            "{:<24} {:<8} {:>7.1}/{:<7.1} {:>8} {:>6}\n",
+            "{:<24} {:<8} {:>7.1}/{:<7.1} {:>8} {:>6} {:>7}\n",
             e.name.as_str(),
-            state,
+            state_name(e.state),
             e.rate_hz,
             e.nominal_rate_hz,
             age,
-            e.sequence_gaps
+            e.sequence_gaps,
+            e.corrupt.total()
         ));
     }
     out
@@ -197,43 +285,69 @@ mod tests {
         }
     }
 
-    fn header(publish_ns: u64) -> Header {
+    fn header(seq: u64, publish_ns: u64) -> Header {
         Header {
+            seq,
             publish_ns,
+            sample_ns: publish_ns,
             ..Default::default()
         }
     }
 
+    const MS: u64 = 1_000_000;
+
     #[test]
-    fn classifies_waiting_ok_stale_flood_and_dead() {
-        let mut m = Monitor::new(&[channel("imu", 100.0)], 3.0);
+    fn classifies_waiting_ok_stale_flood_and_dead_at_each_evaluation() {
+        let mut m = Monitor::new(&[channel("imu", 100.0)], 3.0, 0);
         let alive = HashMap::from([("imu".to_string(), NodeLiveness::Alive)]);
-        let r = m.report(0, Some(&alive));
-        assert_eq!(r.entries[0].state, HealthState::Waiting as u32);
+        assert!(m.evaluate(0, Some(&alive)).is_empty(), "still waiting");
+        // 100 Hz for a second, evaluated every 10 ms: OK from the first sample on.
+        let mut changes = Vec::new();
         for i in 0..100 {
-            m.saw(0, &header(i * 10_000_000));
+            m.saw(0, &header(i, i * 10 * MS), None);
+            changes.extend(m.evaluate(i * 10 * MS + MS, Some(&alive)));
         }
-        let r = m.report(1_000_000_000, Some(&alive));
+        assert_eq!(changes.len(), 1, "{changes:?}");
+        assert_eq!(changes[0].to, HealthState::Ok);
+        let r = m.report(991 * MS, ReportTrigger::Periodic);
         assert_eq!(r.entries[0].state, HealthState::Ok as u32);
-        assert!((r.entries[0].rate_hz - 100.0).abs() < 1e-9);
-        // Silent for 60 ms (> 3 periods and > 50 ms): stale, though alive.
-        let r = m.report(1_050_000_001, Some(&alive));
-        assert_eq!(r.entries[0].state, HealthState::Stale as u32);
-        // 300 samples in one second: flood.
+        assert!((r.entries[0].rate_hz - 100.0).abs() < 2.0, "{}", r.entries[0].rate_hz);
+        // Silent: stale once more than 50 ms (> 3 periods) passed, not before.
+        assert!(m.evaluate(1_040 * MS, Some(&alive)).is_empty());
+        let t = m.evaluate(1_051 * MS, Some(&alive));
+        assert_eq!(t[0].to, HealthState::Stale);
+        // 300 samples in 300 ms: flood as soon as the window shows it.
+        let mut flood_at = None;
         for i in 0..300 {
-            m.saw(0, &header(1_050_000_001 + i * 3_000_000));
+            let at = 1_100 * MS + i * MS;
+            m.saw(0, &header(100 + i, at), None);
+            if m.evaluate(at, Some(&alive)).iter().any(|t| t.to == HealthState::Flood) {
+                flood_at.get_or_insert(at);
+            }
         }
-        let r = m.report(1_950_000_001, Some(&alive));
-        assert_eq!(r.entries[0].state, HealthState::Flood as u32);
+        assert!(flood_at.is_some_and(|t| t < 1_300 * MS), "{flood_at:?}");
+        // Killed: dead at the first evaluation that sees the node dead, then gone.
         let dead = HashMap::from([("imu".to_string(), NodeLiveness::Dead)]);
-        assert_eq!(
-            m.report(1_955_000_000, Some(&dead)).entries[0].state,
-            HealthState::Dead as u32
-        );
-        assert_eq!(
-            m.report(1_960_000_000, Some(&HashMap::new())).entries[0].state,
-            HealthState::Dead as u32
-        );
-        assert!(table(&m.report(1_970_000_000, None)).contains("/imu/imu"));
+        let t = m.evaluate(1_405 * MS, Some(&dead));
+        assert_eq!((t[0].from, t[0].to), (HealthState::Flood, HealthState::Dead));
+        assert!(m.evaluate(1_415 * MS, Some(&HashMap::new())).is_empty());
+        let r = m.report(1_416 * MS, ReportTrigger::Transition);
+        assert_eq!(r.trigger, ReportTrigger::Transition as u32);
+        assert_eq!(r.entries[0].previous_state, HealthState::Flood as u32);
+        assert_eq!(r.entries[0].changed_ns, 1_405 * MS);
+        assert!(table(&r).contains("/imu/imu"));
+    }
+
+    #[test]
+    fn corrupt_samples_are_counted_by_kind() {
+        let mut m = Monitor::new(&[channel("imu", 100.0)], 3.0, 0);
+        m.saw(0, &header(0, 1), Some(Fault::NonFinite));
+        m.saw(0, &header(1, 2), Some(Fault::DuplicateSeq));
+        m.saw(0, &header(2, 3), Some(Fault::NonFinite));
+        m.saw(0, &header(3, 4), None);
+        let r = m.report(10, ReportTrigger::Periodic);
+        let c = r.entries[0].corrupt;
+        assert_eq!((c.non_finite, c.duplicate_seq, c.total()), (2, 1, 3));
+        assert_eq!(r.entries[0].received, 4);
     }
 }

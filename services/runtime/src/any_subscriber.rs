@@ -11,6 +11,8 @@ use shm_types::{
 };
 
 use crate::bus::{Bus, BusError};
+use crate::clock::monotonic_ns;
+use crate::screen::{screen, Fault, OrderCheck, Plausible};
 use crate::subscriber::Subscriber;
 use crate::topology::PublishedChannel;
 
@@ -20,8 +22,13 @@ pub trait AnySubscriber {
     fn listener(&self) -> &Listener<ipc::Service>;
     /// Sequence numbers skipped so far.
     fn gaps(&self) -> u64;
-    /// Drains the queue, handing each sample's header to `f`.
-    fn drain_headers(&self, f: &mut dyn FnMut(&Header)) -> Result<usize, BusError>;
+    /// Drains the queue, handing each sample's header and its screening verdict
+    /// ([`crate::screen`]) to `f`; `order` is the channel's order bookkeeping.
+    fn drain_screened(
+        &self,
+        order: &mut OrderCheck,
+        f: &mut dyn FnMut(&Header, Option<Fault>),
+    ) -> Result<usize, BusError>;
     /// Drains the queue, handing each sample's header and its JSON encoding to `f`.
     fn drain_json(&self, f: &mut dyn FnMut(&Header, &[u8])) -> Result<usize, BusError>;
     /// The JSON Schema of the payload's JSON encoding.
@@ -37,7 +44,7 @@ struct Typed<T: Payload> {
     buffer: std::cell::RefCell<Vec<u8>>,
 }
 
-impl<T: Payload + Serialize + JsonSchema> AnySubscriber for Typed<T> {
+impl<T: Payload + Plausible + Serialize + JsonSchema> AnySubscriber for Typed<T> {
     fn published(&self) -> &PublishedChannel {
         &self.published
     }
@@ -47,8 +54,14 @@ impl<T: Payload + Serialize + JsonSchema> AnySubscriber for Typed<T> {
     fn gaps(&self) -> u64 {
         self.subscriber.gaps()
     }
-    fn drain_headers(&self, f: &mut dyn FnMut(&Header)) -> Result<usize, BusError> {
-        self.subscriber.drain(|s| f(s.header()))
+    fn drain_screened(
+        &self,
+        order: &mut OrderCheck,
+        f: &mut dyn FnMut(&Header, Option<Fault>),
+    ) -> Result<usize, BusError> {
+        let now_ns = monotonic_ns();
+        self.subscriber
+            .drain(|s| f(s.header(), screen(s, order, now_ns)))
     }
     fn drain_json(&self, f: &mut dyn FnMut(&Header, &[u8])) -> Result<usize, BusError> {
         let mut buffer = self.buffer.borrow_mut();
@@ -72,7 +85,7 @@ impl<T: Payload + Serialize + JsonSchema> AnySubscriber for Typed<T> {
     }
 }
 
-fn typed<T: Payload + Serialize + JsonSchema>(
+fn typed<T: Payload + Plausible + Serialize + JsonSchema>(
     bus: &Bus,
     published: &PublishedChannel,
     schema_name: &'static str,

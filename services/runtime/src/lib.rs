@@ -10,6 +10,7 @@ pub mod inbox;
 pub mod process;
 pub mod publisher;
 pub mod schedule;
+pub mod screen;
 pub mod shutdown;
 pub mod subscriber;
 pub mod topology;
