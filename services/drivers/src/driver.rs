@@ -5,6 +5,8 @@ use shmfusion_runtime::clock::{monotonic_ns, sleep_until_ns};
 use shmfusion_runtime::schedule::Due;
 use shmfusion_runtime::{ProcessContext, Publisher, Schedule};
 
+use crate::stall::StallSwitch;
+
 /// Publishes `acquire(t_ns)` at the process's configured rate until shutdown. `acquire` gets the
 /// acquisition time (`CLOCK_MONOTONIC` ns), which becomes the sample's `header.sample_ns`.
 pub fn run<T: Payload>(
@@ -18,10 +20,21 @@ pub fn run<T: Payload>(
         .ok_or_else(|| anyhow::anyhow!("process `{}` has no rate", context.name()))?;
     let mut publisher = Publisher::<T>::create(&context.bus)?;
     tracing::info!(service = publisher.service(), rate_hz, "publishing");
+    let stall = StallSwitch::install()?;
+    let mut stalled = false;
+    let mut stalled_ticks = 0u64;
     let mut schedule = Schedule::new(monotonic_ns(), rate_hz);
     while !context.should_stop() {
         match schedule.due(monotonic_ns()) {
             Due::Tick { .. } => {
+                if stall.stalled() != stalled {
+                    stalled = !stalled;
+                    tracing::warn!(stalled, "publishing {}", if stalled { "stalled (SIGUSR1)" } else { "resumed (SIGUSR2)" });
+                }
+                if stalled {
+                    stalled_ticks += 1;
+                    continue;
+                }
                 let t_ns = monotonic_ns();
                 let mut sample = acquire(t_ns);
                 sample.header_mut().sample_ns = t_ns;
@@ -39,7 +52,7 @@ pub fn run<T: Payload>(
             "samples skipped while stalled"
         );
     }
-    tracing::info!(published = publisher.next_seq(), "done");
+    tracing::info!(published = publisher.next_seq(), stalled_ticks, "done");
     Ok(())
 }
 

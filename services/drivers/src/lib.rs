@@ -5,3 +5,4 @@
 
 pub mod driver;
 pub mod sim;
+pub mod stall;

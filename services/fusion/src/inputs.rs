@@ -1,13 +1,21 @@
-//! The daemon's sensor inputs: one subscriber per configured sensor, the freshness of each, and
-//! the samples waiting for the next tick.
+//! The daemon's sensor inputs: one subscriber per configured sensor, the freshness of each, its
+//! admission gate (the drop policy, [`crate::admission`]), and the samples waiting for the next
+//! tick.
 
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 
 use shm_types::{
     sensor_status, ClimateSample, GnssFix, ImuSample, MagSample, Payload, RangeSample, SensorIndex,
 };
 use shmfusion_config::{Config, SensorKind};
+use shmfusion_runtime::clock::monotonic_ns;
+use shmfusion_runtime::screen::Plausible;
 use shmfusion_runtime::{Bus, Inbox, Subscriber};
+
+use crate::admission::{Gate, Refusals, Verdict};
+
+/// Refusals are logged at most this often (per sensor), so a flood does not flood the log too.
+const REFUSAL_LOG_PERIOD_NS: u64 = 1_000_000_000;
 
 /// IMU samples kept for one tick at most; a flood beyond this drops the oldest (and counts them),
 /// so a tick's work stays bounded.
@@ -35,11 +43,15 @@ impl Freshness {
         }
     }
 
+    /// Records a sample; only an accepted one makes the sensor fresh (a stream of corrupt
+    /// samples is no more use than silence).
     pub fn saw(&mut self, sample_ns: u64, accepted: bool) {
-        self.newest_sample_ns = Some(
-            self.newest_sample_ns
-                .map_or(sample_ns, |t| t.max(sample_ns)),
-        );
+        if accepted {
+            self.newest_sample_ns = Some(
+                self.newest_sample_ns
+                    .map_or(sample_ns, |t| t.max(sample_ns)),
+            );
+        }
         self.rejected = !accepted;
         if !accepted {
             self.rejected_total += 1;
@@ -59,6 +71,9 @@ pub struct Input<T: Payload> {
     /// Interior-mutable so that draining needs only `&self`: the WaitSet guards borrow the
     /// subscribers' listeners for as long as the daemon runs.
     pub freshness: RefCell<Freshness>,
+    pub gate: RefCell<Gate>,
+    /// Refusals at the last log line, and when it was written.
+    logged: Cell<(u64, u64)>,
 }
 
 impl<T: Payload> Input<T> {
@@ -67,7 +82,36 @@ impl<T: Payload> Input<T> {
             index,
             subscriber: Subscriber::create(bus, owner)?,
             freshness: RefCell::new(Freshness::new(rate_hz)),
+            gate: RefCell::new(Gate::new(rate_hz)),
+            logged: Cell::new((0, 0)),
         })
+    }
+}
+
+/// What every input is seen as, whatever its payload.
+trait AnyInput {
+    fn index(&self) -> SensorIndex;
+    fn owner(&self) -> &str;
+    fn freshness(&self) -> Freshness;
+    fn refusals(&self) -> Refusals;
+    fn logged(&self) -> &Cell<(u64, u64)>;
+}
+
+impl<T: Payload> AnyInput for Input<T> {
+    fn index(&self) -> SensorIndex {
+        self.index
+    }
+    fn owner(&self) -> &str {
+        self.subscriber.owner()
+    }
+    fn freshness(&self) -> Freshness {
+        self.freshness.borrow().clone()
+    }
+    fn refusals(&self) -> Refusals {
+        self.gate.borrow().refusals
+    }
+    fn logged(&self) -> &Cell<(u64, u64)> {
+        &self.logged
     }
 }
 
@@ -137,49 +181,81 @@ impl Inputs {
         Ok(guards)
     }
 
+    fn all(&self) -> impl Iterator<Item = &dyn AnyInput> {
+        let imu = self.imu.iter().map(|i| i as &dyn AnyInput);
+        imu.chain(self.magnetometer.iter().map(|i| i as &dyn AnyInput))
+            .chain(self.climate.iter().map(|i| i as &dyn AnyInput))
+            .chain(self.ultrasonic.iter().map(|i| i as &dyn AnyInput))
+            .chain(self.gnss.iter().map(|i| i as &dyn AnyInput))
+    }
+
     /// The stale and rejected bits of every sensor at `now_ns` (used bits are the estimator's).
+    /// A dead or silent sensor is stale: nothing of it goes into the estimate until it sends
+    /// again, and its first admitted sample clears the bit.
     pub fn status_bits(&self, now_ns: u64) -> u32 {
         let mut bits = 0;
-        let mut add = |index: SensorIndex, f: &Freshness| {
+        for input in self.all() {
+            let f = input.freshness();
             if f.is_stale(now_ns) {
-                bits |= sensor_status::bit(index, sensor_status::STALE);
+                bits |= sensor_status::bit(input.index(), sensor_status::STALE);
             }
             if f.rejected {
-                bits |= sensor_status::bit(index, sensor_status::REJECTED);
+                bits |= sensor_status::bit(input.index(), sensor_status::REJECTED);
             }
-        };
-        self.imu
-            .iter()
-            .for_each(|i| add(i.index, &i.freshness.borrow()));
-        self.magnetometer
-            .iter()
-            .for_each(|i| add(i.index, &i.freshness.borrow()));
-        self.climate
-            .iter()
-            .for_each(|i| add(i.index, &i.freshness.borrow()));
-        self.ultrasonic
-            .iter()
-            .for_each(|i| add(i.index, &i.freshness.borrow()));
-        self.gnss
-            .iter()
-            .for_each(|i| add(i.index, &i.freshness.borrow()));
+        }
         bits
+    }
+
+    /// Logs, at most once a second per sensor, what the admission gates refused since the
+    /// last line.
+    pub fn log_refusals(&self, now_ns: u64) {
+        for input in self.all() {
+            let refusals = input.refusals();
+            let (logged_total, logged_at) = input.logged().get();
+            if refusals.total() > logged_total
+                && now_ns.saturating_sub(logged_at) >= REFUSAL_LOG_PERIOD_NS
+            {
+                tracing::warn!(
+                    sensor = input.owner(),
+                    dropped = refusals.total() - logged_total,
+                    totals = %refusals.to_json(),
+                    "samples refused"
+                );
+                input.logged().set((refusals.total(), now_ns));
+            }
+        }
+    }
+
+    /// Every sensor's refusals by reason, for the daemon's summary.
+    pub fn refusals_json(&self) -> serde_json::Value {
+        self.all()
+            .map(|i| (i.owner().to_string(), i.refusals().to_json()))
+            .collect::<serde_json::Map<_, _>>()
+            .into()
     }
 }
 
-/// Drains `input`, marking each sample accepted or not by `check`, and handing accepted ones
-/// to `keep`.
-pub fn drain<T: Payload>(
+/// Drains `input` through its admission gate (with `check`, the estimator's plausibility
+/// test), handing admitted samples to `keep`.
+pub fn drain<T: Payload + Plausible>(
     input: &Input<T>,
     check: impl Fn(&T) -> bool,
     mut keep: impl FnMut(&T),
 ) -> anyhow::Result<usize> {
     let mut freshness = input.freshness.borrow_mut();
+    let mut gate = input.gate.borrow_mut();
+    let now_ns = monotonic_ns();
     Ok(input.subscriber.drain(|sample| {
-        let accepted = check(sample);
-        freshness.saw(sample.header().sample_ns, accepted);
-        if accepted {
-            keep(sample);
+        match gate.judge(sample, check(sample), now_ns) {
+            Verdict::Admitted => {
+                freshness.saw(sample.header().sample_ns, true);
+                keep(sample);
+            }
+            Verdict::Corrupt(_) | Verdict::Refused => {
+                freshness.saw(sample.header().sample_ns, false)
+            }
+            // Well-formed samples that came too fast or too late: the sensor is fine.
+            Verdict::OutOfOrder | Verdict::Flood => {}
         }
     })?)
 }

@@ -5,6 +5,7 @@
 //! overflows); at each tick it feeds the waiting samples to the estimators and publishes. On exit
 //! it prints one JSON line with its tick counts, for `shmfusion up` and the tests.
 
+mod admission;
 mod complementary_stage;
 mod inputs;
 
@@ -124,6 +125,7 @@ fn run(mut context: ProcessContext) -> anyhow::Result<()> {
                 let now = monotonic_ns();
                 last_tick_ns = deadline_ns;
                 let status = used | inputs.status_bits(now);
+                inputs.log_refusals(now);
                 if let Some(state) = complementary.state(tick, deadline_ns, status) {
                     publisher.publish(state)?;
                 }
@@ -142,6 +144,7 @@ fn run(mut context: ProcessContext) -> anyhow::Result<()> {
         "published": publisher.next_seq(),
         "imu_dropped": dropped_imu,
         "imu_refused": refused_imu,
+        "refused_inputs": inputs.refusals_json(),
     });
     println!("{summary}");
     Ok(())

@@ -55,6 +55,12 @@ impl<T: Payload> Publisher<T> {
         self.next_seq
     }
 
+    /// Makes the next sample carry the sequence number of the previous one again: a duplicate,
+    /// as a broken driver would send. For fault injection only.
+    pub fn repeat_last_seq(&mut self) {
+        self.next_seq = self.next_seq.saturating_sub(1);
+    }
+
     /// Sends `payload`. Its `header.sample_ns` must already hold the acquisition time; the
     /// sequence number, source id and publish time are filled in here, the publish time as
     /// late as possible, just before the sample is handed over.

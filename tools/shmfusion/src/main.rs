@@ -1,6 +1,7 @@
 //! `shmfusion`: the command-line front end. `shmfusion up` (or plain `shmfusion`) starts the
 //! pipeline of a configuration, every part its own process, and supervises it.
 
+mod chaos;
 mod up;
 
 use std::path::PathBuf;
@@ -24,6 +25,8 @@ enum Command {
     /// Start every process of a configuration and supervise them until Ctrl-C, SIGTERM or
     /// --duration.
     Up(UpArgs),
+    /// Inject a fault into a running pipeline: kill, stop, stall, flood or corrupt a process.
+    Chaos(chaos::ChaosArgs),
 }
 
 #[derive(Debug, Default, clap::Args)]
@@ -50,5 +53,6 @@ fn main() -> ExitCode {
     };
     match cli.command.unwrap_or(Command::Up(UpArgs::default())) {
         Command::Up(args) => up::run(args),
+        Command::Chaos(args) => chaos::run(args),
     }
 }

@@ -78,8 +78,15 @@ impl Supervised {
         Ok(())
     }
 
+    /// Process id of the current run, `None` while it waits for a restart.
+    pub fn running_pid(&self) -> Option<u32> {
+        self.child.as_ref().map(Child::id)
+    }
+
     /// Looks after the child: notices an exit and restarts it when its backoff has passed.
-    pub fn supervise(&mut self) -> anyhow::Result<()> {
+    /// Returns whether anything changed (an exit or a restart).
+    pub fn supervise(&mut self) -> anyhow::Result<bool> {
+        let mut changed = false;
         if let Some(child) = &mut self.child {
             if let Some(status) = child.try_wait()? {
                 self.child = None;
@@ -95,6 +102,7 @@ impl Supervised {
                 );
                 self.restart_at = Some(Instant::now() + self.backoff);
                 self.backoff = (self.backoff * 2).min(MAX_BACKOFF);
+                changed = true;
             }
         }
         if self.restart_at.is_some_and(|at| Instant::now() >= at) {
@@ -102,8 +110,9 @@ impl Supervised {
             self.restarts += 1;
             tracing::warn!(process = %self.spec.name, restart = self.restarts, "restarting");
             self.spawn()?;
+            changed = true;
         }
-        Ok(())
+        Ok(changed)
     }
 
     /// Asks the child to stop (SIGTERM).

@@ -6,6 +6,7 @@
 mod child;
 mod nodes;
 mod plan;
+pub mod state;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -117,11 +118,23 @@ fn up(args: UpArgs) -> Result<ExitCode, Failure> {
     .map_err(Failure::Usage)?;
 
     let mut children: Vec<Supervised> = Vec::new();
-    let started = start_all(specs, &iox_config, &shutdown, &mut children);
+    let mut record = StateRecord {
+        state: state::UpState {
+            prefix: prefix.clone(),
+            up_pid: std::process::id(),
+            config: args.config.clone(),
+            log_dir: log_dir.clone(),
+            mcap: mcap_path.clone(),
+            epoch_ns,
+            children: Vec::new(),
+        },
+    };
+    let started = start_all(specs, &iox_config, &shutdown, &mut children, &mut record);
     let outcome = match started {
-        Ok(()) => supervise(&mut children, &shutdown, args.duration),
+        Ok(()) => supervise(&mut children, &shutdown, args.duration, &mut record),
         Err(e) => Err(e),
     };
+    state::UpState::remove(&prefix);
     stop_all(&mut children);
     nodes::remove_dead(&iox_config);
     shmfusion_runtime::bus::remove_unused_domain_segment(&iox_config);
@@ -152,10 +165,12 @@ fn start_all(
     iox_config: &iceoryx2::config::Config,
     shutdown: &Shutdown,
     children: &mut Vec<Supervised>,
+    record: &mut StateRecord,
 ) -> anyhow::Result<()> {
     for spec in specs {
         let name = spec.name.clone();
         children.push(Supervised::start(spec)?);
+        record.update(children);
         let child = children.last_mut().expect("just pushed");
         let deadline = Instant::now() + JOIN_TIMEOUT;
         loop {
@@ -181,15 +196,44 @@ fn supervise(
     children: &mut [Supervised],
     shutdown: &Shutdown,
     duration: Option<f64>,
+    record: &mut StateRecord,
 ) -> anyhow::Result<()> {
     let end = duration.map(|d| Instant::now() + Duration::from_secs_f64(d));
     while !shutdown.requested() && end.is_none_or(|end| Instant::now() < end) {
+        let mut changed = false;
         for child in children.iter_mut() {
-            child.supervise()?;
+            changed |= child.supervise()?;
+        }
+        if changed {
+            record.update(children);
         }
         std::thread::sleep(SUPERVISE_PERIOD);
     }
     Ok(())
+}
+
+/// The state file of this `up` ([`state`]), kept up to date with its children.
+struct StateRecord {
+    state: state::UpState,
+}
+
+impl StateRecord {
+    /// Rewrites the file with the current children. A failure is logged, not fatal: the
+    /// pipeline runs without it, only `shmfusion chaos` cannot find it.
+    fn update(&mut self, children: &[Supervised]) {
+        self.state.children = children
+            .iter()
+            .map(|c| state::ChildState {
+                name: c.spec.name.clone(),
+                kind: c.spec.kind.to_string(),
+                pid: c.running_pid(),
+                restarts: c.restarts,
+            })
+            .collect();
+        if let Err(e) = self.state.write() {
+            tracing::warn!("{e:#}");
+        }
+    }
 }
 
 /// Stops the children in reverse start order, rank by rank.
