@@ -20,7 +20,7 @@ use shmfusion_runtime::{Inbox, ProcessContext};
 use recorder::Recorder;
 
 /// Longest time a message waits in an open chunk before the chunk is written out.
-const FLUSH_PERIOD_NS: u64 = 1_000_000_000;
+pub const FLUSH_PERIOD_NS: u64 = 1_000_000_000;
 
 fn main() -> ExitCode {
     shmfusion_runtime::run("logger", run)
@@ -39,7 +39,12 @@ fn run(context: ProcessContext) -> anyhow::Result<()> {
         .iter()
         .map(|c| any_subscriber::subscribe(&context.bus, c))
         .collect::<Result<Vec<Box<dyn AnySubscriber>>, _>>()?;
+    // Past a file size limit (RLIMIT_FSIZE) the kernel would kill the logger with SIGXFSZ;
+    // ignored, the write fails with EFBIG instead and the logger says so, as for a full disk.
+    // SAFETY: setting a signal to SIG_IGN has no handler to run.
+    unsafe { libc::signal(libc::SIGXFSZ, libc::SIG_IGN) };
     let mut recorder = Recorder::create(&path, settings, &context, &subscribers)?;
+    let path = recorder.path().to_path_buf();
     tracing::info!(path = %path.display(), channels = subscribers.len(), "recording");
 
     let inbox = Inbox::new(&context.shutdown)?;

@@ -43,7 +43,11 @@ impl Recorder {
             std::fs::create_dir_all(dir)
                 .map_err(|e| with_path("cannot create the directory", &e))?;
         }
-        let file = File::create(path).map_err(|e| with_path("cannot create", &e))?;
+        let (file, path) = create_new(path)?;
+        let path = path.as_path();
+        let with_path = |what: &str, e: &dyn std::fmt::Display| {
+            anyhow::anyhow!("{}: {what}: {e}", path.display())
+        };
         let compression = match settings.compression {
             Compression::Zstd => Some(McapCompression::Zstd),
             Compression::Lz4 => Some(McapCompression::Lz4),
@@ -102,7 +106,7 @@ impl Recorder {
                 }
             })?;
             if let Some(e) = failure {
-                anyhow::bail!("{}: cannot write a message: {e}", self.path.display());
+                return Err(self.write_error("cannot write a message", e));
             }
             *self.counts.entry(s.published().topic()).or_default() += written as u64;
         }
@@ -113,16 +117,68 @@ impl Recorder {
     pub fn flush(&mut self) -> anyhow::Result<()> {
         self.writer
             .flush()
-            .map_err(|e| anyhow::anyhow!("{}: cannot flush: {e}", self.path.display()))
+            .map_err(|e| self.write_error("cannot flush", e))
     }
 
     /// Writes the summary and closes the file; returns the message count per topic.
     pub fn finish(mut self) -> anyhow::Result<BTreeMap<String, u64>> {
         self.writer
             .finish()
-            .map_err(|e| anyhow::anyhow!("{}: cannot finish: {e}", self.path.display()))?;
+            .map_err(|e| self.write_error("cannot finish", e))?;
         Ok(self.counts)
     }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// A write failure, said plainly when the disk (or the file size limit) is full.
+    fn write_error(&self, what: &str, e: mcap::McapError) -> anyhow::Error {
+        let full = match &e {
+            mcap::McapError::Io(io) => matches!(
+                io.raw_os_error(),
+                Some(libc::ENOSPC) | Some(libc::EFBIG) | Some(libc::EDQUOT)
+            ),
+            _ => false,
+        };
+        if full {
+            anyhow::anyhow!(
+                "{}: {what}: {e}: the disk or the file size limit is full; the file is readable \
+                 up to its last complete chunk (at most {} s before this), and recording stops",
+                self.path.display(),
+                crate::FLUSH_PERIOD_NS / 1_000_000_000
+            )
+        } else {
+            anyhow::anyhow!("{}: {what}: {e}", self.path.display())
+        }
+    }
+}
+
+/// Creates `path`, never overwriting: a logger restarted after a crash finds its predecessor's
+/// file there, and that file holds everything recorded before the crash. It then writes
+/// `{stem}.{n}.mcap` beside it, with the first free `n`.
+fn create_new(path: &Path) -> anyhow::Result<(File, PathBuf)> {
+    let stem = path.with_extension("");
+    let mut candidate = path.to_path_buf();
+    for n in 1..1000 {
+        match File::options().write(true).create_new(true).open(&candidate) {
+            Ok(file) => {
+                if candidate != path {
+                    tracing::warn!(
+                        taken = %path.display(),
+                        path = %candidate.display(),
+                        "the log file exists (a previous run of this logger); writing a new one beside it"
+                    );
+                }
+                return Ok((file, candidate));
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                candidate = PathBuf::from(format!("{}.{n}.mcap", stem.display()));
+            }
+            Err(e) => anyhow::bail!("{}: cannot create: {e}", candidate.display()),
+        }
+    }
+    anyhow::bail!("{}: 1000 log files of this name exist already", path.display())
 }
 
 /// The `shmfusion` metadata record: what a reader needs to interpret the file.

@@ -115,6 +115,16 @@ pub fn init_logging() {
     iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Warn);
 }
 
+/// Makes every file this process creates private to its user (umask 077): the MCAP logs,
+/// summaries and state files, and anything iceoryx2 creates. iceoryx2 0.10 (built without its
+/// `dev_permissions` feature) already gives its shared memory, sockets and lock files mode 0600
+/// and its static service files 0400; the umask makes sure no file of shmfusion is ever readable
+/// or writable by another user, whatever the library or the caller's umask would allow.
+pub fn private_files() {
+    // SAFETY: umask only changes this process's file creation mask.
+    unsafe { libc::umask(0o077) };
+}
+
 /// Parses the command line into `T`. On `--help` or `--version` it prints them and gives
 /// `Err(success)`; on a usage error it prints clap's message and gives `Err(2)`.
 pub fn parse_args<T: Parser>() -> Result<T, ExitCode> {
@@ -132,6 +142,7 @@ pub fn parse_args<T: Parser>() -> Result<T, ExitCode> {
 /// then runs `body`. Every error is logged as one line naming what was wrong.
 pub fn run(kind: &str, body: impl FnOnce(ProcessContext) -> anyhow::Result<()>) -> ExitCode {
     init_logging();
+    private_files();
     let args = match parse_args::<ProcessArgs>() {
         Ok(args) => args,
         Err(code) => return code,

@@ -47,6 +47,7 @@ pub struct UpArgs {
 
 fn main() -> ExitCode {
     shmfusion_runtime::process::init_logging();
+    shmfusion_runtime::process::private_files();
     let cli = match shmfusion_runtime::process::parse_args::<Cli>() {
         Ok(cli) => cli,
         Err(code) => return code,
