@@ -10,9 +10,12 @@
 //! 3. **out of order** — not newer than the newest sample already admitted from this sensor
 //!    (from any publisher: an estimator must never step back in time);
 //! 4. **flood** — beyond a token bucket that admits [`FLOOD_FACTOR`] times the sensor's
-//!    nominal rate with a burst of [`BURST_S`] worth of samples: a driver catching up after a
-//!    hiccup passes whole, a publisher sending 100 times too fast has the excess dropped, the
-//!    newest samples kept at twice the nominal rate. This bounds what one tick handles however
+//!    nominal rate with a burst of [`BURST_S`] worth of samples. The bucket fills with the
+//!    samples' own times, not with the time they are read: a backlog the daemon reads late
+//!    (it was held up itself) passes whole, a driver catching up after a hiccup passes, a
+//!    publisher sending 100 times too fast has the excess dropped, the first samples of each
+//!    interval kept at twice the nominal rate. (A sample's time cannot run ahead of the clock:
+//!    the screening refuses times from the future.) This bounds what one tick handles however
 //!    fast samples come.
 //!
 //! Nothing refused reaches an estimator, so no NaN can get into the fused state from outside.
@@ -121,10 +124,10 @@ impl Gate {
             return Verdict::OutOfOrder;
         }
         if let Some(last) = self.refilled_ns {
-            let elapsed_s = now_ns.saturating_sub(last) as f64 * 1e-9;
+            let elapsed_s = sample_ns.saturating_sub(last) as f64 * 1e-9;
             self.tokens = (self.tokens + elapsed_s * self.rate_hz).min(self.capacity);
         }
-        self.refilled_ns = Some(now_ns);
+        self.refilled_ns = Some(sample_ns);
         if self.tokens < 1.0 {
             return Verdict::Flood;
         }
@@ -164,6 +167,16 @@ mod tests {
         // 200 per second plus the burst of 20.
         assert!((215..=225).contains(&admitted), "{admitted}");
         assert_eq!(gate.refusals.flood, 10_000 - admitted);
+    }
+
+    #[test]
+    fn a_backlog_read_late_passes_whole() {
+        // The reader was held up for 300 ms: 60 samples of a 200 Hz sensor in one drain.
+        let mut gate = Gate::new(200.0);
+        for i in 0..60 {
+            let t = 1_000 * MS + i * 5 * MS;
+            assert_eq!(gate.judge(&imu(i, t), true, 1_300 * MS), Verdict::Admitted, "{i}");
+        }
     }
 
     #[test]

@@ -244,9 +244,8 @@ pub fn drain<T: Payload + Plausible>(
 ) -> anyhow::Result<usize> {
     let mut freshness = input.freshness.borrow_mut();
     let mut gate = input.gate.borrow_mut();
-    let now_ns = monotonic_ns();
     Ok(input.subscriber.drain(|sample| {
-        match gate.judge(sample, check(sample), now_ns) {
+        match gate.judge(sample, check(sample), monotonic_ns()) {
             Verdict::Admitted => {
                 freshness.saw(sample.header().sample_ns, true);
                 keep(sample);

@@ -59,9 +59,10 @@ impl<T: Payload + Plausible + Serialize + JsonSchema> AnySubscriber for Typed<T>
         order: &mut OrderCheck,
         f: &mut dyn FnMut(&Header, Option<Fault>),
     ) -> Result<usize, BusError> {
-        let now_ns = monotonic_ns();
+        // The clock is read per sample: one read for the whole drain would make samples
+        // published during a long drain look as if they came from the future.
         self.subscriber
-            .drain(|s| f(s.header(), screen(s, order, now_ns)))
+            .drain(|s| f(s.header(), screen(s, order, monotonic_ns())))
     }
     fn drain_json(&self, f: &mut dyn FnMut(&Header, &[u8])) -> Result<usize, BusError> {
         let mut buffer = self.buffer.borrow_mut();

@@ -93,13 +93,17 @@ impl<T: Payload> Subscriber<T> {
         &self.listener
     }
 
-    /// Hands every queued sample to `f`, oldest first, and returns how many there were. Also
+    /// Hands the queued samples to `f`, oldest first, and returns how many there were. Also
     /// consumes the pending wake-ups, so a WaitSet does not fire again for them.
+    ///
+    /// One call hands over at most [`crate::bus::SUBSCRIBER_BUFFER`] samples (a full queue):
+    /// under a flood faster than the reader, an unbounded drain would never return. Samples
+    /// left over are taken by the next call, which the flood's next wake-up brings at once.
     pub fn drain(&self, mut f: impl FnMut(&T)) -> Result<usize, BusError> {
         // Wake-ups first: a sample sent after this point raises a new one, so none is lost.
         let _ = self.listener.try_wait(|_| {});
         let mut count = 0;
-        loop {
+        while count < crate::bus::SUBSCRIBER_BUFFER {
             let sample = self.subscriber.receive().map_err(|e| BusError::Io {
                 service: self.service.clone(),
                 reason: format!("receive: {e:?}"),
