@@ -8,6 +8,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output};
 use std::sync::atomic::{AtomicU32, Ordering};
 
+pub mod running;
+
 pub use shmfusion_runtime::bus::file_prefix;
 
 /// A prefix no other test, and no earlier run of this test, uses.

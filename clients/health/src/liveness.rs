@@ -1,4 +1,5 @@
-//! Which publishers' nodes are alive, as iceoryx2 sees them (not only whether they are silent).
+//! Which publishers' nodes are alive, as iceoryx2 sees them (not only whether they are silent),
+//! and the clean-up after dead ones.
 
 use std::collections::HashMap;
 
@@ -15,8 +16,8 @@ pub enum NodeLiveness {
 }
 
 /// The state of every node of the pipeline by node name, or `None` when the listing failed.
-/// Dead nodes are reported here and their stale resources removed, so that the services stay
-/// usable for a restarted process.
+/// Only looks: removing a dead node's resources takes tens of milliseconds, so the monitor
+/// first publishes what it saw and then calls [`remove_dead`].
 pub fn alive_nodes(config: &Config) -> Option<HashMap<String, NodeLiveness>> {
     let mut nodes = HashMap::new();
     let listed = Node::<ipc::Service>::list(config, |state| {
@@ -28,15 +29,10 @@ pub fn alive_nodes(config: &Config) -> Option<HashMap<String, NodeLiveness>> {
             }
             NodeState::Dead(view) => {
                 if let Some(details) = view.details() {
-                    let name = details.name().as_str().to_string();
                     // A live node of the same name (the restarted process) wins.
-                    nodes.entry(name.clone()).or_insert(NodeLiveness::Dead);
-                    tracing::warn!(node = %name, "dead node found; removing its stale resources");
-                }
-                if let Err(e) =
-                    view.blocking_remove_stale_resources(std::time::Duration::from_millis(100))
-                {
-                    tracing::warn!("cannot remove a dead node's resources: {e:?}");
+                    nodes
+                        .entry(details.name().as_str().to_string())
+                        .or_insert(NodeLiveness::Dead);
                 }
             }
             NodeState::Inaccessible(_) | NodeState::Undefined(_) => {}
@@ -50,4 +46,25 @@ pub fn alive_nodes(config: &Config) -> Option<HashMap<String, NodeLiveness>> {
             None
         }
     }
+}
+
+/// Removes the stale resources of every dead node (its ports and its connections), so that the
+/// services stay usable: a restarted process takes a free publisher slot, and subscribers stop
+/// waiting for a publisher that is gone.
+pub fn remove_dead(config: &Config) {
+    let _ = Node::<ipc::Service>::list(config, |state| {
+        if let NodeState::Dead(view) = state {
+            let name = view
+                .details()
+                .as_ref()
+                .map(|d| d.name().as_str().to_string());
+            tracing::warn!(node = ?name, "dead node; removing its stale resources");
+            if let Err(e) =
+                view.blocking_remove_stale_resources(std::time::Duration::from_millis(100))
+            {
+                tracing::warn!("cannot remove a dead node's resources: {e:?}");
+            }
+        }
+        CallbackProgression::Continue
+    });
 }

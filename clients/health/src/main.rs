@@ -69,14 +69,22 @@ fn run(context: ProcessContext) -> anyhow::Result<()> {
             })?;
             monitor.set_gaps(index, s.gaps());
         }
-        let now = monotonic_ns();
-        if now >= next_detection {
+        if monotonic_ns() >= next_detection {
             let alive = liveness::alive_nodes(context.bus.config());
+            let now = monotonic_ns();
             if !monitor.evaluate(now, alive.as_ref()).is_empty() {
                 reports.publish(monitor.report(now, ReportTrigger::Transition))?;
             }
-            next_detection = advance(next_detection, now, DETECTION_PERIOD_NS);
+            if alive
+                .iter()
+                .flat_map(|nodes| nodes.values())
+                .any(|n| *n == liveness::NodeLiveness::Dead)
+            {
+                liveness::remove_dead(context.bus.config());
+            }
+            next_detection = advance(next_detection, monotonic_ns(), DETECTION_PERIOD_NS);
         }
+        let now = monotonic_ns();
         if now >= next_report {
             let report = monitor.report(now, ReportTrigger::Periodic);
             print!("{}", monitor::table(&report));

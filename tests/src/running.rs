@@ -1,0 +1,256 @@
+//! A running `shmfusion up` for the fault tests: started with its own prefix and log
+//! directory, waited for until every process has joined the bus, hit with `shmfusion chaos`,
+//! and read back (MCAP log, run summary, health reports, fused states) when it has stopped.
+
+use std::path::{Path, PathBuf};
+use std::process::Output;
+use std::time::{Duration, Instant};
+
+use shm_types::HealthState;
+use shmfusion_runtime::bus::{alive_nodes, iceoryx_config};
+
+use crate::{leftovers, read_log, run, unique_prefix, Log, Logged, Started};
+
+/// The processes of the default configuration.
+pub const DEFAULT_PROCESSES: [&str; 9] = [
+    "logger",
+    "health",
+    "fusion",
+    "controller",
+    "imu",
+    "magnetometer",
+    "climate",
+    "ultrasonic",
+    "gnss",
+];
+
+pub struct Pipeline {
+    pub prefix: String,
+    pub dir: tempfile::TempDir,
+    up: Started,
+}
+
+/// What a stopped pipeline left.
+pub struct Finished {
+    pub output: Output,
+    pub stderr: String,
+    pub mcap: PathBuf,
+    pub summary: serde_json::Value,
+    /// Holds the log directory until the test is done with it.
+    pub dir: tempfile::TempDir,
+}
+
+impl Pipeline {
+    /// Starts the default pipeline for `duration_s` seconds and waits until all its processes
+    /// are on the bus.
+    pub fn start(tag: &str, duration_s: f64) -> Self {
+        let prefix = unique_prefix(tag);
+        let dir = tempfile::tempdir().unwrap();
+        let log_dir = dir.path().join("logs");
+        let up = Started::spawn(
+            "shmfusion",
+            &[
+                "up",
+                "--duration",
+                &duration_s.to_string(),
+                "--prefix",
+                &prefix,
+                "--log-dir",
+                log_dir.to_str().unwrap(),
+            ],
+        );
+        let pipeline = Self { prefix, dir, up };
+        pipeline.wait_for_nodes(&DEFAULT_PROCESSES, Duration::from_secs(30));
+        pipeline
+    }
+
+    /// Waits until every one of `names` has a live node.
+    pub fn wait_for_nodes(&self, names: &[&str], timeout: Duration) {
+        let config = iceoryx_config(&self.prefix).unwrap();
+        let deadline = Instant::now() + timeout;
+        loop {
+            let alive = alive_nodes(&config).unwrap_or_default();
+            if names.iter().all(|n| alive.iter().any(|a| a == n)) {
+                return;
+            }
+            assert!(
+                Instant::now() < deadline,
+                "not all of {names:?} joined the bus (alive: {alive:?})"
+            );
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+
+    /// Runs `shmfusion chaos ARGS --prefix PREFIX` and returns the JSON line it printed.
+    pub fn chaos(&self, args: &[&str]) -> serde_json::Value {
+        let mut all = vec!["chaos"];
+        all.extend_from_slice(args);
+        all.extend_from_slice(&["--prefix", &self.prefix]);
+        let out = run("shmfusion", &all);
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            out.status.success(),
+            "chaos {args:?} failed: {}\n{stdout}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_str(stdout.trim())
+            .unwrap_or_else(|e| panic!("chaos printed no JSON ({e}): {stdout}"))
+    }
+
+    /// The pid of process `name`: the child of this pipeline's `up` running its program.
+    pub fn pid_of(&self, name: &str) -> u32 {
+        let up = self.up.0.as_ref().unwrap().id();
+        *crate::children_named(up, &format!("shmfusion-{name}"))
+            .first()
+            .unwrap_or_else(|| panic!("no `{name}` child of up"))
+    }
+
+    /// Waits for `up` to end (its --duration), checks that it left no shared memory, and reads
+    /// the summary.
+    pub fn finish(self) -> Finished {
+        let output = self.up.wait();
+        let stderr = String::from_utf8_lossy(&output.stderr).to_string();
+        let stdout = String::from_utf8_lossy(&output.stdout);
+        let mcap = PathBuf::from(
+            stdout
+                .lines()
+                .find(|l| l.ends_with(".mcap"))
+                .unwrap_or_else(|| panic!("no MCAP path printed:\n{stdout}\n{stderr}")),
+        );
+        let summary: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(mcap.with_extension("summary.json")).unwrap(),
+        )
+        .unwrap();
+        assert!(
+            leftovers(&self.prefix).is_empty(),
+            "left behind: {:?}",
+            leftovers(&self.prefix)
+        );
+        Finished {
+            output,
+            stderr,
+            mcap,
+            summary,
+            dir: self.dir,
+        }
+    }
+}
+
+impl Finished {
+    pub fn log(&self) -> Log {
+        read_log(&self.mcap).unwrap()
+    }
+
+    /// The summary entry of process `name`.
+    pub fn process(&self, name: &str) -> &serde_json::Value {
+        self.summary["processes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|p| p["name"] == name)
+            .unwrap_or_else(|| panic!("{name} not in {}", self.summary))
+    }
+
+    /// Restarts of every process, by name.
+    pub fn restarts(&self) -> Vec<(String, u64)> {
+        self.summary["processes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| {
+                (
+                    p["name"].as_str().unwrap().to_string(),
+                    p["restarts"].as_u64().unwrap(),
+                )
+            })
+            .collect()
+    }
+}
+
+/// One health entry of one published report.
+#[derive(Debug, Clone)]
+pub struct HealthSeen {
+    /// When the report was published (`CLOCK_MONOTONIC` ns).
+    pub published_ns: u64,
+    pub transition_report: bool,
+    pub state: u32,
+    pub changed_ns: u64,
+    pub entry: serde_json::Value,
+}
+
+/// Every report's entry for `publisher` (a topic like `/imu/imu`), in order.
+pub fn health_of(log: &Log, publisher: &str) -> Vec<HealthSeen> {
+    log.topics["/health/health"]
+        .iter()
+        .filter_map(|m| {
+            let entries = m.json["entries"].as_array()?;
+            let entry = entries.iter().find(|e| e["name"] == publisher)?;
+            Some(HealthSeen {
+                published_ns: m.publish_time,
+                transition_report: m.json["trigger"] == 1,
+                state: entry["state"].as_u64()? as u32,
+                changed_ns: entry["changed_ns"].as_u64()?,
+                entry: entry.clone(),
+            })
+        })
+        .collect()
+}
+
+/// The first report after `after_ns` that shows `publisher` in `state`.
+pub fn first_in_state(
+    log: &Log,
+    publisher: &str,
+    state: HealthState,
+    after_ns: u64,
+) -> Option<HealthSeen> {
+    health_of(log, publisher)
+        .into_iter()
+        .find(|h| h.state == state as u32 && h.published_ns >= after_ns)
+}
+
+/// The longest interval between consecutive messages of `messages` (by log time), ns, and
+/// where it ended.
+pub fn longest_gap(messages: &[Logged]) -> (u64, u64) {
+    messages
+        .windows(2)
+        .map(|w| (w[1].log_time.saturating_sub(w[0].log_time), w[1].log_time))
+        .max()
+        .unwrap_or((0, 0))
+}
+
+/// Whether every number in `value` is a finite JSON number (NaN and infinities are logged as
+/// null).
+pub fn all_finite(value: &serde_json::Value) -> bool {
+    match value {
+        serde_json::Value::Null => false,
+        serde_json::Value::Array(a) => a.iter().all(all_finite),
+        serde_json::Value::Object(o) => o.values().all(all_finite),
+        _ => true,
+    }
+}
+
+/// Messages of an MCAP file read with the mcap crate's streaming reader up to the first damaged
+/// record (a file whose writer was killed has no summary and may end inside a chunk). Returns
+/// the messages by topic and the error that ended the reading, if any.
+pub fn read_until_damage(
+    path: &Path,
+) -> (std::collections::BTreeMap<String, Vec<Logged>>, Option<String>) {
+    let bytes = std::fs::read(path).unwrap();
+    let mut topics: std::collections::BTreeMap<String, Vec<Logged>> = Default::default();
+    let stream = match mcap::MessageStream::new(&bytes) {
+        Ok(s) => s,
+        Err(e) => return (topics, Some(e.to_string())),
+    };
+    for message in stream {
+        match message {
+            Ok(m) => topics.entry(m.channel.topic.clone()).or_default().push(Logged {
+                sequence: m.sequence,
+                log_time: m.log_time,
+                publish_time: m.publish_time,
+                json: serde_json::from_slice(&m.data).unwrap_or(serde_json::Value::Null),
+            }),
+            Err(e) => return (topics, Some(e.to_string())),
+        }
+    }
+    (topics, None)
+}
