@@ -6,8 +6,9 @@ use std::path::{Path, PathBuf};
 use std::process::Output;
 use std::time::{Duration, Instant};
 
-use shm_types::HealthState;
+use shm_types::{HealthReport, HealthState};
 use shmfusion_runtime::bus::{alive_nodes, iceoryx_config};
+use shmfusion_runtime::{Bus, Subscriber};
 
 use crate::{leftovers, read_log, run, unique_prefix, Log, Logged, Started};
 
@@ -61,7 +62,35 @@ impl Pipeline {
         );
         let pipeline = Self { prefix, dir, up };
         pipeline.wait_for_nodes(&DEFAULT_PROCESSES, Duration::from_secs(30));
+        pipeline.wait_until_healthy(Duration::from_secs(30));
         pipeline
+    }
+
+    /// Waits until a health report says every publisher is OK: every process has not only
+    /// joined the bus but is publishing (the fusion daemon has subscribed to every sensor).
+    pub fn wait_until_healthy(&self, timeout: Duration) {
+        let bus = Bus::open(&self.prefix, "test-probe").unwrap();
+        let reports = Subscriber::<HealthReport>::create(&bus, "health").unwrap();
+        let deadline = Instant::now() + timeout;
+        let mut last = None;
+        loop {
+            if let Some(report) = reports.latest().unwrap() {
+                let entries = &report.entries[..report.count as usize];
+                if !entries.is_empty()
+                    && entries.iter().all(|e| e.state == HealthState::Ok as u32)
+                {
+                    break;
+                }
+                last = Some(report);
+            }
+            assert!(
+                Instant::now() < deadline,
+                "the pipeline never became healthy: {last:?}"
+            );
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        drop(reports);
+        bus.close();
     }
 
     /// Waits until every one of `names` has a live node.

@@ -2,7 +2,7 @@
 //! newest sample, its sequence gaps, its corrupt samples and whether iceoryx2 lists its node as
 //! alive; classified OK / STALE / DEAD / FLOOD.
 //!
-//! It evaluates every [`DETECTION_PERIOD_NS`] (a kill shows as DEAD within that period of
+//! It drains and evaluates every [`DETECTION_PERIOD_NS`] (a kill shows as DEAD within that period of
 //! iceoryx2 seeing the node dead), logs every change of state and publishes a health report at
 //! once when one happens (so every transition is on the bus and in the MCAP log), besides the
 //! regular report and table at the configured rate.
@@ -49,11 +49,10 @@ fn run(context: ProcessContext) -> anyhow::Result<()> {
     // Sample order per publisher, for the screening (kept apart from the monitor so that a
     // drain can borrow both).
     let mut orders = vec![OrderCheck::default(); subscribers.len()];
+    // The monitor drains at its detection rate instead of on every sample's wake-up: one queue
+    // (512 samples) holds 10 ms of even a 50 kHz flood, and a flood then costs it no more
+    // wake-ups than a quiet pipeline.
     let inbox = Inbox::new(&context.shutdown)?;
-    let _guards = subscribers
-        .iter()
-        .map(|s| inbox.watch(s.listener()))
-        .collect::<anyhow::Result<Vec<_>>>()?;
     let report_period_ns = (1e9 / settings.rate_hz) as u64;
     let mut next_report = monotonic_ns() + report_period_ns;
     let mut next_detection = monotonic_ns();

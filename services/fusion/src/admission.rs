@@ -42,6 +42,8 @@ pub enum Verdict {
 /// What one sensor's gate refused so far.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Refusals {
+    /// Samples let through (not a refusal: the count the others are measured against).
+    pub admitted: u64,
     pub corrupt: CorruptCounts,
     pub refused: u64,
     pub out_of_order: u64,
@@ -55,6 +57,7 @@ impl Refusals {
 
     pub fn to_json(&self) -> serde_json::Value {
         serde_json::json!({
+            "admitted": self.admitted,
             "non_finite": self.corrupt.non_finite,
             "out_of_range": self.corrupt.out_of_range,
             "time_backwards": self.corrupt.time_backwards,
@@ -98,6 +101,7 @@ impl Gate {
         let verdict = self.verdict(sample, plausible, now_ns);
         match verdict {
             Verdict::Admitted => {
+                self.refusals.admitted += 1;
                 self.tokens -= 1.0;
                 self.newest_admitted_ns = Some(sample.header().sample_ns);
             }

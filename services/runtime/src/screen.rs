@@ -46,8 +46,8 @@ pub trait Plausible {
 }
 
 /// Non-finite wins over out of range: it is the more specific diagnosis.
-fn judge(values: &[f64], in_range: bool) -> Option<Fault> {
-    if values.iter().any(|v| !v.is_finite()) {
+fn judge<'a>(values: impl IntoIterator<Item = &'a f64>, in_range: bool) -> Option<Fault> {
+    if values.into_iter().any(|v| !v.is_finite()) {
         Some(Fault::NonFinite)
     } else if !in_range {
         Some(Fault::OutOfRange)
@@ -56,22 +56,18 @@ fn judge(values: &[f64], in_range: bool) -> Option<Fault> {
     }
 }
 
-fn all(values: impl IntoIterator<Item = f64>) -> Vec<f64> {
-    values.into_iter().collect()
-}
-
 impl Plausible for ImuSample {
     fn value_fault(&self) -> Option<Fault> {
-        let values = all(self
+        let values = self
             .specific_force_m_s2
-            .into_iter()
-            .chain(self.angular_rate_rad_s)
-            .chain([self.temperature_c]));
+            .iter()
+            .chain(&self.angular_rate_rad_s)
+            .chain([&self.temperature_c]);
         let in_range = ImuLimits::default().accepts(
             &Vector3::from(self.specific_force_m_s2),
             &Vector3::from(self.angular_rate_rad_s),
         ) && (-60.0..=150.0).contains(&self.temperature_c);
-        judge(&values, in_range)
+        judge(values, in_range)
     }
 }
 
@@ -99,10 +95,8 @@ impl Plausible for RangeSample {
     fn value_fault(&self) -> Option<Fault> {
         // The distance means nothing when the sample says it is invalid, so only then may it be
         // anything.
-        let mut values = vec![self.counter_period_s, self.speed_of_sound_m_s];
-        if self.valid {
-            values.push(self.distance_m);
-        }
+        let distance = if self.valid { self.distance_m } else { 0.0 };
+        let values = [self.counter_period_s, self.speed_of_sound_m_s, distance];
         let in_range = self.counter_period_s > 0.0
             && (250.0..=450.0).contains(&self.speed_of_sound_m_s)
             && (!self.valid || (0.0..=100.0).contains(&self.distance_m));
@@ -112,16 +106,15 @@ impl Plausible for RangeSample {
 
 impl Plausible for GnssFix {
     fn value_fault(&self) -> Option<Fault> {
-        let values = all([
+        let scalars = [
             self.latitude_rad,
             self.longitude_rad,
             self.height_m,
             self.horizontal_accuracy_m,
             self.vertical_accuracy_m,
             self.speed_accuracy_m_s,
-        ]
-        .into_iter()
-        .chain(self.velocity_ned_m_s));
+        ];
+        let values = scalars.iter().chain(&self.velocity_ned_m_s);
         let in_range = self.latitude_rad.abs() <= std::f64::consts::FRAC_PI_2
             && self.longitude_rad.abs() <= std::f64::consts::PI
             && (-1_000.0..=20_000.0).contains(&self.height_m)
@@ -129,33 +122,33 @@ impl Plausible for GnssFix {
             && self.vertical_accuracy_m >= 0.0
             && self.speed_accuracy_m_s >= 0.0
             && self.fix_kind <= FixKind::RtkFixed as u32;
-        judge(&values, in_range)
+        judge(values, in_range)
     }
 }
 
 impl Plausible for FusedState {
     fn value_fault(&self) -> Option<Fault> {
-        let values = all(self
+        let values = self
             .attitude_wxyz
-            .into_iter()
-            .chain([self.roll_rad, self.pitch_rad, self.yaw_rad])
-            .chain(self.angular_rate_rad_s)
-            .chain(self.acceleration_m_s2)
-            .chain(self.velocity_m_s)
-            .chain(self.position_m)
-            .chain(self.covariance_diagonal));
+            .iter()
+            .chain([&self.roll_rad, &self.pitch_rad, &self.yaw_rad])
+            .chain(&self.angular_rate_rad_s)
+            .chain(&self.acceleration_m_s2)
+            .chain(&self.velocity_m_s)
+            .chain(&self.position_m)
+            .chain(&self.covariance_diagonal);
         let norm = self.attitude_wxyz.iter().map(|q| q * q).sum::<f64>().sqrt();
-        judge(&values, (norm - 1.0).abs() < 1e-3)
+        judge(values, (norm - 1.0).abs() < 1e-3)
     }
 }
 
 impl Plausible for ControllerCommand {
     fn value_fault(&self) -> Option<Fault> {
-        let values = all(self
+        let values = self
             .body_rate_cmd_rad_s
-            .into_iter()
-            .chain([self.forward_speed_cmd_m_s]));
-        judge(&values, true)
+            .iter()
+            .chain([&self.forward_speed_cmd_m_s]);
+        judge(values, true)
     }
 }
 
