@@ -129,7 +129,10 @@ impl Pipeline {
     /// The pid of process `name`: the child of this pipeline's `up` running its program.
     pub fn pid_of(&self, name: &str) -> u32 {
         let up = self.up.0.as_ref().unwrap().id();
-        *crate::children_named(up, &format!("shmfusion-{name}"))
+        // /proc keeps 15 characters of a command name.
+        let mut comm = format!("shmfusion-{name}");
+        comm.truncate(15);
+        *crate::children_named(up, &comm)
             .first()
             .unwrap_or_else(|| panic!("no `{name}` child of up"))
     }
@@ -283,3 +286,62 @@ pub fn read_until_damage(
     }
     (topics, None)
 }
+
+/// The log files of a run, oldest first: `{stem}.mcap`, then `{stem}.1.mcap`, ...
+pub fn log_files(done: &Finished) -> Vec<PathBuf> {
+    let stem = done.mcap.with_extension("");
+    let mut files = vec![done.mcap.clone()];
+    for n in 1.. {
+        let next = PathBuf::from(format!("{}.{n}.mcap", stem.display()));
+        if !next.exists() {
+            break;
+        }
+        files.push(next);
+    }
+    files
+}
+
+/// The `mcap` Python package's view of a damaged file, or `None` when it is not installed
+/// (outside CI; CI must have it).
+pub fn python_salvage(path: &Path) -> Option<serde_json::Value> {
+    let probe = std::process::Command::new("python3")
+        .args(["-c", "import mcap"])
+        .output();
+    if !probe.is_ok_and(|o| o.status.success()) {
+        assert!(std::env::var_os("CI").is_none(), "CI must have the mcap Python package");
+        eprintln!("SKIPPED the Python MCAP cross-check: `pip install mcap` to run it");
+        return None;
+    }
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/mcap_salvage.py");
+    let out = std::process::Command::new("python3")
+        .arg(script)
+        .arg(path)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    Some(serde_json::from_slice(&out.stdout).unwrap())
+}
+
+/// Reads a damaged file both ways; returns the message count and the newest log time.
+pub fn salvage(path: &Path) -> (usize, u64) {
+    let (topics, stopped_by) = read_until_damage(path);
+    let count: usize = topics.values().map(Vec::len).sum();
+    let newest = topics
+        .values()
+        .flat_map(|m| m.iter().map(|m| m.log_time))
+        .max()
+        .unwrap_or(0);
+    eprintln!("{}: {count} messages salvaged, stopped by {stopped_by:?}", path.display());
+    if let Some(python) = python_salvage(path) {
+        for (topic, messages) in &topics {
+            assert_eq!(
+                python["topics"][topic].as_u64(),
+                Some(messages.len() as u64),
+                "{topic}: {python}"
+            );
+        }
+        assert_eq!(python["newest_log_time"].as_u64(), Some(newest), "{python}");
+    }
+    (count, newest)
+}
+

@@ -134,12 +134,16 @@ impl Recorder {
 
     /// A write failure, said plainly when the disk (or the file size limit) is full.
     fn write_error(&self, what: &str, e: mcap::McapError) -> anyhow::Error {
-        let full = match &e {
-            mcap::McapError::Io(io) => matches!(
-                io.raw_os_error(),
-                Some(libc::ENOSPC) | Some(libc::EFBIG) | Some(libc::EDQUOT)
+        let (full, e) = match &e {
+            mcap::McapError::Io(io) => (
+                matches!(
+                    io.raw_os_error(),
+                    Some(libc::ENOSPC) | Some(libc::EFBIG) | Some(libc::EDQUOT)
+                ),
+                // The crate's own text does not say which error it was.
+                format!("{e} ({io})"),
             ),
-            _ => false,
+            _ => (false, e.to_string()),
         };
         if full {
             anyhow::anyhow!(

@@ -117,6 +117,42 @@ pub fn remove_unused_domain_segment(config: &IoxConfig) {
     }
 }
 
+/// Takes group and other access away from the pipeline's global management segment.
+///
+/// iceoryx2 0.10 creates every resource of a service owner-only (0600, static files 0400), but
+/// it creates this one segment (a node counter per domain, `…global_mgmt` in /dev/shm) with
+/// `enable_global_access(true)`, mode 0666, so that users of a shared domain could all count
+/// nodes. A shmfusion prefix is a domain of its own, used by one user, so the segment is made
+/// 0600 as soon as a node of the pipeline exists. (The window between its creation and this is
+/// a few microseconds; a process of another user that opened it in that window could only
+/// change the node counter.)
+pub fn restrict_domain_segment(prefix: &str) {
+    use std::os::unix::fs::PermissionsExt;
+    let start = file_prefix(prefix);
+    let Ok(entries) = std::fs::read_dir("/dev/shm") else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let name = name.to_string_lossy();
+        if !(name.starts_with(&start) && name.ends_with(".global_mgmt")) {
+            continue;
+        }
+        let Ok(metadata) = entry.metadata() else {
+            continue;
+        };
+        // Only the owner may change the mode; another user's pipeline of the same prefix (it
+        // cannot be ours) is left alone.
+        if metadata.permissions().mode() & 0o077 != 0 {
+            if let Err(e) =
+                std::fs::set_permissions(entry.path(), std::fs::Permissions::from_mode(0o600))
+            {
+                tracing::debug!("{}: cannot make it private: {e}", entry.path().display());
+            }
+        }
+    }
+}
+
 /// One process's connection to the pipeline.
 pub struct Bus {
     node: Node<ipc::Service>,
@@ -141,6 +177,7 @@ impl Bus {
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<ipc::Service>()
             .map_err(|e| node_error(format!("{e:?}")))?;
+        restrict_domain_segment(prefix);
         Ok(Self {
             node,
             config,

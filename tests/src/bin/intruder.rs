@@ -1,0 +1,60 @@
+//! Another Unix user's attempt on a running pipeline, for the security test: it tries to open
+//! the pipeline's shared-memory files directly, to join its bus, to read IMU samples and to
+//! publish one. Prints one JSON line saying what worked.
+//!
+//! `shmfusion-test-intruder PREFIX [FILE...]`
+
+use std::time::{Duration, Instant};
+
+use shm_types::ImuSample;
+use shmfusion_runtime::{Bus, Publisher, Subscriber};
+
+fn main() {
+    let mut args = std::env::args().skip(1);
+    let Some(prefix) = args.next() else {
+        eprintln!("usage: shmfusion-test-intruder PREFIX [FILE...]");
+        std::process::exit(2);
+    };
+    let files: Vec<String> = args.collect();
+    let opened: Vec<&String> = files
+        .iter()
+        .filter(|f| {
+            std::fs::OpenOptions::new().read(true).open(f).is_ok()
+                || std::fs::OpenOptions::new().write(true).open(f).is_ok()
+        })
+        .collect();
+    let mut report = serde_json::json!({
+        "uid": unsafe { libc::getuid() },
+        "files_tried": files.len(),
+        "files_opened": opened,
+        "node": null, "subscribe": null, "received": 0, "publish": null,
+    });
+    match Bus::open(&prefix, "intruder") {
+        Err(e) => report["node"] = e.to_string().into(),
+        Ok(bus) => {
+            report["node"] = "ok".into();
+            match Subscriber::<ImuSample>::create(&bus, "imu") {
+                Err(e) => report["subscribe"] = e.to_string().into(),
+                Ok(subscriber) => {
+                    report["subscribe"] = "ok".into();
+                    let until = Instant::now() + Duration::from_millis(300);
+                    let mut received = 0;
+                    while Instant::now() < until {
+                        received += subscriber.drain(|_| {}).unwrap_or(0);
+                        std::thread::sleep(Duration::from_millis(10));
+                    }
+                    report["received"] = received.into();
+                }
+            }
+            report["publish"] = match Publisher::<ImuSample>::create_for(&bus, "imu") {
+                Err(e) => e.to_string().into(),
+                Ok(mut publisher) => match publisher.publish(ImuSample::default()) {
+                    Ok(()) => "ok".into(),
+                    Err(e) => e.to_string().into(),
+                },
+            };
+            bus.close();
+        }
+    }
+    println!("{report}");
+}

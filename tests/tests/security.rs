@@ -1,0 +1,85 @@
+//! Shared memory and services of a pipeline are its user's alone: every file iceoryx2 creates
+//! for it has no group or other permission bits, and a second Unix user can neither open those
+//! files, nor read samples, nor publish. The second user is created by the test (which needs
+//! root for that) and removed afterwards; without root the test says so and skips.
+
+use std::process::Command;
+
+use shmfusion_tests::{leftovers, program, unique_prefix, Started};
+
+/// A system user that exists while this lives.
+struct TemporaryUser(String);
+
+impl TemporaryUser {
+    fn create(name: &str) -> Option<Self> {
+        let ok = Command::new("useradd")
+            .args(["--system", "--no-create-home", "--shell", "/usr/sbin/nologin", name])
+            .status()
+            .is_ok_and(|s| s.success());
+        ok.then(|| Self(name.to_string()))
+    }
+}
+
+impl Drop for TemporaryUser {
+    fn drop(&mut self) {
+        let _ = Command::new("userdel").arg(&self.0).status();
+    }
+}
+
+#[test]
+fn another_user_can_neither_read_nor_publish() {
+    // SAFETY: getuid cannot fail.
+    if unsafe { libc::getuid() } != 0 {
+        eprintln!("SKIPPED the second-user security test: it must run as root to create a user");
+        return;
+    }
+    let prefix = unique_prefix("sec");
+    let driver = Started::spawn(
+        "shmfusion-imu",
+        &["--name", "imu", "--prefix", &prefix, "--duration", "20"],
+    );
+    // Wait for the driver's service files.
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
+    while leftovers(&prefix).len() < 3 {
+        assert!(std::time::Instant::now() < deadline, "the driver never created its service");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(300));
+
+    // Owner-only permissions on every file of the pipeline.
+    use std::os::unix::fs::PermissionsExt;
+    let files = leftovers(&prefix);
+    for file in &files {
+        let mode = std::fs::metadata(file).unwrap().permissions().mode();
+        assert_eq!(mode & 0o077, 0, "{}: mode {:o}", file.display(), mode & 0o777);
+    }
+
+    let name = format!("sfx{}", std::process::id() % 1_000_000);
+    let Some(user) = TemporaryUser::create(&name) else {
+        eprintln!("SKIPPED the second-user security test: useradd {name} failed");
+        return;
+    };
+    let intruder = program("shmfusion-test-intruder");
+    let out = Command::new("setpriv")
+        .args(["--reuid", &user.0, "--regid", &user.0, "--clear-groups", "--"])
+        .arg(&intruder)
+        .arg(&prefix)
+        .args(&files)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    let report: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
+    eprintln!("intruder: {report}");
+    assert_ne!(report["uid"], 0, "the intruder ran as root");
+    assert_eq!(report["files_tried"].as_u64(), Some(files.len() as u64));
+    assert_eq!(report["files_opened"], serde_json::json!([]), "{report}");
+    assert_eq!(report["received"], 0, "{report}");
+    assert_ne!(report["subscribe"], "ok", "{report}");
+    assert_ne!(report["publish"], "ok", "{report}");
+    drop(user);
+
+    let out = driver.stop();
+    assert!(out.status.success());
+    assert!(leftovers(&prefix).is_empty(), "{:?}", leftovers(&prefix));
+}
