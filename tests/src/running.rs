@@ -42,9 +42,11 @@ pub struct Finished {
 }
 
 impl Pipeline {
-    /// Starts the default pipeline for `duration_s` seconds and waits until all its processes
-    /// are on the bus.
-    pub fn start(tag: &str, duration_s: f64) -> Self {
+    /// Starts the default pipeline and waits until all its processes are on the bus and
+    /// publishing. It runs until [`Pipeline::finish`] (or at most a minute, should the test
+    /// get stuck).
+    pub fn start(tag: &str) -> Self {
+        let duration_s = 60.0;
         let prefix = unique_prefix(tag);
         let dir = tempfile::tempdir().unwrap();
         let log_dir = dir.path().join("logs");
@@ -126,6 +128,18 @@ impl Pipeline {
             .unwrap_or_else(|e| panic!("chaos printed no JSON ({e}): {stdout}"))
     }
 
+    /// The MCAP file `up` told its logger to write, from `up`'s state file.
+    pub fn mcap(&self) -> PathBuf {
+        // SAFETY: getuid cannot fail.
+        let dir = match std::env::var_os("XDG_RUNTIME_DIR").filter(|d| !d.is_empty()) {
+            Some(dir) => PathBuf::from(dir).join("shmfusion"),
+            None => PathBuf::from(format!("/tmp/shmfusion-{}", unsafe { libc::getuid() })),
+        };
+        let text = std::fs::read_to_string(dir.join(format!("{}.json", self.prefix))).unwrap();
+        let state: serde_json::Value = serde_json::from_str(&text).unwrap();
+        PathBuf::from(state["mcap"].as_str().unwrap())
+    }
+
     /// The pid of process `name`: the child of this pipeline's `up` running its program.
     pub fn pid_of(&self, name: &str) -> u32 {
         let up = self.up.0.as_ref().unwrap().id();
@@ -137,10 +151,13 @@ impl Pipeline {
             .unwrap_or_else(|| panic!("no `{name}` child of up"))
     }
 
-    /// Waits for `up` to end (its --duration), checks that it left no shared memory, and reads
-    /// the summary.
-    pub fn finish(self) -> Finished {
-        let output = self.up.wait();
+    /// Lets the pipeline run for `settle` more, stops it as Ctrl-C would (SIGTERM to `up`),
+    /// checks that it left no shared memory, and reads the summary. (Stopping it from here
+    /// rather than with `--duration` keeps the scenario's timing independent of how long the
+    /// start took on a loaded machine.)
+    pub fn finish(self, settle: Duration) -> Finished {
+        std::thread::sleep(settle);
+        let output = self.up.stop();
         let stderr = String::from_utf8_lossy(&output.stderr).to_string();
         let stdout = String::from_utf8_lossy(&output.stdout);
         let mcap = PathBuf::from(

@@ -8,10 +8,10 @@ const MS: u64 = 1_000_000;
 
 #[test]
 fn corrupt_samples_are_counted_and_never_reach_the_fused_state() {
-    let pipeline = Pipeline::start("corrupt", 3.5);
+    let pipeline = Pipeline::start("corrupt");
     std::thread::sleep(std::time::Duration::from_millis(300));
     let corrupt = pipeline.chaos(&["corrupt", "imu", "--rate", "100", "--duration", "1"]);
-    let done = pipeline.finish();
+    let done = pipeline.finish(std::time::Duration::from_secs_f64(1.5));
     assert!(done.output.status.success(), "{}", done.stderr);
     let sent = &corrupt["corrupt"];
     eprintln!("sent: {sent}");

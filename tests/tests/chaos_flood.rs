@@ -9,10 +9,10 @@ const MS: u64 = 1_000_000;
 
 #[test]
 fn a_hundredfold_flood_is_reported_and_the_fusion_rate_holds() {
-    let pipeline = Pipeline::start("flood", 4.0);
+    let pipeline = Pipeline::start("flood");
     std::thread::sleep(std::time::Duration::from_millis(600));
     let flood = pipeline.chaos(&["flood", "imu", "--duration", "1"]);
-    let done = pipeline.finish();
+    let done = pipeline.finish(std::time::Duration::from_secs_f64(2.0));
     assert!(done.output.status.success(), "{}", done.stderr);
     let (at, end) = (flood["at_ns"].as_u64().unwrap(), flood["end_ns"].as_u64().unwrap());
     let sent = flood["published"].as_u64().unwrap();

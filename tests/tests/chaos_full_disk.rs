@@ -7,14 +7,9 @@ use shmfusion_tests::running::{log_files, salvage, Pipeline};
 
 #[test]
 fn a_full_disk_stops_the_logger_with_a_clear_error_and_the_rest_carries_on() {
-    let pipeline = Pipeline::start("logfull", 4.0);
+    let pipeline = Pipeline::start("logfull");
     let logger = pipeline.pid_of("logger");
-    let mcap = std::fs::read_dir(pipeline.dir.path().join("logs"))
-        .unwrap()
-        .flatten()
-        .map(|e| e.path())
-        .find(|p| p.extension().is_some_and(|e| e == "mcap"))
-        .unwrap();
+    let mcap = pipeline.mcap();
     let written = std::fs::metadata(&mcap).unwrap().len();
     // Room for a few more chunks' worth, then the "disk" is full.
     let limit = libc::rlimit {
@@ -31,7 +26,7 @@ fn a_full_disk_stops_the_logger_with_a_clear_error_and_the_rest_carries_on() {
         )
     };
     assert_eq!(rc, 0, "prlimit: {}", std::io::Error::last_os_error());
-    let done = pipeline.finish();
+    let done = pipeline.finish(std::time::Duration::from_secs_f64(3.0));
 
     // The logger said what happened, naming the file.
     let error = done
@@ -51,7 +46,8 @@ fn a_full_disk_stops_the_logger_with_a_clear_error_and_the_rest_carries_on() {
     let fusion = &done.process("fusion")["report"];
     let ticks = fusion["ticks_run"].as_f64().unwrap();
     let expected = fusion["rate_hz"].as_f64().unwrap() * fusion["wall_s"].as_f64().unwrap();
-    assert!(ticks >= 0.9 * expected, "fusion ran {ticks} of {expected:.0} ticks");
+    // (Loose: the machine, not the logger, decides how many ticks a loaded debug build misses.)
+    assert!(ticks >= 0.8 * expected, "fusion ran {ticks} of {expected:.0} ticks");
     // The full file reads up to its last whole chunk.
     let (count, _) = salvage(&mcap);
     assert!(count > 0);

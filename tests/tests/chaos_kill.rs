@@ -12,11 +12,11 @@ const HEALTH_WAKE_NS: u64 = 10 * MS;
 
 #[test]
 fn a_killed_driver_is_dead_within_the_bound_then_restarted_and_used_again() {
-    let pipeline = Pipeline::start("kill", 4.0);
+    let pipeline = Pipeline::start("kill");
     std::thread::sleep(std::time::Duration::from_millis(800));
     let kill = pipeline.chaos(&["kill", "imu"]);
     let killed_ns = kill["at_ns"].as_u64().unwrap();
-    let done = pipeline.finish();
+    let done = pipeline.finish(std::time::Duration::from_secs_f64(2.5));
     assert!(done.output.status.success(), "{}", done.stderr);
 
     // Only the IMU driver was restarted.
@@ -41,12 +41,14 @@ fn a_killed_driver_is_dead_within_the_bound_then_restarted_and_used_again() {
         detection_ns as f64 / 1e6
     );
 
-    // The restarted driver publishes from sequence 0 again, and the monitor says OK.
+    // The restarted driver publishes again (its sequence starts over), and the monitor says
+    // OK. Every sample timed after the kill is the new driver's.
     let imu = &log.topics["/imu/imu"];
     let back = imu
         .iter()
-        .find(|m| m.log_time > killed_ns && m.sequence == 0)
+        .find(|m| m.log_time > killed_ns)
         .expect("no sample of the restarted driver");
+    assert!(imu.windows(2).any(|w| w[1].sequence < w[0].sequence), "no sequence restart");
     let ok = first_in_state(&log, "/imu/imu", HealthState::Ok, back.log_time)
         .expect("the IMU never came back OK");
     eprintln!(

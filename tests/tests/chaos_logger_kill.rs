@@ -8,11 +8,11 @@ const MS: u64 = 1_000_000;
 
 #[test]
 fn a_killed_logger_loses_at_most_a_second_and_nothing_before() {
-    let pipeline = Pipeline::start("logkill", 4.0);
+    let pipeline = Pipeline::start("logkill");
     std::thread::sleep(std::time::Duration::from_millis(1_700));
     let kill = pipeline.chaos(&["kill", "logger"]);
     let killed_ns = kill["at_ns"].as_u64().unwrap();
-    let done = pipeline.finish();
+    let done = pipeline.finish(std::time::Duration::from_secs_f64(2.5));
     assert!(done.output.status.success(), "{}", done.stderr);
     for (name, restarts) in done.restarts() {
         assert_eq!(restarts, u64::from(name == "logger"), "{name}: {}", done.summary);

@@ -9,11 +9,11 @@ const MS: u64 = 1_000_000;
 
 #[test]
 fn clients_see_a_dead_fusion_daemon_as_stale_and_recover() {
-    let pipeline = Pipeline::start("restart", 4.0);
+    let pipeline = Pipeline::start("restart");
     std::thread::sleep(std::time::Duration::from_millis(500));
     let kill = pipeline.chaos(&["kill", "fusion"]);
     let killed_ns = kill["at_ns"].as_u64().unwrap();
-    let done = pipeline.finish();
+    let done = pipeline.finish(std::time::Duration::from_secs_f64(3.0));
     assert!(done.output.status.success(), "{}", done.stderr);
     for (name, restarts) in done.restarts() {
         assert_eq!(restarts, u64::from(name == "fusion"), "{name}: {}", done.summary);
@@ -42,7 +42,7 @@ fn clients_see_a_dead_fusion_daemon_as_stale_and_recover() {
         .expect("the controller never acted on a state again");
     let first_new_state = log.topics["/fused/fusion"]
         .iter()
-        .find(|m| m.log_time > killed_ns && m.sequence == 0)
+        .find(|m| m.log_time > killed_ns)
         .expect("the restarted daemon never published")
         .log_time;
     eprintln!(

@@ -9,12 +9,12 @@ const MS: u64 = 1_000_000;
 
 #[test]
 fn stopped_and_stalled_publishers_are_stale_and_recover() {
-    let pipeline = Pipeline::start("stop", 4.5);
+    let pipeline = Pipeline::start("stop");
     std::thread::sleep(std::time::Duration::from_millis(600));
     let stop = pipeline.chaos(&["stop", "magnetometer", "--duration", "0.5"]);
     std::thread::sleep(std::time::Duration::from_millis(300));
     let stall = pipeline.chaos(&["stall", "imu", "--duration", "0.5"]);
-    let done = pipeline.finish();
+    let done = pipeline.finish(std::time::Duration::from_secs_f64(1.0));
     assert!(done.output.status.success(), "{}", done.stderr);
     for (name, restarts) in done.restarts() {
         assert_eq!(restarts, 0, "{name} was restarted: {}", done.summary);
