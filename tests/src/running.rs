@@ -130,11 +130,7 @@ impl Pipeline {
 
     /// The MCAP file `up` told its logger to write, from `up`'s state file.
     pub fn mcap(&self) -> PathBuf {
-        // SAFETY: getuid cannot fail.
-        let dir = match std::env::var_os("XDG_RUNTIME_DIR").filter(|d| !d.is_empty()) {
-            Some(dir) => PathBuf::from(dir).join("shmfusion"),
-            None => PathBuf::from(format!("/tmp/shmfusion-{}", unsafe { libc::getuid() })),
-        };
+        let dir = shmfusion_runtime::process::state_dir();
         let text = std::fs::read_to_string(dir.join(format!("{}.json", self.prefix))).unwrap();
         let state: serde_json::Value = serde_json::from_str(&text).unwrap();
         PathBuf::from(state["mcap"].as_str().unwrap())

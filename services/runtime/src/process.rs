@@ -125,6 +125,16 @@ pub fn private_files() {
     unsafe { libc::umask(0o077) };
 }
 
+/// The directory of this user's run-time state files (`shmfusion up` keeps one per prefix
+/// there): `$XDG_RUNTIME_DIR/shmfusion`, or `/tmp/shmfusion-{uid}` where there is none.
+pub fn state_dir() -> PathBuf {
+    match std::env::var_os("XDG_RUNTIME_DIR").filter(|d| !d.is_empty()) {
+        Some(dir) => PathBuf::from(dir).join("shmfusion"),
+        // SAFETY: getuid cannot fail.
+        None => PathBuf::from(format!("/tmp/shmfusion-{}", unsafe { libc::getuid() })),
+    }
+}
+
 /// Parses the command line into `T`. On `--help` or `--version` it prints them and gives
 /// `Err(success)`; on a usage error it prints clap's message and gives `Err(2)`.
 pub fn parse_args<T: Parser>() -> Result<T, ExitCode> {

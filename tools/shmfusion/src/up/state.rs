@@ -36,18 +36,9 @@ pub struct UpState {
     pub children: Vec<ChildState>,
 }
 
-/// The directory of the state files of this user.
-pub fn state_dir() -> PathBuf {
-    match std::env::var_os("XDG_RUNTIME_DIR").filter(|d| !d.is_empty()) {
-        Some(dir) => PathBuf::from(dir).join("shmfusion"),
-        // SAFETY: getuid cannot fail.
-        None => PathBuf::from(format!("/tmp/shmfusion-{}", unsafe { libc::getuid() })),
-    }
-}
-
 /// The state file of pipeline `prefix`.
 pub fn state_path(prefix: &str) -> PathBuf {
-    state_dir().join(format!("{prefix}.json"))
+    shmfusion_runtime::process::state_dir().join(format!("{prefix}.json"))
 }
 
 impl UpState {
