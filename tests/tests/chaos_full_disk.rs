@@ -10,10 +10,12 @@ fn a_full_disk_stops_the_logger_with_a_clear_error_and_the_rest_carries_on() {
     let pipeline = Pipeline::start("logfull");
     let logger = pipeline.pid_of("logger");
     let mcap = pipeline.mcap();
+    // Let the logger close a chunk or two first, so the file holds messages before it is full.
+    std::thread::sleep(std::time::Duration::from_millis(1_500));
     let written = std::fs::metadata(&mcap).unwrap().len();
     // Room for a few more chunks' worth, then the "disk" is full.
     let limit = libc::rlimit {
-        rlim_cur: written + 16 * 1024,
+        rlim_cur: written + 48 * 1024,
         rlim_max: libc::RLIM_INFINITY,
     };
     // SAFETY: prlimit on a process this test's `up` started, with a valid rlimit.

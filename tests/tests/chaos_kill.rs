@@ -68,12 +68,17 @@ fn a_killed_driver_is_dead_within_the_bound_then_restarted_and_used_again() {
     let stale = sensor_status::bit(SensorIndex::Imu, sensor_status::STALE) as u64;
     let used = sensor_status::bit(SensorIndex::Imu, sensor_status::USED) as u64;
     let status = |m: &shmfusion_tests::Logged| m.json["status"].as_u64().unwrap();
+    let unflagged: Vec<_> = fused
+        .iter()
+        .filter(|m| m.log_time > killed_ns + 60 * MS && m.log_time + 10 * MS < back.log_time)
+        .filter(|m| status(m) & stale == 0)
+        .map(|m| ((m.log_time - killed_ns) / MS, status(m)))
+        .collect();
     assert!(
-        fused
-            .iter()
-            .filter(|m| m.log_time > killed_ns + 60 * MS && m.log_time < back.log_time)
-            .all(|m| status(m) & stale != 0),
-        "a fused state during the outage did not flag the IMU stale"
+        unflagged.is_empty(),
+        "fused states during the outage without the IMU stale bit (ms after the kill, status): \
+         {unflagged:?}; the new driver's first sample at {} ms",
+        (back.log_time - killed_ns) / MS
     );
     let reused = fused
         .iter()

@@ -80,7 +80,12 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
         );
         let nominal = rate * span_s + 1.0;
         let tolerance = (0.1 * nominal).max(1.0);
-        let count = messages.len() as f64;
+        // The health monitor also publishes a report at every change of state (trigger 1);
+        // its rate is that of the periodic ones.
+        let count = messages
+            .iter()
+            .filter(|m| topic != "/health/health" || m.json["trigger"] == 0)
+            .count() as f64;
         assert!(
             (count - nominal).abs() <= tolerance,
             "{topic}: {count} messages in {span_s:.3} s, expected {nominal:.1} ± {tolerance:.1}"
