@@ -71,7 +71,14 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
         // way for the slow channels, whose count is a handful). Processes start in order and
         // stop in reverse, so each channel's span is measured from its own log; the drivers,
         // started last and stopped first, cover the whole --duration.
-        let span_s = (messages.last().unwrap().log_time - messages[0].log_time) as f64 * 1e-9;
+        // The health monitor also publishes a report at every change of state (trigger 1);
+        // its rate is that of the periodic ones, over their own span.
+        let periodic: Vec<_> = messages
+            .iter()
+            .filter(|m| topic != "/health/health" || m.json["trigger"] == 0)
+            .collect();
+        let span_s =
+            (periodic.last().unwrap().log_time - periodic[0].log_time) as f64 * 1e-9;
         // (The 1 Hz health report has only two or three samples in the run: its span says
         // little; its count and gap-free sequence are checked.)
         assert!(
@@ -80,12 +87,7 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
         );
         let nominal = rate * span_s + 1.0;
         let tolerance = (0.1 * nominal).max(1.0);
-        // The health monitor also publishes a report at every change of state (trigger 1);
-        // its rate is that of the periodic ones.
-        let count = messages
-            .iter()
-            .filter(|m| topic != "/health/health" || m.json["trigger"] == 0)
-            .count() as f64;
+        let count = periodic.len() as f64;
         assert!(
             (count - nominal).abs() <= tolerance,
             "{topic}: {count} messages in {span_s:.3} s, expected {nominal:.1} ± {tolerance:.1}"
