@@ -78,8 +78,7 @@ impl Pipeline {
         loop {
             if let Some(report) = reports.latest().unwrap() {
                 let entries = &report.entries[..report.count as usize];
-                if !entries.is_empty()
-                    && entries.iter().all(|e| e.state == HealthState::Ok as u32)
+                if !entries.is_empty() && entries.iter().all(|e| e.state == HealthState::Ok as u32)
                 {
                     break;
                 }
@@ -279,7 +278,10 @@ pub fn all_finite(value: &serde_json::Value) -> bool {
 /// the messages by topic and the error that ended the reading, if any.
 pub fn read_until_damage(
     path: &Path,
-) -> (std::collections::BTreeMap<String, Vec<Logged>>, Option<String>) {
+) -> (
+    std::collections::BTreeMap<String, Vec<Logged>>,
+    Option<String>,
+) {
     let bytes = std::fs::read(path).unwrap();
     let mut topics: std::collections::BTreeMap<String, Vec<Logged>> = Default::default();
     let stream = match mcap::MessageStream::new(&bytes) {
@@ -288,12 +290,15 @@ pub fn read_until_damage(
     };
     for message in stream {
         match message {
-            Ok(m) => topics.entry(m.channel.topic.clone()).or_default().push(Logged {
-                sequence: m.sequence,
-                log_time: m.log_time,
-                publish_time: m.publish_time,
-                json: serde_json::from_slice(&m.data).unwrap_or(serde_json::Value::Null),
-            }),
+            Ok(m) => topics
+                .entry(m.channel.topic.clone())
+                .or_default()
+                .push(Logged {
+                    sequence: m.sequence,
+                    log_time: m.log_time,
+                    publish_time: m.publish_time,
+                    json: serde_json::from_slice(&m.data).unwrap_or(serde_json::Value::Null),
+                }),
             Err(e) => return (topics, Some(e.to_string())),
         }
     }
@@ -321,7 +326,10 @@ pub fn python_salvage(path: &Path) -> Option<serde_json::Value> {
         .args(["-c", "import mcap"])
         .output();
     if !probe.is_ok_and(|o| o.status.success()) {
-        assert!(std::env::var_os("CI").is_none(), "CI must have the mcap Python package");
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI must have the mcap Python package"
+        );
         eprintln!("SKIPPED the Python MCAP cross-check: `pip install mcap` to run it");
         return None;
     }
@@ -331,7 +339,11 @@ pub fn python_salvage(path: &Path) -> Option<serde_json::Value> {
         .arg(path)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     Some(serde_json::from_slice(&out.stdout).unwrap())
 }
 
@@ -344,7 +356,10 @@ pub fn salvage(path: &Path) -> (usize, u64) {
         .flat_map(|m| m.iter().map(|m| m.log_time))
         .max()
         .unwrap_or(0);
-    eprintln!("{}: {count} messages salvaged, stopped by {stopped_by:?}", path.display());
+    eprintln!(
+        "{}: {count} messages salvaged, stopped by {stopped_by:?}",
+        path.display()
+    );
     if let Some(python) = python_salvage(path) {
         for (topic, messages) in &topics {
             assert_eq!(
@@ -357,4 +372,3 @@ pub fn salvage(path: &Path) -> (usize, u64) {
     }
     (count, newest)
 }
-

@@ -15,10 +15,18 @@ fn corrupt_samples_are_counted_and_never_reach_the_fused_state() {
     assert!(done.output.status.success(), "{}", done.stderr);
     let sent = &corrupt["corrupt"];
     eprintln!("sent: {sent}");
-    let kinds = ["non_finite", "out_of_range", "time_backwards", "duplicate_seq"];
+    let kinds = [
+        "non_finite",
+        "out_of_range",
+        "time_backwards",
+        "duplicate_seq",
+    ];
     let total: u64 = kinds.iter().map(|k| sent[k].as_u64().unwrap()).sum();
     assert_eq!(total, corrupt["published"].as_u64().unwrap());
-    assert!(kinds.iter().all(|k| sent[k].as_u64().unwrap() >= 10), "{sent}");
+    assert!(
+        kinds.iter().all(|k| sent[k].as_u64().unwrap() >= 10),
+        "{sent}"
+    );
 
     // The health monitor's last report counts each kind exactly.
     let log = done.log();
@@ -36,11 +44,16 @@ fn corrupt_samples_are_counted_and_never_reach_the_fused_state() {
 
     // No fused state is NaN, and the stream had no long gap.
     let fused = &log.topics["/fused/fusion"];
-    assert!(fused.iter().all(|m| all_finite(&m.json)), "a fused state held NaN or infinity");
+    assert!(
+        fused.iter().all(|m| all_finite(&m.json)),
+        "a fused state held NaN or infinity"
+    );
     let (gap, _) = longest_gap(fused);
     eprintln!("longest fused gap: {:.1} ms", gap as f64 / 1e6);
     assert!(gap <= 500 * MS);
     // The corrupt samples are in the log as they came (NaN as null), nothing was hidden.
     let imu = &log.topics["/imu/imu"];
-    assert!(imu.iter().any(|m| m.json["specific_force_m_s2"][0].is_null()));
+    assert!(imu
+        .iter()
+        .any(|m| m.json["specific_force_m_s2"][0].is_null()));
 }

@@ -14,12 +14,18 @@ fn a_hundredfold_flood_is_reported_and_the_fusion_rate_holds() {
     let flood = pipeline.chaos(&["flood", "imu", "--duration", "1"]);
     let done = pipeline.finish(std::time::Duration::from_secs_f64(2.0));
     assert!(done.output.status.success(), "{}", done.stderr);
-    let (at, end) = (flood["at_ns"].as_u64().unwrap(), flood["end_ns"].as_u64().unwrap());
+    let (at, end) = (
+        flood["at_ns"].as_u64().unwrap(),
+        flood["end_ns"].as_u64().unwrap(),
+    );
     let sent = flood["published"].as_u64().unwrap();
     let achieved = flood["achieved_rate_hz"].as_f64().unwrap();
     eprintln!("flood: {sent} samples at {achieved:.0} Hz (asked 20000)");
     // A loaded machine may not reach 20 kHz; ten times the nominal rate is still a flood.
-    assert!(achieved >= 2_000.0, "the flood reached only {achieved:.0} Hz");
+    assert!(
+        achieved >= 2_000.0,
+        "the flood reached only {achieved:.0} Hz"
+    );
     let log = done.log();
 
     let flood_seen = first_in_state(&log, "/imu/imu", HealthState::Flood, at)
@@ -37,7 +43,10 @@ fn a_hundredfold_flood_is_reported_and_the_fusion_rate_holds() {
     let report = &done.process("fusion")["report"];
     let ticks = report["ticks_run"].as_f64().unwrap();
     let expected = report["rate_hz"].as_f64().unwrap() * report["wall_s"].as_f64().unwrap();
-    eprintln!("fusion: {ticks} ticks of {expected:.0}; refused {}", report["refused_inputs"]["imu"]);
+    eprintln!(
+        "fusion: {ticks} ticks of {expected:.0}; refused {}",
+        report["refused_inputs"]["imu"]
+    );
     let fused = &log.topics["/fused/fusion"];
     let count_in = |from: u64, to: u64| {
         fused
@@ -56,9 +65,16 @@ fn a_hundredfold_flood_is_reported_and_the_fusion_rate_holds() {
         report["ticks_skipped"]
     );
     let (gap, gap_at) = longest_gap(fused);
-    eprintln!("longest fused gap: {:.1} ms, {:.0} ms after the flood began", gap as f64 / 1e6, (gap_at as f64 - at as f64) / 1e6);
+    eprintln!(
+        "longest fused gap: {:.1} ms, {:.0} ms after the flood began",
+        gap as f64 / 1e6,
+        (gap_at as f64 - at as f64) / 1e6
+    );
     // The loop's own count: within 10 % of its rate over its whole run (as the pipeline test).
-    assert!(ticks >= 0.9 * expected, "fusion ran {ticks} ticks of {expected:.0}");
+    assert!(
+        ticks >= 0.9 * expected,
+        "fusion ran {ticks} ticks of {expected:.0}"
+    );
     let imu = &report["refused_inputs"]["imu"];
     let dropped = imu["flood"].as_u64().unwrap() + imu["out_of_order"].as_u64().unwrap();
     // At most twice the nominal rate (plus the 100 ms burst) got through over the whole run,
@@ -66,9 +82,18 @@ fn a_hundredfold_flood_is_reported_and_the_fusion_rate_holds() {
     // behind, overwritten in its queue before it read it).
     let admitted = imu["admitted"].as_u64().unwrap();
     let admissible = (2.0 * 200.0 * report["wall_s"].as_f64().unwrap() + 40.0) as u64;
-    assert!(admitted <= admissible, "admitted {admitted} IMU samples, at most {admissible} allowed");
-    assert!(dropped >= sent / 2, "dropped only {dropped} of {sent} flood samples");
-    assert!(done.stderr.contains("samples refused"), "no log line about the drops");
+    assert!(
+        admitted <= admissible,
+        "admitted {admitted} IMU samples, at most {admissible} allowed"
+    );
+    assert!(
+        dropped >= sent / 2,
+        "dropped only {dropped} of {sent} flood samples"
+    );
+    assert!(
+        done.stderr.contains("samples refused"),
+        "no log line about the drops"
+    );
 
     // During the flood the fused stream kept its rate (within 20 % of the rate it had just
     // before, which is what this machine gives) and had no long gap.

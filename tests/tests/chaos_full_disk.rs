@@ -49,9 +49,15 @@ fn a_full_disk_stops_the_logger_with_a_clear_error_and_the_rest_carries_on() {
     let ticks = fusion["ticks_run"].as_f64().unwrap();
     let expected = fusion["rate_hz"].as_f64().unwrap() * fusion["wall_s"].as_f64().unwrap();
     // (Loose: the machine, not the logger, decides how many ticks a loaded debug build misses.)
-    assert!(ticks >= 0.8 * expected, "fusion ran {ticks} of {expected:.0} ticks");
+    assert!(
+        ticks >= 0.8 * expected,
+        "fusion ran {ticks} of {expected:.0} ticks"
+    );
     // The full file reads up to its last whole chunk.
     let (count, _) = salvage(&mcap);
     assert!(count > 0);
-    assert!(log_files(&done).len() >= 2, "the restarted logger wrote no new file");
+    assert!(
+        log_files(&done).len() >= 2,
+        "the restarted logger wrote no new file"
+    );
 }

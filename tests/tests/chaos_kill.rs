@@ -21,14 +21,22 @@ fn a_killed_driver_is_dead_within_the_bound_then_restarted_and_used_again() {
 
     // Only the IMU driver was restarted.
     for (name, restarts) in done.restarts() {
-        assert_eq!(restarts, u64::from(name == "imu"), "{name}: {}", done.summary);
+        assert_eq!(
+            restarts,
+            u64::from(name == "imu"),
+            "{name}: {}",
+            done.summary
+        );
     }
     let log = done.log();
 
     // DEAD, published (as a transition report) within max(3 × 5 ms, 50 ms) + one wake.
     let dead = first_in_state(&log, "/imu/imu", HealthState::Dead, killed_ns)
         .expect("no DEAD report after the kill");
-    assert!(dead.transition_report, "DEAD came only with a periodic report");
+    assert!(
+        dead.transition_report,
+        "DEAD came only with a periodic report"
+    );
     let detection_ns = dead.published_ns - killed_ns;
     eprintln!(
         "kill -> DEAD published: {:.1} ms (seen at {:.1} ms)",
@@ -48,7 +56,10 @@ fn a_killed_driver_is_dead_within_the_bound_then_restarted_and_used_again() {
         .iter()
         .find(|m| m.log_time > killed_ns)
         .expect("no sample of the restarted driver");
-    assert!(imu.windows(2).any(|w| w[1].sequence < w[0].sequence), "no sequence restart");
+    assert!(
+        imu.windows(2).any(|w| w[1].sequence < w[0].sequence),
+        "no sequence restart"
+    );
     let ok = first_in_state(&log, "/imu/imu", HealthState::Ok, back.log_time)
         .expect("the IMU never came back OK");
     eprintln!(
@@ -62,11 +73,18 @@ fn a_killed_driver_is_dead_within_the_bound_then_restarted_and_used_again() {
 
     // The fused stream went on through the outage, with the IMU flagged stale, and never NaN.
     let fused = &log.topics["/fused/fusion"];
-    assert!(fused.iter().all(|m| all_finite(&m.json)), "a fused state held NaN");
+    assert!(
+        fused.iter().all(|m| all_finite(&m.json)),
+        "a fused state held NaN"
+    );
     let (gap, at) = longest_gap(fused);
     eprintln!("longest fused gap: {:.1} ms", gap as f64 / 1e6);
     // Loose (a loaded machine delays processes), but far below the outage.
-    assert!(gap <= 250 * MS, "fused stream silent for {:.1} ms at {at}", gap as f64 / 1e6);
+    assert!(
+        gap <= 250 * MS,
+        "fused stream silent for {:.1} ms at {at}",
+        gap as f64 / 1e6
+    );
     let stale = sensor_status::bit(SensorIndex::Imu, sensor_status::STALE) as u64;
     let used = sensor_status::bit(SensorIndex::Imu, sensor_status::USED) as u64;
     let status = |m: &shmfusion_tests::Logged| m.json["status"].as_u64().unwrap();

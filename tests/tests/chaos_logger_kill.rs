@@ -15,18 +15,34 @@ fn a_killed_logger_loses_at_most_a_second_and_nothing_before() {
     let done = pipeline.finish(std::time::Duration::from_secs_f64(2.5));
     assert!(done.output.status.success(), "{}", done.stderr);
     for (name, restarts) in done.restarts() {
-        assert_eq!(restarts, u64::from(name == "logger"), "{name}: {}", done.summary);
+        assert_eq!(
+            restarts,
+            u64::from(name == "logger"),
+            "{name}: {}",
+            done.summary
+        );
     }
     let files = log_files(&done);
-    assert_eq!(files.len(), 2, "expected the killed logger's file and its successor's");
+    assert_eq!(
+        files.len(),
+        2,
+        "expected the killed logger's file and its successor's"
+    );
 
     let (count, newest) = salvage(&files[0]);
     assert!(count > 0);
     let lost_ns = killed_ns - newest;
-    eprintln!("kill -9 logger: newest salvaged message {:.0} ms before the kill", lost_ns as f64 / 1e6);
+    eprintln!(
+        "kill -9 logger: newest salvaged message {:.0} ms before the kill",
+        lost_ns as f64 / 1e6
+    );
     // At most the flush period (1 s), with 100 ms for the logger reading late on a loaded
     // machine.
-    assert!(lost_ns <= 1_000 * MS + 100 * MS, "lost {:.0} ms", lost_ns as f64 / 1e6);
+    assert!(
+        lost_ns <= 1_000 * MS + 100 * MS,
+        "lost {:.0} ms",
+        lost_ns as f64 / 1e6
+    );
     // The successor's file is whole and continues after the kill.
     let next = shmfusion_tests::read_log(&files[1]).unwrap();
     let first = next
@@ -35,6 +51,8 @@ fn a_killed_logger_loses_at_most_a_second_and_nothing_before() {
         .flat_map(|m| m.iter().map(|m| m.log_time))
         .min()
         .unwrap();
-    assert!(first > killed_ns - 1_000 * MS, "the new file starts too early");
+    assert!(
+        first > killed_ns - 1_000 * MS,
+        "the new file starts too early"
+    );
 }
-

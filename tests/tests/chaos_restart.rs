@@ -16,7 +16,12 @@ fn clients_see_a_dead_fusion_daemon_as_stale_and_recover() {
     let done = pipeline.finish(std::time::Duration::from_secs_f64(3.0));
     assert!(done.output.status.success(), "{}", done.stderr);
     for (name, restarts) in done.restarts() {
-        assert_eq!(restarts, u64::from(name == "fusion"), "{name}: {}", done.summary);
+        assert_eq!(
+            restarts,
+            u64::from(name == "fusion"),
+            "{name}: {}",
+            done.summary
+        );
     }
     let log = done.log();
 
@@ -31,7 +36,10 @@ fn clients_see_a_dead_fusion_daemon_as_stale_and_recover() {
     // The controller: valid commands before, a stop (state stale) after, valid again later.
     let commands = &log.topics["/command/controller"];
     let valid = |m: &&shmfusion_tests::Logged| m.json["state_valid"] == true;
-    assert!(commands.iter().filter(|m| m.log_time < killed_ns).any(|m| valid(&m)));
+    assert!(commands
+        .iter()
+        .filter(|m| m.log_time < killed_ns)
+        .any(|m| valid(&m)));
     let stale = commands
         .iter()
         .find(|m| m.log_time > killed_ns && !valid(m))

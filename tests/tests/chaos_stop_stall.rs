@@ -25,7 +25,10 @@ fn stopped_and_stalled_publishers_are_stale_and_recover() {
         ("/magnetometer/magnetometer", &stop, 60 * MS),
         ("/imu/imu", &stall, 50 * MS),
     ] {
-        let (at, end) = (fault["at_ns"].as_u64().unwrap(), fault["end_ns"].as_u64().unwrap());
+        let (at, end) = (
+            fault["at_ns"].as_u64().unwrap(),
+            fault["end_ns"].as_u64().unwrap(),
+        );
         let seen = health_of(&log, publisher);
         let history: Vec<_> = seen
             .iter()
@@ -79,7 +82,10 @@ fn stopped_and_stalled_publishers_are_stale_and_recover() {
     let (gap, _) = longest_gap(fused);
     eprintln!("longest fused gap: {:.1} ms", gap as f64 / 1e6);
     assert!(gap <= 250 * MS);
-    let (at, end) = (stall["at_ns"].as_u64().unwrap(), stall["end_ns"].as_u64().unwrap());
+    let (at, end) = (
+        stall["at_ns"].as_u64().unwrap(),
+        stall["end_ns"].as_u64().unwrap(),
+    );
     let stale_bit = sensor_status::bit(SensorIndex::Imu, sensor_status::STALE) as u64;
     let status = |m: &shmfusion_tests::Logged| m.json["status"].as_u64().unwrap();
     let unflagged: Vec<_> = fused
@@ -100,7 +106,10 @@ fn stopped_and_stalled_publishers_are_stale_and_recover() {
         .iter()
         .find(|m| m.log_time >= back && status(m) & stale_bit == 0)
         .expect("the IMU never used again");
-    eprintln!("IMU used again {:.1} ms after its first new sample", (reused.log_time - back) as f64 / 1e6);
+    eprintln!(
+        "IMU used again {:.1} ms after its first new sample",
+        (reused.log_time - back) as f64 / 1e6
+    );
     assert!(reused.log_time - back <= 100 * MS);
     // The stalled driver skipped its samples: its log shows a gap, not a burst afterwards.
     let imu = &log.topics["/imu/imu"];

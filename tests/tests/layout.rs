@@ -27,7 +27,10 @@ fn a_newer_layout_is_refused_by_a_running_driver_s_service() {
     let out = run("shmfusion-test-layout-v999", &[&prefix, "subscribe", "imu"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(3), "{stderr}");
-    assert!(stderr.contains(&format!("{prefix}/v{LAYOUT_VERSION}/imu/imu")), "{stderr}");
+    assert!(
+        stderr.contains(&format!("{prefix}/v{LAYOUT_VERSION}/imu/imu")),
+        "{stderr}"
+    );
     assert!(
         stderr.contains(&format!("layout v{LAYOUT_VERSION}")) && stderr.contains("layout v999"),
         "{stderr}"

@@ -77,8 +77,7 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
             .iter()
             .filter(|m| topic != "/health/health" || m.json["trigger"] == 0)
             .collect();
-        let span_s =
-            (periodic.last().unwrap().log_time - periodic[0].log_time) as f64 * 1e-9;
+        let span_s = (periodic.last().unwrap().log_time - periodic[0].log_time) as f64 * 1e-9;
         // (The 1 Hz health report has only two or three samples in the run: its span says
         // little; its count and gap-free sequence are checked.)
         assert!(

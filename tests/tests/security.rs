@@ -13,7 +13,13 @@ struct TemporaryUser(String);
 impl TemporaryUser {
     fn create(name: &str) -> Option<Self> {
         let ok = Command::new("useradd")
-            .args(["--system", "--no-create-home", "--shell", "/usr/sbin/nologin", name])
+            .args([
+                "--system",
+                "--no-create-home",
+                "--shell",
+                "/usr/sbin/nologin",
+                name,
+            ])
             .status()
             .is_ok_and(|s| s.success());
         ok.then(|| Self(name.to_string()))
@@ -41,7 +47,10 @@ fn another_user_can_neither_read_nor_publish() {
     // Wait for the driver's service files.
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
     while leftovers(&prefix).len() < 3 {
-        assert!(std::time::Instant::now() < deadline, "the driver never created its service");
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the driver never created its service"
+        );
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
     std::thread::sleep(std::time::Duration::from_millis(300));
@@ -51,7 +60,13 @@ fn another_user_can_neither_read_nor_publish() {
     let files = leftovers(&prefix);
     for file in &files {
         let mode = std::fs::metadata(file).unwrap().permissions().mode();
-        assert_eq!(mode & 0o077, 0, "{}: mode {:o}", file.display(), mode & 0o777);
+        assert_eq!(
+            mode & 0o077,
+            0,
+            "{}: mode {:o}",
+            file.display(),
+            mode & 0o777
+        );
     }
 
     let name = format!("sfx{}", std::process::id() % 1_000_000);
@@ -61,14 +76,25 @@ fn another_user_can_neither_read_nor_publish() {
     };
     let intruder = program("shmfusion-test-intruder");
     let out = Command::new("setpriv")
-        .args(["--reuid", &user.0, "--regid", &user.0, "--clear-groups", "--"])
+        .args([
+            "--reuid",
+            &user.0,
+            "--regid",
+            &user.0,
+            "--clear-groups",
+            "--",
+        ])
         .arg(&intruder)
         .arg(&prefix)
         .args(&files)
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let report: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
     eprintln!("intruder: {report}");
     assert_ne!(report["uid"], 0, "the intruder ran as root");

@@ -92,8 +92,7 @@ impl Monitor {
                 owner: c.owner.clone(),
                 nominal_rate_hz: c.rate_hz,
                 // Never below 50 ms: a scheduler hiccup on a loaded machine is not a stall.
-                stale_after_ns: ((stale_after_periods * 1e9 / c.rate_hz) as u64)
-                    .max(MIN_STALE_NS),
+                stale_after_ns: ((stale_after_periods * 1e9 / c.rate_hz) as u64).max(MIN_STALE_NS),
                 received: 0,
                 window: VecDeque::new(),
                 newest_publish_ns: None,
@@ -181,8 +180,7 @@ impl Monitor {
             ..Default::default()
         };
         for (slot, t) in self.tracks.iter_mut().enumerate() {
-            if trigger == ReportTrigger::Periodic && t.corrupt.total() > t.corrupt_at_last_report
-            {
+            if trigger == ReportTrigger::Periodic && t.corrupt.total() > t.corrupt_at_last_report {
                 tracing::warn!(
                     publisher = %t.label,
                     new = t.corrupt.total() - t.corrupt_at_last_report,
@@ -250,9 +248,8 @@ pub fn state_name(state: u32) -> &'static str {
 
 /// The compact table printed once per report.
 pub fn table(report: &HealthReport) -> String {
-    let mut out = String::from(
-        "publisher                state    rate/nominal Hz   age ms   gaps corrupt\n",
-    );
+    let mut out =
+        String::from("publisher                state    rate/nominal Hz   age ms   gaps corrupt\n");
     for e in &report.entries[..report.count as usize] {
         let age = if e.last_seen_age_ns == u64::MAX {
             "-".to_string()
@@ -311,7 +308,11 @@ mod tests {
         assert_eq!(changes[0].to, HealthState::Ok);
         let r = m.report(991 * MS, ReportTrigger::Periodic);
         assert_eq!(r.entries[0].state, HealthState::Ok as u32);
-        assert!((r.entries[0].rate_hz - 100.0).abs() < 2.0, "{}", r.entries[0].rate_hz);
+        assert!(
+            (r.entries[0].rate_hz - 100.0).abs() < 2.0,
+            "{}",
+            r.entries[0].rate_hz
+        );
         // Silent: stale once more than 50 ms (> 3 periods) passed, not before.
         assert!(m.evaluate(1_040 * MS, Some(&alive)).is_empty());
         let t = m.evaluate(1_051 * MS, Some(&alive));
@@ -321,7 +322,10 @@ mod tests {
         for i in 0..300 {
             let at = 1_100 * MS + i * MS;
             m.saw(0, &header(100 + i, at), None);
-            if m.evaluate(at, Some(&alive)).iter().any(|t| t.to == HealthState::Flood) {
+            if m.evaluate(at, Some(&alive))
+                .iter()
+                .any(|t| t.to == HealthState::Flood)
+            {
                 flood_at.get_or_insert(at);
             }
         }
@@ -329,7 +333,10 @@ mod tests {
         // Killed: dead at the first evaluation that sees the node dead, then gone.
         let dead = HashMap::from([("imu".to_string(), NodeLiveness::Dead)]);
         let t = m.evaluate(1_405 * MS, Some(&dead));
-        assert_eq!((t[0].from, t[0].to), (HealthState::Flood, HealthState::Dead));
+        assert_eq!(
+            (t[0].from, t[0].to),
+            (HealthState::Flood, HealthState::Dead)
+        );
         assert!(m.evaluate(1_415 * MS, Some(&HashMap::new())).is_empty());
         let r = m.report(1_416 * MS, ReportTrigger::Transition);
         assert_eq!(r.trigger, ReportTrigger::Transition as u32);

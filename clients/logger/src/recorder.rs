@@ -165,7 +165,11 @@ fn create_new(path: &Path) -> anyhow::Result<(File, PathBuf)> {
     let stem = path.with_extension("");
     let mut candidate = path.to_path_buf();
     for n in 1..1000 {
-        match File::options().write(true).create_new(true).open(&candidate) {
+        match File::options()
+            .write(true)
+            .create_new(true)
+            .open(&candidate)
+        {
             Ok(file) => {
                 if candidate != path {
                     tracing::warn!(
@@ -182,7 +186,10 @@ fn create_new(path: &Path) -> anyhow::Result<(File, PathBuf)> {
             Err(e) => anyhow::bail!("{}: cannot create: {e}", candidate.display()),
         }
     }
-    anyhow::bail!("{}: 1000 log files of this name exist already", path.display())
+    anyhow::bail!(
+        "{}: 1000 log files of this name exist already",
+        path.display()
+    )
 }
 
 /// The `shmfusion` metadata record: what a reader needs to interpret the file.

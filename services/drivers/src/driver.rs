@@ -29,7 +29,15 @@ pub fn run<T: Payload>(
             Due::Tick { .. } => {
                 if stall.stalled() != stalled {
                     stalled = !stalled;
-                    tracing::warn!(stalled, "publishing {}", if stalled { "stalled (SIGUSR1)" } else { "resumed (SIGUSR2)" });
+                    tracing::warn!(
+                        stalled,
+                        "publishing {}",
+                        if stalled {
+                            "stalled (SIGUSR1)"
+                        } else {
+                            "resumed (SIGUSR2)"
+                        }
+                    );
                 }
                 if stalled {
                     stalled_ticks += 1;

@@ -55,7 +55,7 @@ impl Refusals {
         self.corrupt.total() + self.refused + self.out_of_order + self.flood
     }
 
-    pub fn to_json(&self) -> serde_json::Value {
+    pub fn to_json(self) -> serde_json::Value {
         serde_json::json!({
             "admitted": self.admitted,
             "non_finite": self.corrupt.non_finite,
@@ -97,7 +97,12 @@ impl Gate {
     }
 
     /// Judges one sample received at `now_ns`; `plausible` is the estimator's check.
-    pub fn judge<T: Plausible + Payload>(&mut self, sample: &T, plausible: bool, now_ns: u64) -> Verdict {
+    pub fn judge<T: Plausible + Payload>(
+        &mut self,
+        sample: &T,
+        plausible: bool,
+        now_ns: u64,
+    ) -> Verdict {
         let verdict = self.verdict(sample, plausible, now_ns);
         match verdict {
             Verdict::Admitted => {
@@ -113,7 +118,12 @@ impl Gate {
         verdict
     }
 
-    fn verdict<T: Plausible + Payload>(&mut self, sample: &T, plausible: bool, now_ns: u64) -> Verdict {
+    fn verdict<T: Plausible + Payload>(
+        &mut self,
+        sample: &T,
+        plausible: bool,
+        now_ns: u64,
+    ) -> Verdict {
         if let Some(fault) = screen::screen(sample, &mut self.order, now_ns) {
             return Verdict::Corrupt(fault);
         }
@@ -179,7 +189,11 @@ mod tests {
         let mut gate = Gate::new(200.0);
         for i in 0..60 {
             let t = 1_000 * MS + i * 5 * MS;
-            assert_eq!(gate.judge(&imu(i, t), true, 1_300 * MS), Verdict::Admitted, "{i}");
+            assert_eq!(
+                gate.judge(&imu(i, t), true, 1_300 * MS),
+                Verdict::Admitted,
+                "{i}"
+            );
         }
     }
 
@@ -194,8 +208,14 @@ mod tests {
         let now = 1_060 * MS;
         let mut nan = imu(10, 1_055 * MS);
         nan.angular_rate_rad_s[2] = f64::NAN;
-        assert_eq!(gate.judge(&nan, true, now), Verdict::Corrupt(Fault::NonFinite));
-        assert_eq!(gate.judge(&imu(11, 1_056 * MS), false, now), Verdict::Refused);
+        assert_eq!(
+            gate.judge(&nan, true, now),
+            Verdict::Corrupt(Fault::NonFinite)
+        );
+        assert_eq!(
+            gate.judge(&imu(11, 1_056 * MS), false, now),
+            Verdict::Refused
+        );
         assert_eq!(
             gate.judge(&imu(11, 1_057 * MS), true, now),
             Verdict::Corrupt(Fault::DuplicateSeq)
@@ -212,9 +232,15 @@ mod tests {
         let mut other = imu(0, 1_044 * MS);
         other.header.source_id = 9;
         assert_eq!(gate.judge(&other, true, now), Verdict::OutOfOrder);
-        assert_eq!(gate.judge(&imu(14, 1_058 * MS), true, now), Verdict::Admitted);
+        assert_eq!(
+            gate.judge(&imu(14, 1_058 * MS), true, now),
+            Verdict::Admitted
+        );
         let r = gate.refusals;
-        assert_eq!((r.corrupt.total(), r.refused, r.out_of_order, r.flood), (4, 1, 1, 0));
+        assert_eq!(
+            (r.corrupt.total(), r.refused, r.out_of_order, r.flood),
+            (4, 1, 1, 0)
+        );
         assert_eq!(r.total(), 6);
     }
 }

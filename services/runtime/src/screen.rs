@@ -249,7 +249,10 @@ mod tests {
         for f in [Fault::NonFinite, Fault::NonFinite, Fault::DuplicateSeq] {
             count(&mut counts, f);
         }
-        assert_eq!((counts.non_finite, counts.duplicate_seq, counts.total()), (2, 1, 3));
+        assert_eq!(
+            (counts.non_finite, counts.duplicate_seq, counts.total()),
+            (2, 1, 3)
+        );
     }
 
     #[test]

@@ -82,14 +82,17 @@ impl UpState {
 
     /// The child named `name`.
     pub fn child(&self, name: &str) -> anyhow::Result<&ChildState> {
-        self.children.iter().find(|c| c.name == name).ok_or_else(|| {
-            let names: Vec<_> = self.children.iter().map(|c| c.name.as_str()).collect();
-            anyhow::anyhow!(
-                "no process `{name}` in the pipeline `{}` (it has: {})",
-                self.prefix,
-                names.join(", ")
-            )
-        })
+        self.children
+            .iter()
+            .find(|c| c.name == name)
+            .ok_or_else(|| {
+                let names: Vec<_> = self.children.iter().map(|c| c.name.as_str()).collect();
+                anyhow::anyhow!(
+                    "no process `{name}` in the pipeline `{}` (it has: {})",
+                    self.prefix,
+                    names.join(", ")
+                )
+            })
     }
 
     /// Removes the file, if it is still this process's.
@@ -149,6 +152,9 @@ mod tests {
         UpState::remove(&prefix);
         let gone = UpState::read(&prefix).unwrap_err().to_string();
         assert!(gone.contains("no running `shmfusion up`"), "{gone}");
-        assert_eq!(parent_pid(std::process::id()), Some(std::os::unix::process::parent_id()));
+        assert_eq!(
+            parent_pid(std::process::id()),
+            Some(std::os::unix::process::parent_id())
+        );
     }
 }
