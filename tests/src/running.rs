@@ -27,7 +27,8 @@ pub const DEFAULT_PROCESSES: [&str; 9] = [
 
 pub struct Pipeline {
     pub prefix: String,
-    pub dir: tempfile::TempDir,
+    /// The log directory's parent (taken by [`Pipeline::finish`]).
+    dir: Option<tempfile::TempDir>,
     up: Started,
 }
 
@@ -62,7 +63,11 @@ impl Pipeline {
                 log_dir.to_str().unwrap(),
             ],
         );
-        let pipeline = Self { prefix, dir, up };
+        let pipeline = Self {
+            prefix,
+            dir: Some(dir),
+            up,
+        };
         pipeline.wait_for_nodes(&DEFAULT_PROCESSES, Duration::from_secs(30));
         pipeline.wait_until_healthy(Duration::from_secs(30));
         pipeline
@@ -150,9 +155,9 @@ impl Pipeline {
     /// checks that it left no shared memory, and reads the summary. (Stopping it from here
     /// rather than with `--duration` keeps the scenario's timing independent of how long the
     /// start took on a loaded machine.)
-    pub fn finish(self, settle: Duration) -> Finished {
+    pub fn finish(mut self, settle: Duration) -> Finished {
         std::thread::sleep(settle);
-        let output = self.up.stop();
+        let output = Started(self.up.0.take()).stop();
         let stderr = String::from_utf8_lossy(&output.stderr).to_string();
         let stdout = String::from_utf8_lossy(&output.stdout);
         let mcap = PathBuf::from(
@@ -175,8 +180,29 @@ impl Pipeline {
             stderr,
             mcap,
             summary,
-            dir: self.dir,
+            dir: self.dir.take().expect("finished once"),
         }
+    }
+}
+
+impl Drop for Pipeline {
+    /// A test that fails midway still stops its pipeline the clean way (SIGTERM to `up`, which
+    /// stops its children in order and removes their shared memory), not with SIGKILL.
+    fn drop(&mut self) {
+        let Some(mut child) = self.up.0.take() else {
+            return;
+        };
+        // SAFETY: kill on our own child's pid.
+        unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGTERM) };
+        let deadline = Instant::now() + Duration::from_secs(15);
+        while Instant::now() < deadline {
+            if let Ok(Some(_)) = child.try_wait() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let _ = child.kill();
+        let _ = child.wait();
     }
 }
 

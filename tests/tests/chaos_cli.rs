@@ -14,7 +14,10 @@ fn chaos_without_a_running_pipeline_names_the_prefix_and_the_state_file() {
     let out = run("shmfusion", &["chaos", "flood", "imu", "--rate", "-5"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
-    assert!(stderr.contains("--rate -5: must be a positive number"), "{stderr}");
+    assert!(
+        stderr.contains("--rate -5: must be a positive number"),
+        "{stderr}"
+    );
 
     let out = run("shmfusion", &["chaos", "explode", "imu"]);
     assert_eq!(out.status.code(), Some(2));

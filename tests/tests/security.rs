@@ -55,40 +55,46 @@ fn another_user_can_neither_read_nor_publish() {
     }
     std::thread::sleep(std::time::Duration::from_millis(300));
 
-    // Owner-only permissions on every file of the pipeline.
+    // Owner-only permissions on every file of the pipeline. (Checked after the driver is
+    // stopped, so that a failure leaves no shared memory behind.)
     use std::os::unix::fs::PermissionsExt;
     let files = leftovers(&prefix);
-    for file in &files {
-        let mode = std::fs::metadata(file).unwrap().permissions().mode();
-        assert_eq!(
-            mode & 0o077,
-            0,
-            "{}: mode {:o}",
-            file.display(),
-            mode & 0o777
-        );
-    }
+    let open_to_others: Vec<_> = files
+        .iter()
+        .filter_map(|f| {
+            let mode = std::fs::metadata(f).ok()?.permissions().mode() & 0o777;
+            (mode & 0o077 != 0).then(|| format!("{}: mode {mode:o}", f.display()))
+        })
+        .collect();
 
     let name = format!("sfx{}", std::process::id() % 1_000_000);
-    let Some(user) = TemporaryUser::create(&name) else {
-        eprintln!("SKIPPED the second-user security test: useradd {name} failed");
+    let intruder = TemporaryUser::create(&name).map(|user| {
+        let out = Command::new("setpriv")
+            .args([
+                "--reuid",
+                &user.0,
+                "--regid",
+                &user.0,
+                "--clear-groups",
+                "--",
+            ])
+            .arg(program("shmfusion-test-intruder"))
+            .arg(&prefix)
+            .args(&files)
+            .output()
+            .unwrap();
+        drop(user);
+        out
+    });
+    let out = driver.stop();
+    assert!(out.status.success());
+    assert!(leftovers(&prefix).is_empty(), "{:?}", leftovers(&prefix));
+    assert!(open_to_others.is_empty(), "{open_to_others:?}");
+
+    let Some(out) = intruder else {
+        eprintln!("SKIPPED the second-user part of the security test: useradd {name} failed");
         return;
     };
-    let intruder = program("shmfusion-test-intruder");
-    let out = Command::new("setpriv")
-        .args([
-            "--reuid",
-            &user.0,
-            "--regid",
-            &user.0,
-            "--clear-groups",
-            "--",
-        ])
-        .arg(&intruder)
-        .arg(&prefix)
-        .args(&files)
-        .output()
-        .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
         out.status.success(),
@@ -99,13 +105,9 @@ fn another_user_can_neither_read_nor_publish() {
     eprintln!("intruder: {report}");
     assert_ne!(report["uid"], 0, "the intruder ran as root");
     assert_eq!(report["files_tried"].as_u64(), Some(files.len() as u64));
+    assert!(files.len() >= 3, "{files:?}");
     assert_eq!(report["files_opened"], serde_json::json!([]), "{report}");
     assert_eq!(report["received"], 0, "{report}");
     assert_ne!(report["subscribe"], "ok", "{report}");
     assert_ne!(report["publish"], "ok", "{report}");
-    drop(user);
-
-    let out = driver.stop();
-    assert!(out.status.success());
-    assert!(leftovers(&prefix).is_empty(), "{:?}", leftovers(&prefix));
 }
