@@ -11,3 +11,4 @@ pub mod record_publisher;
 pub mod replay;
 pub mod serial;
 pub mod sim;
+pub mod stall;
