@@ -92,7 +92,10 @@ impl<R: Read> CsvTable<R> {
             .map(str::to_string)
             .collect::<Vec<_>>();
         if headers.iter().all(String::is_empty) {
-            return Err(InputError::whole(source, "empty input: expected a header row"));
+            return Err(InputError::whole(
+                source,
+                "empty input: expected a header row",
+            ));
         }
         Ok(Self {
             source: source.to_string(),
@@ -121,7 +124,9 @@ impl<R: Read> CsvTable<R> {
     }
 
     pub fn optional_column(&self, name: &str) -> Option<usize> {
-        self.headers.iter().position(|h| h.eq_ignore_ascii_case(name))
+        self.headers
+            .iter()
+            .position(|h| h.eq_ignore_ascii_case(name))
     }
 
     /// The next record, or None at the end of the input.
@@ -142,6 +147,11 @@ impl<R: Read> CsvTable<R> {
 impl Row<'_> {
     pub fn line(&self) -> u64 {
         self.line
+    }
+
+    /// Number of cells (the header's width: ragged rows are rejected).
+    pub fn width(&self) -> usize {
+        self.headers.len()
     }
 
     /// The cell as text (empty when the cell is empty).
@@ -202,9 +212,15 @@ mod tests {
         assert_eq!(table.next_row().unwrap().unwrap().number(ux).unwrap(), 2.0);
         let row = table.next_row().unwrap().unwrap();
         let error = row.number(ux).unwrap_err();
-        assert_eq!(error.to_string(), "in.csv:3: field `ux`: expected a finite number, got `abc`");
+        assert_eq!(
+            error.to_string(),
+            "in.csv:3: field `ux`: expected a finite number, got `abc`"
+        );
         let missing = table.column("uy").unwrap_err();
-        assert!(missing.to_string().contains("field `uy`: missing column"), "{missing}");
+        assert!(
+            missing.to_string().contains("field `uy`: missing column"),
+            "{missing}"
+        );
     }
 
     #[test]

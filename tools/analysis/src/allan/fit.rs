@@ -96,7 +96,13 @@ pub fn read_offs(points: &[AllanPoint]) -> ReadOffs {
 
 /// The basis of each coefficient's square, in the order N, B, K, R, Q.
 fn basis(tau: f64) -> [f64; 5] {
-    [1.0 / tau, FLICKER_FACTOR, tau / 3.0, tau * tau / 2.0, 3.0 / (tau * tau)]
+    [
+        1.0 / tau,
+        FLICKER_FACTOR,
+        tau / 3.0,
+        tau * tau / 2.0,
+        3.0 / (tau * tau),
+    ]
 }
 
 const ITERATIONS: usize = 30;
@@ -138,7 +144,13 @@ pub fn fit(points: &[AllanPoint], terms: FitTerms) -> Result<AllanFit, String> {
         coefficients = next;
         model = points
             .iter()
-            .map(|p| basis(p.tau_s).iter().zip(coefficients).map(|(f, c)| f * c).sum())
+            .map(|p| {
+                basis(p.tau_s)
+                    .iter()
+                    .zip(coefficients)
+                    .map(|(f, c)| f * c)
+                    .sum()
+            })
             .collect();
         if change < 1e-12 {
             break;
@@ -182,7 +194,10 @@ fn non_negative_least_squares(
             }
             target[row] = w.sqrt() * s;
         }
-        let norms: Vec<f64> = design.column_iter().map(|c| c.norm().max(f64::MIN_POSITIVE)).collect();
+        let norms: Vec<f64> = design
+            .column_iter()
+            .map(|c| c.norm().max(f64::MIN_POSITIVE))
+            .collect();
         for (col, norm) in norms.iter().enumerate() {
             design.column_mut(col).scale_mut(1.0 / norm);
         }
@@ -229,9 +244,21 @@ mod tests {
         let points = points_from(|t| (0.0012461 * t + 8.3072 + 114.9283 / t) * 1e-8);
         let fit = fit(&points, FitTerms::default()).unwrap();
         // Exact recovery of the polynomial...
-        assert!((fit.k * fit.k / 3.0 / 0.0012461e-8 - 1.0).abs() < 1e-9, "K {}", fit.k);
-        assert!((fit.b * fit.b * FLICKER_FACTOR / 8.3072e-8 - 1.0).abs() < 1e-9, "B {}", fit.b);
-        assert!((fit.n * fit.n / 114.9283e-8 - 1.0).abs() < 1e-9, "N {}", fit.n);
+        assert!(
+            (fit.k * fit.k / 3.0 / 0.0012461e-8 - 1.0).abs() < 1e-9,
+            "K {}",
+            fit.k
+        );
+        assert!(
+            (fit.b * fit.b * FLICKER_FACTOR / 8.3072e-8 - 1.0).abs() < 1e-9,
+            "B {}",
+            fit.b
+        );
+        assert!(
+            (fit.n * fit.n / 114.9283e-8 - 1.0).abs() < 1e-9,
+            "N {}",
+            fit.n
+        );
         // ...and the table's values to their printed digits (B: 4.3389 for the printed 4.3377).
         assert!((fit.k / 6.1142e-6 - 1.0).abs() < 1e-4, "K {}", fit.k);
         assert!((fit.b / 4.3377e-4 - 1.0).abs() < 5e-4, "B {}", fit.b);
@@ -244,7 +271,10 @@ mod tests {
             },
         )
         .unwrap();
-        assert!(with_all.r.unwrap() < 1e-9 && with_all.q.unwrap() < 1e-9, "{with_all:?}");
+        assert!(
+            with_all.r.unwrap() < 1e-9 && with_all.q.unwrap() < 1e-9,
+            "{with_all:?}"
+        );
         assert!((with_all.n / fit.n - 1.0).abs() < 1e-6);
     }
 
@@ -258,7 +288,11 @@ mod tests {
         ] {
             let points = points_from(|t| k * k * t / 3.0 + b * b * FLICKER_FACTOR + n * n / t);
             let fit = fit(&points, FitTerms::default()).unwrap();
-            assert!((fit.tau_opt_s.unwrap() - tau).abs() < 0.05, "{:?}", fit.tau_opt_s);
+            assert!(
+                (fit.tau_opt_s.unwrap() - tau).abs() < 0.05,
+                "{:?}",
+                fit.tau_opt_s
+            );
             assert!((fit.min_var / var - 1.0).abs() < 5e-4, "{}", fit.min_var);
         }
     }
@@ -295,6 +329,8 @@ mod tests {
     #[test]
     fn too_few_points() {
         let points = points_from(|t| 1.0 / t);
-        assert!(fit(&points[..2], FitTerms::default()).unwrap_err().contains("too few"));
+        assert!(fit(&points[..2], FitTerms::default())
+            .unwrap_err()
+            .contains("too few"));
     }
 }

@@ -40,6 +40,9 @@ mod tests {
     #[test]
     fn ten_per_decade() {
         let m: Vec<u64> = LogGrid::new(10).take_while(|m| *m <= 100).collect();
-        assert_eq!(m, [1, 2, 3, 4, 5, 6, 8, 10, 13, 16, 20, 25, 32, 40, 50, 63, 79, 100]);
+        assert_eq!(
+            m,
+            [1, 2, 3, 4, 5, 6, 8, 10, 13, 16, 20, 25, 32, 40, 50, 63, 79, 100]
+        );
     }
 }

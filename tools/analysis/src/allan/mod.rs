@@ -33,7 +33,11 @@ impl Estimator {
     /// `points_per_decade` log-spaced cluster lengths.
     pub fn new(overlapping: bool, tau0_s: f64, points_per_decade: u32) -> Self {
         if overlapping {
-            Self::Overlapping(Overlapping::new(tau0_s, points_per_decade, overlapping::DEFAULT_LEVEL_CAPACITY))
+            Self::Overlapping(Overlapping::new(
+                tau0_s,
+                points_per_decade,
+                overlapping::DEFAULT_LEVEL_CAPACITY,
+            ))
         } else {
             Self::NonOverlapping(NonOverlapping::new(tau0_s, points_per_decade))
         }

@@ -134,7 +134,11 @@ mod tests {
                 .collect();
             let s: f64 = means.windows(2).map(|w| (w[1] - w[0]).powi(2)).sum();
             let want = (s / (2.0 * (k - 1) as f64)).sqrt();
-            assert!(((p.adev - want) / want).abs() < 1e-9, "m {m}: {} vs {want}", p.adev);
+            assert!(
+                ((p.adev - want) / want).abs() < 1e-9,
+                "m {m}: {} vs {want}",
+                p.adev
+            );
             assert_eq!(p.terms as usize, k - 1);
         }
     }

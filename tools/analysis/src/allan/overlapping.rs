@@ -123,12 +123,12 @@ impl Overlapping {
         let n = self.points;
         let mut level = 0;
         while level < self.levels.len() {
-            if n % self.levels[level].stride != 0 {
+            // Strides are powers of two.
+            if n & (self.levels[level].stride - 1) != 0 {
                 break;
             }
             self.levels[level].store(x);
-            if level + 1 == self.levels.len() && self.levels[level].stored == self.capacity as u64
-            {
+            if level + 1 == self.levels.len() && self.levels[level].stored == self.capacity as u64 {
                 self.open_level();
             }
             level += 1;
@@ -222,7 +222,9 @@ mod tests {
         let mut state = 12345u64;
         (0..n)
             .map(|_| {
-                state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
                 (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5 + 100.0
             })
             .collect()
@@ -239,7 +241,12 @@ mod tests {
         assert!(points.iter().any(|p| p.m == 1000));
         for p in &points {
             let want = direct(&y, p.m as usize);
-            assert!(((p.adev - want) / want).abs() < 1e-9, "m {}: {} vs {want}", p.m, p.adev);
+            assert!(
+                ((p.adev - want) / want).abs() < 1e-9,
+                "m {}: {} vs {want}",
+                p.m,
+                p.adev
+            );
             assert!((p.tau_s - p.m as f64 * 0.01).abs() < 1e-12);
         }
     }
@@ -260,7 +267,12 @@ mod tests {
         for p in &points {
             let want = direct(&y, p.m as usize);
             // Sub-sampled differences: same expectation, a little more scatter.
-            assert!(((p.adev - want) / want).abs() < 0.35, "m {}: {} vs {want}", p.m, p.adev);
+            assert!(
+                ((p.adev - want) / want).abs() < 0.35,
+                "m {}: {} vs {want}",
+                p.m,
+                p.adev
+            );
             if p.m < 32 {
                 assert!(((p.adev - want) / want).abs() < 1e-9);
             }
@@ -279,7 +291,12 @@ mod tests {
         let sigma = 1.0 / 12f64.sqrt();
         for p in points.iter().filter(|p| p.m <= 100) {
             let want = sigma / (p.tau_s).sqrt();
-            assert!(((p.adev - want) / want).abs() < 0.1, "m {}: {} vs {want}", p.m, p.adev);
+            assert!(
+                ((p.adev - want) / want).abs() < 0.1,
+                "m {}: {} vs {want}",
+                p.m,
+                p.adev
+            );
         }
     }
 }

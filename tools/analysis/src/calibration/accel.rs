@@ -174,7 +174,10 @@ mod tests {
         let fit = fit(&table_6_3(), SEED_GRAVITY).unwrap();
         let u0 = Vector3::new(5.96, 212.3823, 827.47479);
         let a = fit.k_inv * (Vector3::new(407.669, 8414.885, 15219.394) - u0);
-        assert!((a.x + 0.1639).abs() < 5e-4 && (a.y - 4.835).abs() < 5e-4, "{a}");
+        assert!(
+            (a.x + 0.1639).abs() < 5e-4 && (a.y - 4.835).abs() < 5e-4,
+            "{a}"
+        );
         assert!((a.z - 8.513).abs() < 5e-4, "{a}");
         let pitch = (a.y / SEED_GRAVITY).asin().to_degrees();
         assert!((pitch - 29.529).abs() < 1e-3, "{pitch}");
@@ -184,7 +187,10 @@ mod tests {
     fn raw_rows_are_averaged_and_gaps_reported() {
         let data = "position,ux,uy,uz\n1,1,2,3\n1,3,4,5\n2,0,0,0\n";
         let error = read_positions("raw.csv", data.as_bytes()).unwrap_err();
-        assert!(error.to_string().contains("missing 3, 4, 5, 6, 7, 8"), "{error}");
+        assert!(
+            error.to_string().contains("missing 3, 4, 5, 6, 7, 8"),
+            "{error}"
+        );
         let mut text = String::from("position,ux,uy,uz\n");
         for p in 1..=8 {
             text.push_str(&format!("{p},{p},0,0\n{p},{},0,0\n", p + 2));

@@ -132,15 +132,21 @@ pub fn read<R: Read>(source: &str, input: R) -> Result<GyroData, InputError> {
     let about = table.optional_column("about");
     let mut data = GyroData::default();
     while let Some(row) = table.next_row()? {
-        let channel = axis_index(row.text(axis))
-            .ok_or_else(|| row.error(axis, format!("expected x, y or z, got `{}`", row.text(axis))))?;
+        let channel = axis_index(row.text(axis)).ok_or_else(|| {
+            row.error(
+                axis,
+                format!("expected x, y or z, got `{}`", row.text(axis)),
+            )
+        })?;
         let value = row.number(u)?;
         match row.text(stage) {
             s if s.eq_ignore_ascii_case("rate") => {
                 let rotation = match about {
-                    Some(c) if !row.text(c).is_empty() => axis_index(row.text(c)).ok_or_else(|| {
-                        row.error(c, format!("expected x, y or z, got `{}`", row.text(c)))
-                    })?,
+                    Some(c) if !row.text(c).is_empty() => {
+                        axis_index(row.text(c)).ok_or_else(|| {
+                            row.error(c, format!("expected x, y or z, got `{}`", row.text(c)))
+                        })?
+                    }
                     _ => channel,
                 };
                 data.add_rate(channel, rotation, row.number(rate)?, value);
@@ -231,7 +237,11 @@ pub fn fit(data: &GyroData, g: f64, source: &str) -> Result<GyroFit, InputError>
             continue;
         }
         let stage = static_stage(&positions, g).map_err(|message| {
-            InputError::field(source, "position", format!("axis {}: {message}", AXES[channel]))
+            InputError::field(
+                source,
+                "position",
+                format!("axis {}: {message}", AXES[channel]),
+            )
         })?;
         u0[channel] = stage.u0;
         for (axis, value) in stage.b.iter().enumerate() {
@@ -319,8 +329,16 @@ mod tests {
     fn static_stage_z_gives_table_6_7() {
         let positions: Vec<(usize, f64)> = (1..=4).zip(Z_STATIC).collect();
         let stage = static_stage(&positions, SEED_GRAVITY).unwrap();
-        assert!((stage.b[1].unwrap() - 0.0252895).abs() < 5e-8, "{:?}", stage.b);
-        assert!((stage.b[2].unwrap() - 0.0578701).abs() < 5e-8, "{:?}", stage.b);
+        assert!(
+            (stage.b[1].unwrap() - 0.0252895).abs() < 5e-8,
+            "{:?}",
+            stage.b
+        );
+        assert!(
+            (stage.b[2].unwrap() - 0.0578701).abs() < 5e-8,
+            "{:?}",
+            stage.b
+        );
         assert_eq!(stage.b[0], None);
         assert!((stage.u0 + 116.683548).abs() < 5e-7, "{}", stage.u0);
         let lonely = static_stage(&[(1, 0.0), (2, 1.0), (4, 2.0)], SEED_GRAVITY);
@@ -349,7 +367,10 @@ mod tests {
             // Printed to 4 decimals; −39.9171 is the one that computes to −39.91704.
             assert!((got - want).abs() < 7e-5, "{got} vs {want}");
         }
-        assert!(fit.notes.iter().any(|n| n.contains("axis x: no static stage")));
+        assert!(fit
+            .notes
+            .iter()
+            .any(|n| n.contains("axis x: no static stage")));
         assert_eq!(fit.k_dps[(2, 0)], 0.0);
     }
 
@@ -357,7 +378,10 @@ mod tests {
     fn bad_rows_name_their_field() {
         let data = "stage,axis,rate_dps,position,u\nrate,w,10,,1\n";
         let error = read("g.csv", data.as_bytes()).unwrap_err();
-        assert_eq!(error.to_string(), "g.csv:2: field `axis`: expected x, y or z, got `w`");
+        assert_eq!(
+            error.to_string(),
+            "g.csv:2: field `axis`: expected x, y or z, got `w`"
+        );
         let data = "stage,axis,rate_dps,position,u\nspin,x,10,,1\n";
         let error = read("g.csv", data.as_bytes()).unwrap_err();
         assert_eq!(error.field.as_deref(), Some("stage"));

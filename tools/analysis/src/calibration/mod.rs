@@ -39,7 +39,9 @@ impl<K: Ord, const D: usize> Means<K, D> {
 
     /// The mean of a key, or None when no row had it.
     pub fn mean(&self, key: &K) -> Option<[f64; D]> {
-        self.sums.get(key).map(|(sum, count)| sum.map(|s| s / *count as f64))
+        self.sums
+            .get(key)
+            .map(|(sum, count)| sum.map(|s| s / *count as f64))
     }
 
     /// Every key with its mean, in key order.

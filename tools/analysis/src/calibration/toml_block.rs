@@ -25,7 +25,11 @@ pub struct CalibrationBlock<'a> {
 impl CalibrationBlock<'_> {
     pub fn render(&self) -> String {
         let mut out = String::new();
-        let _ = writeln!(out, "[process.calibration.{}]   # {}", self.sensor, self.model);
+        let _ = writeln!(
+            out,
+            "[process.calibration.{}]   # {}",
+            self.sensor, self.model
+        );
         for note in &self.notes {
             let _ = writeln!(out, "# {note}");
         }

@@ -1,0 +1,126 @@
+//! The polling program as a slot table, and the loader a polling loop (e.g. the fusion daemon)
+//! takes it from: `shmfusion plan-rates --json > plan.json`, then
+//! `PollingProgram::load("plan.json")` and poll `sensor_at(tick)` at every tick of `tick_hz`.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use super::{RatePlan, Sensor, Variant};
+
+/// One slot of the cycle.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Slot {
+    pub slot: u32,
+    /// Offset from the start of the cycle at the program's slot rate.
+    pub time_s: f64,
+    pub sensor: String,
+}
+
+/// The slots of a variant's placement, at its slot rate f_Σ2.
+pub fn slots(variant: &Variant, sensors: &[Sensor]) -> Vec<Slot> {
+    variant
+        .slots
+        .iter()
+        .enumerate()
+        .map(|(t, &s)| Slot {
+            slot: t as u32,
+            time_s: t as f64 / variant.f_sum2_hz,
+            sensor: sensors[s].name.clone(),
+        })
+        .collect()
+}
+
+/// A cycle of polls repeated at a fixed slot rate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PollingProgram {
+    /// Slots per second (f_Σ2 of the chosen variant).
+    pub tick_hz: f64,
+    /// Sensor polled in each slot of the cycle.
+    pub slots: Vec<String>,
+}
+
+impl PollingProgram {
+    /// From the JSON that `shmfusion plan-rates --json` prints.
+    pub fn from_plan_json(text: &str) -> Result<Self, String> {
+        let plan: RatePlan =
+            serde_json::from_str(text).map_err(|e| format!("not a plan-rates output: {e}"))?;
+        Self::from_plan(&plan)
+    }
+
+    /// Reads and checks a plan file; errors name the file.
+    pub fn load(path: &Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+        Self::from_plan_json(&text).map_err(|e| format!("{}: {e}", path.display()))
+    }
+
+    pub fn from_plan(plan: &RatePlan) -> Result<Self, String> {
+        let tick_hz = plan.best.f_sum2_hz;
+        if !(tick_hz.is_finite() && tick_hz > 0.0) {
+            return Err(format!("best.f_sum2_hz must be a rate > 0, got {tick_hz}"));
+        }
+        if plan.program.is_empty() {
+            return Err("program: empty slot table".into());
+        }
+        for (i, slot) in plan.program.iter().enumerate() {
+            if slot.slot as usize != i {
+                return Err(format!("program[{i}]: slot {} out of order", slot.slot));
+            }
+            if slot.sensor.is_empty() {
+                return Err(format!("program[{i}]: empty sensor name"));
+            }
+        }
+        if plan.program.len() != plan.best.l_sum as usize {
+            return Err(format!(
+                "program has {} slots but best.l_sum is {}",
+                plan.program.len(),
+                plan.best.l_sum
+            ));
+        }
+        Ok(Self {
+            tick_hz,
+            slots: plan.program.iter().map(|s| s.sensor.clone()).collect(),
+        })
+    }
+
+    /// Length of one cycle (s).
+    pub fn cycle_s(&self) -> f64 {
+        self.slots.len() as f64 / self.tick_hz
+    }
+
+    /// The sensor to poll at tick n (counted from the start of the first cycle).
+    pub fn sensor_at(&self, tick: u64) -> &str {
+        &self.slots[(tick % self.slots.len() as u64) as usize]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rates::plan;
+
+    #[test]
+    fn round_trip_through_the_json() {
+        let sensors = crate::rates::parse_rates("a=10,b=20,c=20").unwrap();
+        let plan = plan(&sensors, &[]).unwrap();
+        let json = serde_json::to_string(&plan).unwrap();
+        let program = PollingProgram::from_plan_json(&json).unwrap();
+        assert_eq!(program.slots.len(), plan.best.l_sum as usize);
+        assert_eq!(program.tick_hz, plan.best.f_sum2_hz);
+        assert_eq!(
+            program.sensor_at(program.slots.len() as u64),
+            program.sensor_at(0)
+        );
+        let a_polls = program.slots.iter().filter(|s| *s == "a").count();
+        assert_eq!(a_polls, 1);
+        assert!(PollingProgram::from_plan_json("{}")
+            .unwrap_err()
+            .contains("not a plan-rates output"));
+        let mut broken = plan.clone();
+        broken.program.pop();
+        assert!(PollingProgram::from_plan(&broken)
+            .unwrap_err()
+            .contains("slots but"));
+    }
+}
