@@ -1,6 +1,10 @@
 //! `shmfusion`: the command-line front end. `shmfusion up` (or plain `shmfusion`) starts the
 //! pipeline of a configuration, every part its own process, and supervises it.
 
+mod allan;
+mod analysis_input;
+mod calibrate;
+mod plan_rates;
 mod up;
 
 use std::path::PathBuf;
@@ -24,6 +28,13 @@ enum Command {
     /// Start every process of a configuration and supervise them until Ctrl-C, SIGTERM or
     /// --duration.
     Up(UpArgs),
+    /// Fit the calibration model of an accelerometer, gyro or magnetometer (§6.3) and print
+    /// its configuration block.
+    Calibrate(calibrate::CalibrateArgs),
+    /// Allan deviation of a recorded column and the noise fit of eq. 3.81.
+    Allan(allan::AllanArgs),
+    /// Plan sensor polling rates and the polling program (§4.4).
+    PlanRates(plan_rates::PlanRatesArgs),
 }
 
 #[derive(Debug, Default, clap::Args)]
@@ -50,5 +61,8 @@ fn main() -> ExitCode {
     };
     match cli.command.unwrap_or(Command::Up(UpArgs::default())) {
         Command::Up(args) => up::run(args),
+        Command::Calibrate(args) => calibrate::run(args),
+        Command::Allan(args) => allan::run(args),
+        Command::PlanRates(args) => plan_rates::run(args),
     }
 }
