@@ -207,7 +207,7 @@ fn bad_inputs_name_file_line_and_field() {
         let row = if p == 6 || p == 8 {
             "0,0,100"
         } else {
-            &["0,0,100", "0,-100,0", "0,0,-100", "0,100,0"][(p - 1) % 4]
+            ["0,0,100", "0,-100,0", "0,0,-100", "0,100,0"][(p - 1) % 4]
         };
         singular.push_str(&format!("{p},{row}\n"));
     }
@@ -296,7 +296,7 @@ fn floats(value: &serde_json::Value) -> Vec<f64> {
 #[test]
 fn allan_json_shape_and_fit() {
     let dir = tempfile::tempdir().unwrap();
-    let csv = noise_csv(dir.path(), 60_000);
+    let csv = noise_csv(dir.path(), 30_000);
     let csv = csv.to_str().unwrap();
     let value = json(&shmfusion(&[
         "allan", "--input", csv, "--column", "gyro_z", "--rate", "100", "--json",
@@ -311,7 +311,7 @@ fn allan_json_shape_and_fit() {
     assert!((n / 0.02 - 1.0).abs() < 0.05, "N = {n}");
     let tau = floats(&value["tau_s"]);
     assert_eq!(tau[0], 0.01);
-    assert!(*tau.last().unwrap() <= 600.0 / 4.0);
+    assert!(*tau.last().unwrap() <= 300.0 / 4.0);
     // The rate from the time column gives the same τ (to the rounding of the printed times).
     let from_time = json(&shmfusion(&[
         "allan", "--input", csv, "--column", "gyro_z", "--json",
@@ -337,7 +337,7 @@ fn allan_json_shape_and_fit() {
         "--non-overlapping",
     ]));
     let seed_tau = floats(&seed["tau_s"]);
-    assert!(*seed_tau.last().unwrap() <= 300.0 && seed_tau.len() > tau.len());
+    assert!(*seed_tau.last().unwrap() <= 150.0 && seed_tau.len() > tau.len());
     let seed_adev = floats(&seed["adev"]);
     let adev = floats(&value["adev"]);
     // Same white noise, so the two agree closely at short τ.
