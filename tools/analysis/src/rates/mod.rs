@@ -98,16 +98,54 @@ pub fn candidates(rates: &[f64], extra: &[f64]) -> Vec<f64> {
     out
 }
 
-/// Plans the sensors' polling. `extra` adds candidate f_min values (e.g. the rows of Table 4.1).
+/// Largest fastest/slowest rate ratio planned (a cycle then has up to this many slots per sensor).
+pub const MAX_RATE_RATIO: f64 = 10_000.0;
+
+/// Up to this many breakpoints are all evaluated (and listed); beyond, only those that can still
+/// beat the best found (see `plan`).
+const LIST_ALL_UP_TO: usize = 64;
+
+/// Plans the sensors' polling. `extra` adds candidate f_min values (e.g. the rows of Table 4.1),
+/// which are always evaluated.
 pub fn plan(sensors: &[Sensor], extra: &[f64]) -> Result<RatePlan, String> {
     if sensors.is_empty() {
         return Err("no sensors to plan".into());
     }
     let rates: Vec<f64> = sensors.iter().map(|s| s.rate_hz).collect();
-    let variants: Vec<Variant> = candidates(&rates, extra)
-        .into_iter()
-        .map(|f| variant(&rates, f))
-        .collect();
+    let lo = rates.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = rates.iter().copied().fold(0.0, f64::max);
+    if hi / lo > MAX_RATE_RATIO {
+        return Err(format!(
+            "fastest/slowest rate = {hi}/{lo} exceeds {MAX_RATE_RATIO}: plan the slow sensors on their own cycle"
+        ));
+    }
+    let all = candidates(&rates, extra);
+    let mut variants: Vec<Variant> = Vec::new();
+    if all.len() <= LIST_ALL_UP_TO {
+        variants.extend(all.iter().map(|&f| variant(&rates, f)));
+    } else {
+        // f_Σ2 ≥ f_Σ1·(lower bound of K_D2): candidates in order of that bound, until it
+        // passes the best f_Σ2 found.
+        let mut by_bound: Vec<(f64, f64)> = all
+            .iter()
+            .map(|&f| {
+                let l = polls(&rates, f);
+                let f_sum1 = f * l.iter().map(|x| f64::from(*x)).sum::<f64>();
+                (f_sum1 * placement::lower_bound(&l), f)
+            })
+            .collect();
+        by_bound.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut best = f64::INFINITY;
+        for (bound, f) in by_bound {
+            let asked = extra.iter().any(|e| (e - f).abs() <= 1e-9 * f);
+            if bound <= best * (1.0 + 1e-9) || asked {
+                let v = variant(&rates, f);
+                best = best.min(v.f_sum2_hz);
+                variants.push(v);
+            }
+        }
+        variants.sort_by(|a, b| a.f_min_hz.total_cmp(&b.f_min_hz));
+    }
     let best = variants
         .iter()
         .min_by(|a, b| {
@@ -230,6 +268,25 @@ mod tests {
                 sensor.name
             );
         }
+    }
+
+    #[test]
+    fn wide_rate_spreads_are_pruned_not_slow() {
+        // IMU, magnetometer, barometer, GNSS: 400 breakpoints, long cycles placed greedily.
+        // One-slot-per-poll cycles cost much at such spreads (the text's L4262): 6 slots at
+        // 800 Hz (1.6·f_Σ) beat every long cycle, and cyclic polling (4·400 Hz) by half.
+        let sensors = parse_rates("imu=400,mag=75,baro=25,gnss=1").unwrap();
+        let plan = plan(&sensors, &[]).unwrap();
+        assert_eq!(plan.best.polls, [3, 1, 1, 1]);
+        assert!(plan.best.exact && plan.best.k_d2 == 1.0);
+        assert!(
+            (plan.best.f_sum2_hz - 800.0).abs() < 1e-9,
+            "{:?}",
+            plan.best
+        );
+        assert!(plan.variants.iter().any(|v| !v.exact && v.l_sum > 64));
+        let too_wide = parse_rates("1000000,1").unwrap();
+        assert!(super::plan(&too_wide, &[]).unwrap_err().contains("exceeds"));
     }
 
     #[test]

@@ -16,8 +16,24 @@ pub struct Placement {
     pub exact: bool,
 }
 
-/// Search nodes allowed per tested value of K_D2 before it is given up as unproven.
-pub const NODE_LIMIT: u64 = 2_000_000;
+/// Search nodes allowed for one placement, over all tested values of K_D2 (a few seconds at
+/// worst; the examples of the text need a few thousand). Past it the best program found is
+/// kept, or the greedy one, marked as not proven optimal.
+pub const NODE_LIMIT: u64 = 1_000_000;
+
+/// Cycles longer than this are placed greedily (not proven optimal): the exact search grows
+/// exponentially with the slots, and such cycles come from wide rate spreads where a slot more
+/// or less of spacing costs little.
+pub const EXACT_UP_TO_SLOTS: usize = 64;
+
+/// A lower bound of K_D2: sensor i's largest gap is at least ⌈q_i⌉ slots.
+pub fn lower_bound(polls: &[u32]) -> f64 {
+    let l: u32 = polls.iter().sum();
+    polls
+        .iter()
+        .map(|&p| f64::from(l.div_ceil(p) * p) / f64::from(l))
+        .fold(1.0, f64::max)
+}
 
 /// The largest circular gap (in slots) between consecutive polls of each sensor.
 pub fn largest_gaps(slots: &[usize], sensors: usize) -> Vec<usize> {
@@ -47,7 +63,7 @@ pub fn cost(slots: &[usize], polls: &[u32]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// The placement of least K_D2 (every l_i ≥ 1).
+/// The placement of least K_D2 (every l_i ≥ 1), searching at most `node_limit` nodes.
 pub fn place(polls: &[u32], node_limit: u64) -> Placement {
     let total: u32 = polls.iter().sum();
     let l = total as usize;
@@ -60,13 +76,20 @@ pub fn place(polls: &[u32], node_limit: u64) -> Placement {
     }
     candidates.sort_by(f64::total_cmp);
     candidates.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs());
-    let mut exact = true;
+    let mut exact = l <= EXACT_UP_TO_SLOTS;
+    let mut budget = if exact { node_limit } else { 0 };
     for k in candidates {
+        if budget == 0 {
+            break;
+        }
         let limits: Vec<usize> = polls
             .iter()
             .map(|&p| ((k * total as f64 / f64::from(p)) + 1e-9).floor() as usize)
             .collect();
-        match Search::new(polls, &limits, node_limit).run() {
+        let mut search = Search::new(polls, &limits, budget);
+        let outcome = search.run();
+        budget = budget.saturating_sub(search.nodes);
+        match outcome {
             Outcome::Found(slots) => {
                 return Placement {
                     k_d2: cost(&slots, polls),
@@ -79,6 +102,10 @@ pub fn place(polls: &[u32], node_limit: u64) -> Placement {
         }
     }
     let slots = greedy(polls);
+    debug_assert!(
+        !exact || l == 0,
+        "every K_D2 up to the trivial one infeasible"
+    );
     Placement {
         k_d2: cost(&slots, polls),
         slots,
@@ -149,7 +176,7 @@ impl<'a> Search<'a> {
         }
     }
 
-    fn run(mut self) -> Outcome {
+    fn run(&mut self) -> Outcome {
         // Rotation symmetry: a slowest sensor (least polls) takes slot 0.
         let start = (0..self.polls.len())
             .min_by_key(|&i| (self.polls[i], i))
@@ -159,7 +186,7 @@ impl<'a> Search<'a> {
         }
         self.take(start, 0);
         match self.fill(1) {
-            Some(true) => Outcome::Found(self.slots),
+            Some(true) => Outcome::Found(std::mem::take(&mut self.slots)),
             Some(false) => Outcome::Infeasible,
             None => Outcome::GaveUp,
         }
