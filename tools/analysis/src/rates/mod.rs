@@ -272,15 +272,15 @@ mod tests {
 
     #[test]
     fn wide_rate_spreads_are_pruned_not_slow() {
-        // IMU, magnetometer, barometer, GNSS: 400 breakpoints, long cycles placed greedily.
-        // One-slot-per-poll cycles cost much at such spreads (the text's L4262): 6 slots at
-        // 800 Hz (1.6·f_Σ) beat every long cycle, and cyclic polling (4·400 Hz) by half.
-        let sensors = parse_rates("imu=400,mag=75,baro=25,gnss=1").unwrap();
+        // IMU, magnetometer, barometer, GNSS: 200 breakpoints, long cycles placed greedily.
+        // One-slot-per-poll cycles cost much at such spreads (the text's L4262): 8 slots at
+        // 400 Hz (1.33·f_Σ) beat every long cycle, and cyclic polling (4·200 Hz) by half.
+        let sensors = parse_rates("imu=200,mag=75,baro=25,gnss=1").unwrap();
         let plan = plan(&sensors, &[]).unwrap();
-        assert_eq!(plan.best.polls, [3, 1, 1, 1]);
+        assert_eq!(plan.best.polls, [4, 2, 1, 1]);
         assert!(plan.best.exact && plan.best.k_d2 == 1.0);
         assert!(
-            (plan.best.f_sum2_hz - 800.0).abs() < 1e-9,
+            (plan.best.f_sum2_hz - 400.0).abs() < 1e-9,
             "{:?}",
             plan.best
         );

@@ -19,7 +19,7 @@ pub struct Placement {
 /// Search nodes allowed for one placement, over all tested values of K_D2 (a few seconds at
 /// worst; the examples of the text need a few thousand). Past it the best program found is
 /// kept, or the greedy one, marked as not proven optimal.
-pub const NODE_LIMIT: u64 = 1_000_000;
+pub const NODE_LIMIT: u64 = 200_000;
 
 /// Cycles longer than this are placed greedily (not proven optimal): the exact search grows
 /// exponentially with the slots, and such cycles come from wide rate spreads where a slot more
