@@ -32,6 +32,8 @@ fn run(context: ProcessContext) -> anyhow::Result<()> {
     let mut schedule = Schedule::new(monotonic_ns(), settings.rate_hz);
     let mut newest: Option<FusedState> = None;
     let mut ages = command::AgeStats::default();
+    // The same ages as a histogram, for `shmfusion bench` (inert otherwise).
+    let mut age_series = shmfusion_runtime::bench::Series::new("state_age");
 
     while !context.should_stop() {
         match schedule.due(monotonic_ns()) {
@@ -51,6 +53,7 @@ fn run(context: ProcessContext) -> anyhow::Result<()> {
                 cmd.header.sample_ns = now;
                 if cmd.state_valid {
                     ages.record(cmd.state_age_ns);
+                    age_series.record(cmd.state_age_ns);
                 }
                 commands.publish(cmd)?;
             }

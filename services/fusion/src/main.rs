@@ -5,6 +5,7 @@
 //! overflows); at each tick it feeds the waiting samples to the estimators and publishes. On exit
 //! it prints one JSON line with its tick counts, for `shmfusion up` and the tests.
 
+mod bench_probe;
 mod complementary_stage;
 mod inputs;
 
@@ -43,6 +44,7 @@ fn run(mut context: ProcessContext) -> anyhow::Result<()> {
     let mut dropped_imu = 0u64;
     let mut refused_imu = 0u64;
     let mut last_tick_ns = start_ns;
+    let mut probe = bench_probe::Probe::new();
     tracing::info!(
         rate_hz = settings.rate_hz,
         service = publisher.service(),
@@ -113,11 +115,13 @@ fn run(mut context: ProcessContext) -> anyhow::Result<()> {
                 }
             }
             Due::Tick { tick, deadline_ns } => {
+                probe.tick(deadline_ns, monotonic_ns());
                 take_samples(&inputs, &mut complementary, &mut pending)?;
                 // The state of this tick is the estimate at its deadline: samples taken after it
                 // (the tick ran late) wait for the next tick.
                 pending.sort_by_key(|s| s.header.sample_ns);
                 let due = pending.partition_point(|s| s.header.sample_ns <= deadline_ns);
+                let newest_used_ns = pending[..due].last().map(|s| s.header.sample_ns);
                 let (used, refused) = complementary.run(&pending[..due]);
                 refused_imu += refused;
                 pending.drain(..due);
@@ -125,11 +129,12 @@ fn run(mut context: ProcessContext) -> anyhow::Result<()> {
                 last_tick_ns = deadline_ns;
                 let status = used | inputs.status_bits(now);
                 if let Some(state) = complementary.state(tick, deadline_ns, status) {
-                    publisher.publish(state)?;
+                    probe.published(newest_used_ns, publisher.publish(state)?);
                 }
             }
         }
     }
+    probe.finish(&schedule, start_ns, monotonic_ns());
     // Wall time from the first deadline to the stop, measured apart from the schedule, so the
     // tick count can be checked against it: a loop that drifts runs fewer ticks than it should.
     let summary = serde_json::json!({

@@ -35,6 +35,21 @@ pub fn sleep_until_ns(deadline_ns: u64) -> bool {
     rc == 0
 }
 
+/// Asks the kernel to wake this process's timed sleeps on time: by default Linux may defer a
+/// timer by up to 50 µs (the "timer slack") to batch wake-ups, which shows up directly as tick
+/// jitter in a fixed-rate loop. One nanosecond is the smallest slack a normal task can have.
+pub fn use_fine_timer_slack() {
+    // SAFETY: PR_SET_TIMERSLACK takes a plain integer and affects only the calling thread (and
+    // the threads it creates afterwards).
+    let rc = unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong, 0, 0, 0) };
+    if rc != 0 {
+        tracing::debug!(
+            "cannot set the timer slack: {}",
+            std::io::Error::last_os_error()
+        );
+    }
+}
+
 /// Seconds as a float between two monotonic times; for people and for estimators' dt.
 pub fn seconds_between(earlier_ns: u64, later_ns: u64) -> f64 {
     (later_ns as i128 - earlier_ns as i128) as f64 * 1e-9

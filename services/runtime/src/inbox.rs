@@ -4,6 +4,9 @@
 //! in it; a publisher's notify wakes it. The WaitSet's timeout is only as fine as the kernel's
 //! select, so a deadline is finished with an absolute `clock_nanosleep`, which keeps fixed-rate
 //! loops on time to the microsecond.
+//!
+//! In spin mode ([`crate::wait_mode`]) nothing blocks: [`Inbox::wait_until`] reports news at
+//! once, and the caller's drain of its subscribers is the poll.
 
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
@@ -11,6 +14,7 @@ use iceoryx2::waitset::{WaitSetGuard, WaitSetRunResult};
 
 use crate::clock::{monotonic_ns, sleep_until_ns};
 use crate::shutdown::Shutdown;
+use crate::wait_mode;
 
 /// How long before a deadline the WaitSet hands over to `clock_nanosleep`.
 const TIMER_SLACK_NS: u64 = 1_500_000;
@@ -32,6 +36,7 @@ pub struct Inbox {
     waitset: WaitSet<ipc::Service>,
     shutdown: Shutdown,
     watched: core::cell::Cell<usize>,
+    spin: bool,
 }
 
 impl Inbox {
@@ -44,6 +49,7 @@ impl Inbox {
             waitset,
             shutdown: shutdown.clone(),
             watched: core::cell::Cell::new(0),
+            spin: wait_mode::spinning(),
         })
     }
 
@@ -60,7 +66,9 @@ impl Inbox {
 
     /// Blocks until news, `deadline_ns` (absolute `CLOCK_MONOTONIC`), or shutdown, whichever
     /// comes first. Pending news is reported at once; consuming it is the caller's job
-    /// ([`crate::Subscriber::drain`]), otherwise the next call returns at once again.
+    /// ([`crate::Subscriber::drain`]), otherwise the next call returns at once again. In spin
+    /// mode it returns [`Wake::News`] at once whenever a channel is watched (the caller then
+    /// polls the queues), and busy-waits for the deadline otherwise.
     pub fn wait_until(&self, deadline_ns: u64) -> anyhow::Result<Wake> {
         loop {
             if self.shutdown.requested() {
@@ -69,6 +77,13 @@ impl Inbox {
             let now = monotonic_ns();
             if now >= deadline_ns {
                 return Ok(Wake::Deadline);
+            }
+            if self.spin {
+                if self.watched.get() > 0 {
+                    return Ok(Wake::News);
+                }
+                core::hint::spin_loop();
+                continue;
             }
             // The WaitSet's timeout may be rounded up to the kernel's millisecond, so it only
             // covers the wait up to `TIMER_SLACK_NS` before the deadline; an absolute sleep

@@ -4,6 +4,7 @@
 //! Processes stay thin: they call [`process::run`] and write only their own loop.
 
 pub mod any_subscriber;
+pub mod bench;
 pub mod bus;
 pub mod clock;
 pub mod inbox;
@@ -13,6 +14,7 @@ pub mod schedule;
 pub mod shutdown;
 pub mod subscriber;
 pub mod topology;
+pub mod wait_mode;
 
 pub use bus::{Bus, BusError};
 pub use inbox::Inbox;
@@ -21,3 +23,4 @@ pub use publisher::Publisher;
 pub use schedule::Schedule;
 pub use shutdown::Shutdown;
 pub use subscriber::Subscriber;
+pub use wait_mode::WaitMode;

@@ -14,6 +14,7 @@ use shmfusion_config::{Config, ConfigError, Process};
 use crate::bus::{Bus, BusError};
 use crate::clock::monotonic_ns;
 use crate::shutdown::Shutdown;
+use crate::wait_mode::{self, WaitMode};
 
 /// Exit status for bad configuration or command line.
 pub const EXIT_CONFIG: u8 = 2;
@@ -46,6 +47,14 @@ pub struct ProcessArgs {
     /// absent.
     #[arg(long)]
     pub output: Option<PathBuf>,
+    /// How waiting loops wait: `event` (block until woken, the default) or `spin` (busy-poll;
+    /// every process of the pipeline must use the same mode).
+    #[arg(long, value_enum, default_value_t = WaitMode::Event)]
+    pub wait_mode: WaitMode,
+    /// Records benchmark histograms and writes them to `DIR/{name}.json` at exit
+    /// (`shmfusion bench` passes it; off otherwise).
+    #[arg(long, value_name = "DIR")]
+    pub bench_out: Option<PathBuf>,
 }
 
 /// Everything a process body needs.
@@ -144,6 +153,9 @@ pub fn run(kind: &str, body: impl FnOnce(ProcessContext) -> anyhow::Result<()>) 
     let config = context.bus.config().clone();
     tracing::info!(process = %name, kind, prefix = %context.prefix, "started");
     let result = body(context);
+    if let Err(e) = crate::bench::write() {
+        tracing::error!("{e:#}");
+    }
     // The body owned the bus; its node is gone now. The last process of a pipeline also
     // removes the domain's management segment.
     crate::bus::remove_unused_domain_segment(&config);
@@ -183,6 +195,12 @@ fn start(kind: &str, args: ProcessArgs) -> anyhow::Result<ProcessContext> {
     }
     let prefix = args.prefix.unwrap_or_else(|| config.prefix.clone());
     let log_dir = args.log_dir.unwrap_or_else(|| config.log_dir.clone());
+    // Publishers, subscribers and inboxes read the mode when they are made.
+    wait_mode::set(args.wait_mode);
+    if let Some(dir) = &args.bench_out {
+        crate::bench::enable(dir, &process.name);
+    }
+    crate::clock::use_fine_timer_slack();
     let shutdown = Shutdown::install()?;
     let bus = Bus::open(&prefix, &process.name)?;
     let now = monotonic_ns();

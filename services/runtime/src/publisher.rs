@@ -7,6 +7,7 @@ use shm_types::Payload;
 
 use crate::bus::{source_id, Bus, BusError};
 use crate::clock::monotonic_ns;
+use crate::wait_mode;
 
 /// Publishes `T` on this process's own channel of `T`'s kind.
 pub struct Publisher<T: Payload> {
@@ -15,6 +16,8 @@ pub struct Publisher<T: Payload> {
     notifier: Notifier<ipc::Service>,
     next_seq: u64,
     source_id: u32,
+    /// Spin mode: subscribers poll, so no wake-up event is sent.
+    spin: bool,
 }
 
 impl<T: Payload> Publisher<T> {
@@ -43,6 +46,7 @@ impl<T: Payload> Publisher<T> {
             notifier,
             next_seq: 0,
             source_id: source_id(bus.process()),
+            spin: wait_mode::spinning(),
         })
     }
 
@@ -57,8 +61,8 @@ impl<T: Payload> Publisher<T> {
 
     /// Sends `payload`. Its `header.sample_ns` must already hold the acquisition time; the
     /// sequence number, source id and publish time are filled in here, the publish time as
-    /// late as possible, just before the sample is handed over.
-    pub fn publish(&mut self, payload: T) -> Result<(), BusError> {
+    /// late as possible, just before the sample is handed over. Returns that publish time.
+    pub fn publish(&mut self, payload: T) -> Result<u64, BusError> {
         let io_error = |what: &str, reason: String| BusError::Io {
             service: self.service.clone(),
             reason: format!("{what}: {reason}"),
@@ -68,19 +72,22 @@ impl<T: Payload> Publisher<T> {
             .loan_uninit()
             .map_err(|e| io_error("loan", format!("{e:?}")))?;
         let mut sample = sample.write_payload(payload);
+        let publish_ns = monotonic_ns();
         {
             let header = sample.payload_mut().header_mut();
             header.seq = self.next_seq;
             header.source_id = self.source_id;
-            header.publish_ns = monotonic_ns();
+            header.publish_ns = publish_ns;
         }
         sample
             .send()
             .map_err(|e| io_error("send", format!("{e:?}")))?;
         self.next_seq += 1;
-        self.notifier
-            .notify()
-            .map_err(|e| io_error("notify", format!("{e:?}")))?;
-        Ok(())
+        if !self.spin {
+            self.notifier
+                .notify()
+                .map_err(|e| io_error("notify", format!("{e:?}")))?;
+        }
+        Ok(publish_ns)
     }
 }

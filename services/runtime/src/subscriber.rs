@@ -8,7 +8,10 @@ use iceoryx2::port::subscriber::Subscriber as IoxSubscriber;
 use iceoryx2::prelude::*;
 use shm_types::Payload;
 
+use crate::bench::Series;
 use crate::bus::{Bus, BusError};
+use crate::clock::monotonic_ns;
+use crate::wait_mode;
 
 /// Sequence bookkeeping per publisher (a service may have more than one: a restarted driver, or
 /// a fault injector).
@@ -54,6 +57,10 @@ pub struct Subscriber<T: Payload> {
     subscriber: IoxSubscriber<ipc::Service, T, ()>,
     listener: Listener<ipc::Service>,
     tracker: RefCell<SequenceTracker>,
+    /// Receive time minus publish time of every sample, when benchmarking.
+    hops: RefCell<Series>,
+    /// Spin mode: no wake-up events to consume.
+    spin: bool,
 }
 
 impl<T: Payload> Subscriber<T> {
@@ -76,6 +83,13 @@ impl<T: Payload> Subscriber<T> {
             subscriber,
             listener,
             tracker: RefCell::new(SequenceTracker::default()),
+            hops: RefCell::new(
+                Series::new("hop")
+                    .label("from", owner)
+                    .label("to", bus.process())
+                    .label("channel", T::CHANNEL.name()),
+            ),
+            spin: wait_mode::spinning(),
         })
     }
 
@@ -97,7 +111,11 @@ impl<T: Payload> Subscriber<T> {
     /// consumes the pending wake-ups, so a WaitSet does not fire again for them.
     pub fn drain(&self, mut f: impl FnMut(&T)) -> Result<usize, BusError> {
         // Wake-ups first: a sample sent after this point raises a new one, so none is lost.
-        let _ = self.listener.try_wait(|_| {});
+        // (In spin mode publishers raise none, and reading would cost a system call per poll.)
+        if !self.spin {
+            let _ = self.listener.try_wait(|_| {});
+        }
+        let mut hops = self.hops.borrow_mut();
         let mut count = 0;
         loop {
             let sample = self.subscriber.receive().map_err(|e| BusError::Io {
@@ -107,6 +125,9 @@ impl<T: Payload> Subscriber<T> {
             let Some(sample) = sample else { break };
             let payload: &T = &sample;
             let header = payload.header();
+            if hops.is_on() {
+                hops.record(monotonic_ns().saturating_sub(header.publish_ns));
+            }
             self.tracker
                 .borrow_mut()
                 .record(header.source_id, header.seq);
@@ -130,6 +151,13 @@ impl<T: Payload> Subscriber<T> {
 
     pub fn tracker(&self) -> SequenceTracker {
         self.tracker.borrow().clone()
+    }
+}
+
+impl<T: Payload> Drop for Subscriber<T> {
+    fn drop(&mut self) {
+        let gaps = self.gaps();
+        self.hops.get_mut().set_label("gaps", gaps);
     }
 }
 
