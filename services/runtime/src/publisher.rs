@@ -5,6 +5,9 @@ use iceoryx2::port::publisher::Publisher as IoxPublisher;
 use iceoryx2::prelude::*;
 use shm_types::Payload;
 
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
+use iceoryx2::service::port_factory::PortFactory;
+
 use crate::bus::{source_id, Bus, BusError};
 use crate::clock::monotonic_ns;
 use crate::wait_mode;
@@ -13,6 +16,7 @@ use crate::wait_mode;
 pub struct Publisher<T: Payload> {
     service: String,
     publisher: IoxPublisher<ipc::Service, T, ()>,
+    samples: PubSubFactory<ipc::Service, T, ()>,
     notifier: Notifier<ipc::Service>,
     next_seq: u64,
     source_id: u32,
@@ -43,6 +47,7 @@ impl<T: Payload> Publisher<T> {
         Ok(Self {
             service: channel.name,
             publisher,
+            samples: channel.samples,
             notifier,
             next_seq: 0,
             source_id: source_id(bus.process()),
@@ -52,6 +57,11 @@ impl<T: Payload> Publisher<T> {
 
     pub fn service(&self) -> &str {
         &self.service
+    }
+
+    /// Subscribers currently connected to this channel (from any process).
+    pub fn subscriber_count(&self) -> usize {
+        self.samples.dynamic_config().number_of_subscribers()
     }
 
     /// Sequence number the next sample will carry.

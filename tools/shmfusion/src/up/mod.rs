@@ -3,7 +3,7 @@
 //! in order on Ctrl-C, SIGTERM or the end of `--duration`: drivers first, logger last, so the log
 //! holds everything that was published. Prints the MCAP path and writes a run summary beside it.
 
-mod child;
+pub mod child;
 mod nodes;
 mod plan;
 
@@ -17,7 +17,7 @@ use shmfusion_runtime::process::EXIT_CONFIG;
 use shmfusion_runtime::Shutdown;
 
 use crate::UpArgs;
-use child::{describe, Supervised};
+pub use child::{describe, Supervised};
 
 /// How long a child may take to create its iceoryx2 node.
 const JOIN_TIMEOUT: Duration = Duration::from_secs(10);
@@ -26,7 +26,12 @@ const STOP_TIMEOUT: Duration = Duration::from_secs(5);
 const SUPERVISE_PERIOD: Duration = Duration::from_millis(20);
 
 pub fn run(args: UpArgs) -> ExitCode {
-    match up(args) {
+    exit_code(up(args))
+}
+
+/// The exit status of a command that ended with `result`, its error logged.
+pub fn exit_code(result: Result<ExitCode, Failure>) -> ExitCode {
+    match result {
         Ok(code) => code,
         Err(Failure::Usage(e)) => {
             tracing::error!("{e:#}");
@@ -39,7 +44,7 @@ pub fn run(args: UpArgs) -> ExitCode {
     }
 }
 
-enum Failure {
+pub enum Failure {
     /// Bad configuration or command line: nothing was started.
     Usage(anyhow::Error),
     Run(anyhow::Error),
@@ -51,83 +56,168 @@ impl From<anyhow::Error> for Failure {
     }
 }
 
-fn up(args: UpArgs) -> Result<ExitCode, Failure> {
-    let config = Config::load(args.config.as_deref()).map_err(|e| Failure::Usage(e.into()))?;
-    if let Some(d) = args.duration {
-        if !(d.is_finite() && d > 0.0) {
+/// Checks `--duration`: absent, or a positive number of seconds.
+pub fn check_duration(duration: Option<f64>) -> Result<(), Failure> {
+    match duration {
+        Some(d) if !(d.is_finite() && d > 0.0) => Err(Failure::Usage(anyhow::anyhow!(
+            "--duration {d}: must be a positive number of seconds"
+        ))),
+        _ => Ok(()),
+    }
+}
+
+/// Everything a run of a pipeline is started from, checked: nothing has been started yet.
+pub struct Setup {
+    pub config: Config,
+    pub config_path: Option<PathBuf>,
+    pub prefix: String,
+    pub log_dir: PathBuf,
+    pub iox_config: iceoryx2::config::Config,
+    /// File-name stem of this run's log, summary and child outputs.
+    pub stem: String,
+    pub mcap_path: PathBuf,
+    bin_dir: PathBuf,
+}
+
+impl Setup {
+    /// Loads the configuration and checks the prefix (free, valid) and the log directory.
+    pub fn new(
+        config_path: Option<PathBuf>,
+        prefix: Option<String>,
+        log_dir: Option<PathBuf>,
+    ) -> Result<Self, Failure> {
+        let config = Config::load(config_path.as_deref()).map_err(|e| Failure::Usage(e.into()))?;
+        let prefix = prefix.unwrap_or_else(|| config.prefix.clone());
+        let valid_prefix = !prefix.is_empty()
+            && prefix.len() <= 32
+            && prefix
+                .bytes()
+                .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-');
+        if !valid_prefix {
             return Err(Failure::Usage(anyhow::anyhow!(
-                "--duration {d}: must be a positive number of seconds"
+                "--prefix {prefix}: use 1 to 32 letters, digits, '_' or '-'"
             )));
         }
-    }
-    let prefix = args.prefix.clone().unwrap_or_else(|| config.prefix.clone());
-    let valid_prefix = !prefix.is_empty()
-        && prefix.len() <= 32
-        && prefix
-            .bytes()
-            .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-');
-    if !valid_prefix {
-        return Err(Failure::Usage(anyhow::anyhow!(
-            "--prefix {prefix}: use 1 to 32 letters, digits, '_' or '-'"
-        )));
-    }
-    let log_dir = args
-        .log_dir
-        .clone()
-        .unwrap_or_else(|| config.log_dir.clone());
-    std::fs::create_dir_all(&log_dir).map_err(|e| {
-        anyhow::anyhow!(
-            "{}: cannot create the log directory: {e}",
-            log_dir.display()
-        )
-    })?;
-    let iox_config =
-        shmfusion_runtime::bus::iceoryx_config(&prefix).map_err(|e| Failure::Usage(e.into()))?;
-    let running = nodes::alive(&iox_config)?;
-    if !running.is_empty() {
-        return Err(Failure::Usage(anyhow::anyhow!(
-            "prefix `{prefix}` is in use by a running pipeline (nodes {}); stop it or choose another --prefix",
-            running.join(", ")
-        )));
+        let log_dir = log_dir.unwrap_or_else(|| config.log_dir.clone());
+        std::fs::create_dir_all(&log_dir).map_err(|e| {
+            anyhow::anyhow!(
+                "{}: cannot create the log directory: {e}",
+                log_dir.display()
+            )
+        })?;
+        let iox_config = shmfusion_runtime::bus::iceoryx_config(&prefix)
+            .map_err(|e| Failure::Usage(e.into()))?;
+        let running = nodes::alive(&iox_config)?;
+        if !running.is_empty() {
+            return Err(Failure::Usage(anyhow::anyhow!(
+                "prefix `{prefix}` is in use by a running pipeline (nodes {}); stop it or choose another --prefix",
+                running.join(", ")
+            )));
+        }
+        let unix_s = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_secs());
+        let stem = format!("{prefix}-{unix_s}-{}", std::process::id());
+        let mcap_path = log_dir.join(format!("{stem}.mcap"));
+        Ok(Self {
+            config,
+            config_path,
+            prefix,
+            log_dir,
+            iox_config,
+            stem,
+            mcap_path,
+            bin_dir: bin_dir()?,
+        })
     }
 
-    let unix_s = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs());
-    let stem = format!("{prefix}-{unix_s}-{}", std::process::id());
-    let mcap_path = log_dir.join(format!("{stem}.mcap"));
-    let bin_dir = std::env::current_exe()
+    /// Path of the program `name` built beside this one.
+    pub fn program(&self, name: &str) -> PathBuf {
+        self.bin_dir.join(name)
+    }
+}
+
+/// The directory of this program, where the other programs of the workspace are built.
+fn bin_dir() -> anyhow::Result<PathBuf> {
+    Ok(std::env::current_exe()
         .map_err(|e| anyhow::anyhow!("cannot find this program's directory: {e}"))?
         .parent()
         .map(PathBuf::from)
-        .unwrap_or_default();
+        .unwrap_or_default())
+}
+
+/// A started pipeline: its children, supervised until [`Pipeline::stop`].
+pub struct Pipeline {
+    pub children: Vec<Supervised>,
+    iox_config: iceoryx2::config::Config,
+}
+
+impl Pipeline {
+    /// Starts every process of `setup`, each after the previous joined the bus, passing
+    /// `extra_args` to all. On an error the children started so far are in the pipeline
+    /// still, so that [`Pipeline::stop`] stops them.
+    pub fn start(
+        setup: &Setup,
+        shutdown: &Shutdown,
+        extra_args: &[String],
+    ) -> (Self, Result<(), Failure>) {
+        let mut pipeline = Self {
+            children: Vec::new(),
+            iox_config: setup.iox_config.clone(),
+        };
+        let specs = plan::children(&plan::Run {
+            config: &setup.config,
+            config_path: setup.config_path.as_deref(),
+            prefix: &setup.prefix,
+            log_dir: &setup.log_dir,
+            mcap_path: &setup.mcap_path,
+            stem: &setup.stem,
+            epoch_ns: monotonic_ns(),
+            bin_dir: &setup.bin_dir,
+            extra_args,
+        });
+        let result = match specs {
+            Ok(specs) => start_all(specs, &setup.iox_config, shutdown, &mut pipeline.children)
+                .map_err(Failure::Run),
+            Err(e) => Err(Failure::Usage(e)),
+        };
+        (pipeline, result)
+    }
+
+    /// Supervises until shutdown or the end of `duration`.
+    pub fn supervise(&mut self, shutdown: &Shutdown, duration: Option<f64>) -> anyhow::Result<()> {
+        supervise(&mut self.children, shutdown, duration)
+    }
+
+    /// Stops every child in order and removes what killed ones left in shared memory.
+    pub fn stop(&mut self) {
+        stop_all(&mut self.children);
+        nodes::remove_dead(&self.iox_config);
+        shmfusion_runtime::bus::remove_unused_domain_segment(&self.iox_config);
+    }
+
+    /// Whether every child's last run ended with status 0.
+    pub fn all_clean(&self) -> bool {
+        self.children
+            .iter()
+            .all(|c| c.last_status.is_some_and(|s| s.success()))
+    }
+}
+
+fn up(args: UpArgs) -> Result<ExitCode, Failure> {
+    check_duration(args.duration)?;
+    let setup = Setup::new(args.config.clone(), args.prefix.clone(), args.log_dir.clone())?;
     let shutdown =
         Shutdown::install().map_err(|e| anyhow::anyhow!("cannot install signal handlers: {e}"))?;
-    let epoch_ns = monotonic_ns();
-    let specs = plan::children(&plan::Run {
-        config: &config,
-        config_path: args.config.as_deref(),
-        prefix: &prefix,
-        log_dir: &log_dir,
-        mcap_path: &mcap_path,
-        stem: &stem,
-        epoch_ns,
-        bin_dir: &bin_dir,
-    })
-    .map_err(Failure::Usage)?;
-
-    let mut children: Vec<Supervised> = Vec::new();
-    let started = start_all(specs, &iox_config, &shutdown, &mut children);
+    let (mut pipeline, started) = Pipeline::start(&setup, &shutdown, &[]);
     let outcome = match started {
-        Ok(()) => supervise(&mut children, &shutdown, args.duration),
+        Ok(()) => pipeline.supervise(&shutdown, args.duration).map_err(Failure::Run),
         Err(e) => Err(e),
     };
-    stop_all(&mut children);
-    nodes::remove_dead(&iox_config);
-    shmfusion_runtime::bus::remove_unused_domain_segment(&iox_config);
+    pipeline.stop();
 
-    let summary = summary(&children, &mcap_path, &stem, &log_dir);
-    let summary_path = log_dir.join(format!("{stem}.summary.json"));
+    let summary = summary(&pipeline.children, &setup.mcap_path, &setup.stem, &setup.log_dir);
+    let summary_path = setup.log_dir.join(format!("{}.summary.json", setup.stem));
     if let Err(e) = std::fs::write(&summary_path, format!("{summary:#}\n")) {
         tracing::error!(
             "{}: cannot write the run summary: {e}",
@@ -135,11 +225,8 @@ fn up(args: UpArgs) -> Result<ExitCode, Failure> {
         );
     }
     outcome?;
-    println!("{}", mcap_path.display());
-    let all_clean = children
-        .iter()
-        .all(|c| c.last_status.is_some_and(|s| s.success()));
-    Ok(if all_clean {
+    println!("{}", setup.mcap_path.display());
+    Ok(if pipeline.all_clean() {
         ExitCode::SUCCESS
     } else {
         ExitCode::FAILURE

@@ -40,6 +40,8 @@ pub struct Run<'a> {
     pub stem: &'a str,
     pub epoch_ns: u64,
     pub bin_dir: &'a Path,
+    /// Passed to every child after its own arguments (`shmfusion bench`: wait mode, bench output).
+    pub extra_args: &'a [String],
 }
 
 /// The children of `run`, in start order.
@@ -70,6 +72,7 @@ pub fn children(run: &Run) -> anyhow::Result<Vec<ChildSpec>> {
         if matches!(process.role, Role::Logger(_)) {
             args.extend(["--output".to_string(), run.mcap_path.display().to_string()]);
         }
+        args.extend(run.extra_args.iter().cloned());
         let stdout = match process.role {
             Role::Health(_) => None,
             _ => Some(
