@@ -1,6 +1,7 @@
 //! `shmfusion`: the command-line front end. `shmfusion up` (or plain `shmfusion`) starts the
 //! pipeline of a configuration, every part its own process, and supervises it.
 
+mod bench;
 mod up;
 
 use std::path::PathBuf;
@@ -24,6 +25,9 @@ enum Command {
     /// Start every process of a configuration and supervise them until Ctrl-C, SIGTERM or
     /// --duration.
     Up(UpArgs),
+    /// Measure hop latency, fusion timing, CPU and memory of the pipeline against a raw
+    /// iceoryx2 baseline in the same run; print a table, write JSON and a latency CDF plot.
+    Bench(bench::BenchArgs),
 }
 
 #[derive(Debug, Default, clap::Args)]
@@ -50,5 +54,6 @@ fn main() -> ExitCode {
     };
     match cli.command.unwrap_or(Command::Up(UpArgs::default())) {
         Command::Up(args) => up::run(args),
+        Command::Bench(args) => bench::run(args),
     }
 }

@@ -52,8 +52,9 @@ struct Args {
     bench_out: Option<std::path::PathBuf>,
 }
 
-/// How long the publishers wait for their readers.
-const CONNECT_TIMEOUT: Duration = Duration::from_secs(20);
+/// How long the publishers wait for their readers. Opening a service reads and syncs several
+/// files, so 16 readers × 16 channels take seconds to connect on a busy machine.
+const CONNECT_TIMEOUT: Duration = Duration::from_secs(90);
 
 fn main() -> ExitCode {
     shmfusion_runtime::process::init_logging();
@@ -106,6 +107,10 @@ fn publish(bus: &Bus, shutdown: &Shutdown, args: &Args) -> anyhow::Result<()> {
     let mut publishers = (0..args.publishers)
         .map(|i| Publisher::<ImuSample>::create_for(bus, &channel_owner(i)))
         .collect::<Result<Vec<_>, _>>()?;
+    // The services exist now: readers may open them (`shmfusion bench` waits for this line, so
+    // that readers never race the publisher to create a service).
+    println!("ready");
+    std::io::Write::flush(&mut std::io::stdout())?;
     let give_up = monotonic_ns() + CONNECT_TIMEOUT.as_nanos() as u64;
     while publishers
         .iter()
@@ -145,9 +150,14 @@ fn publish(bus: &Bus, shutdown: &Shutdown, args: &Args) -> anyhow::Result<()> {
 }
 
 fn subscribe(bus: &Bus, shutdown: &Shutdown, args: &Args) -> anyhow::Result<()> {
-    let subscribers = (0..args.publishers)
-        .map(|i| Subscriber::<ImuSample>::create(bus, &channel_owner(i)))
-        .collect::<Result<Vec<_>, _>>()?;
+    let mut subscribers = Vec::with_capacity(args.publishers);
+    for i in 0..args.publishers {
+        // Connecting takes a while; a stop request meanwhile is honoured at once.
+        if shutdown.requested() {
+            return Ok(());
+        }
+        subscribers.push(Subscriber::<ImuSample>::create(bus, &channel_owner(i))?);
+    }
     let inbox = Inbox::new(shutdown)?;
     let _guards = subscribers
         .iter()

@@ -5,7 +5,7 @@
 
 pub mod child;
 mod nodes;
-mod plan;
+pub mod plan;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -76,6 +76,8 @@ pub struct Setup {
     /// File-name stem of this run's log, summary and child outputs.
     pub stem: String,
     pub mcap_path: PathBuf,
+    /// Whether every child's standard output goes to a file (see [`plan::Run::capture_stdout`]).
+    pub capture_stdout: bool,
     bin_dir: PathBuf,
 }
 
@@ -127,6 +129,7 @@ impl Setup {
             iox_config,
             stem,
             mcap_path,
+            capture_stdout: false,
             bin_dir: bin_dir()?,
         })
     }
@@ -175,6 +178,7 @@ impl Pipeline {
             epoch_ns: monotonic_ns(),
             bin_dir: &setup.bin_dir,
             extra_args,
+            capture_stdout: setup.capture_stdout,
         });
         let result = match specs {
             Ok(specs) => start_all(specs, &setup.iox_config, shutdown, &mut pipeline.children)

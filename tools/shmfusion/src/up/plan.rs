@@ -42,6 +42,9 @@ pub struct Run<'a> {
     pub bin_dir: &'a Path,
     /// Passed to every child after its own arguments (`shmfusion bench`: wait mode, bench output).
     pub extra_args: &'a [String],
+    /// Sends every child's standard output to its file, the health table's too (`bench`, whose
+    /// own output is the report).
+    pub capture_stdout: bool,
 }
 
 /// The children of `run`, in start order.
@@ -74,7 +77,7 @@ pub fn children(run: &Run) -> anyhow::Result<Vec<ChildSpec>> {
         }
         args.extend(run.extra_args.iter().cloned());
         let stdout = match process.role {
-            Role::Health(_) => None,
+            Role::Health(_) if !run.capture_stdout => None,
             _ => Some(
                 run.log_dir
                     .join(format!("{}.{}.out", run.stem, process.name)),
