@@ -112,6 +112,9 @@ fn bench(args: BenchArgs) -> Result<ExitCode, Failure> {
     if let Some(rate) = args.scale_rate {
         positive("--scale-rate", rate)?;
     }
+    if let Some(path) = &args.plot {
+        plot::format_of(path).map_err(Failure::Usage)?;
+    }
     let max = shmfusion_runtime::bus::MAX_SUBSCRIBERS;
     if let Some(bad) = args.scale_sizes.iter().find(|&&n| n == 0 || n > max) {
         return Err(Failure::Usage(anyhow::anyhow!(

@@ -7,25 +7,59 @@ use plotters::prelude::*;
 
 const SIZE: (u32, u32) = (1100, 700);
 
+/// The backends by file extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    Svg,
+    Png,
+}
+
+/// The format `path` asks for; an error naming the path for any other extension.
+pub fn format_of(path: &Path) -> anyhow::Result<Format> {
+    let extension = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    match extension.as_deref() {
+        Some("svg") => Ok(Format::Svg),
+        Some("png") => Ok(Format::Png),
+        _ => anyhow::bail!("--plot {}: must end in .svg or .png", path.display()),
+    }
+}
+
 /// Writes the curves (label, [(ns, fraction ≤)]) to `path` (`.svg` or `.png`).
 pub fn write(path: &Path, curves: &[(String, Vec<(u64, f64)>)]) -> anyhow::Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
     }
-    let extension = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
     let fail = |e: String| anyhow::anyhow!("{}: cannot draw the plot: {e}", path.display());
-    match extension.as_deref() {
-        Some("svg") => draw(SVGBackend::new(path, SIZE).into_drawing_area(), curves)
-            .map_err(fail),
-        Some("png") => draw(BitMapBackend::new(path, SIZE).into_drawing_area(), curves)
-            .map_err(fail),
-        _ => anyhow::bail!(
-            "{}: --plot must end in .svg or .png",
-            path.display()
-        ),
+    match format_of(path)? {
+        Format::Svg => draw(SVGBackend::new(path, SIZE).into_drawing_area(), curves).map_err(fail),
+        Format::Png => {
+            draw(BitMapBackend::new(path, SIZE).into_drawing_area(), curves).map_err(fail)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn draws_svg_and_png_and_refuses_other_extensions() {
+        let dir = std::env::temp_dir().join(format!("shmfusion-plot-{}", std::process::id()));
+        let curves = vec![
+            ("a".to_string(), vec![(1_000, 0.5), (2_000, 1.0)]),
+            ("b".to_string(), vec![(5_000, 1.0)]),
+        ];
+        for name in ["cdf.svg", "cdf.PNG"] {
+            let path = dir.join(name);
+            write(&path, &curves).unwrap();
+            assert!(std::fs::metadata(&path).unwrap().len() > 1000, "{name}");
+        }
+        assert!(write(&dir.join("cdf.gif"), &curves).is_err());
+        write(&dir.join("empty.svg"), &[]).unwrap();
+        std::fs::remove_dir_all(dir).unwrap();
     }
 }
 
