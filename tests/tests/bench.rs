@@ -53,11 +53,21 @@ fn a_short_bench_run_reports_every_figure_and_cleans_up() {
     );
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "bench failed: {:?}\n{stderr}", out.status);
-    assert!(stdout.contains("raw iceoryx2 one-way hop") && stdout.contains("targets"), "{stdout}");
-    assert!(std::fs::read_to_string(&plot_path).unwrap().starts_with("<svg"));
+    assert!(
+        out.status.success(),
+        "bench failed: {:?}\n{stderr}",
+        out.status
+    );
+    assert!(
+        stdout.contains("raw iceoryx2 one-way hop") && stdout.contains("targets"),
+        "{stdout}"
+    );
+    assert!(std::fs::read_to_string(&plot_path)
+        .unwrap()
+        .starts_with("<svg"));
 
-    let report: Value = serde_json::from_str(&std::fs::read_to_string(&json_path).unwrap()).unwrap();
+    let report: Value =
+        serde_json::from_str(&std::fs::read_to_string(&json_path).unwrap()).unwrap();
     assert!(report["machine"].is_object());
 
     // The raw baseline ran in both modes, before and after: two one-way hops per ping.
@@ -67,7 +77,10 @@ fn a_short_bench_run_reports_every_figure_and_cleans_up() {
         for when in ["before", "after"] {
             let count = number(&b[when], "count");
             let pings = (BASELINE_S * IMU_RATE_HZ).ceil();
-            assert!(count >= 1.8 * pings && count <= 2.0 * pings, "{mode}.{when}: {count}");
+            assert!(
+                count >= 1.8 * pings && count <= 2.0 * pings,
+                "{mode}.{when}: {count}"
+            );
         }
     }
     assert_eq!(report["baseline"]["lost_pings"], 0);
@@ -75,7 +88,9 @@ fn a_short_bench_run_reports_every_figure_and_cleans_up() {
     // Every subscriber of the pipeline reported its hops; counts follow the publishers' rates.
     let hops = report["hops"].as_array().unwrap();
     for hop in hops {
-        for key in ["from", "to", "mode", "p50_ns", "p99_ns", "p999_ns", "max_ns", "count", "gaps"] {
+        for key in [
+            "from", "to", "mode", "p50_ns", "p99_ns", "p999_ns", "max_ns", "count", "gaps",
+        ] {
             assert!(!hop[key].is_null(), "hop without `{key}`: {hop}");
         }
         assert_eq!(hop["mode"], "event");
@@ -86,7 +101,11 @@ fn a_short_bench_run_reports_every_figure_and_cleans_up() {
             .find(|h| h["from"] == from && h["to"] == to)
             .unwrap_or_else(|| panic!("no hop {from} → {to}"))
     };
-    for (from, to) in [("imu", "fusion"), ("imu", "logger"), ("fusion", "controller")] {
+    for (from, to) in [
+        ("imu", "fusion"),
+        ("imu", "logger"),
+        ("fusion", "controller"),
+    ] {
         let h = hop(from, to);
         let (count, rate) = (number(h, "count"), number(h, "rate_hz"));
         // The drivers run about --duration (started last, stopped first); stalls of a loaded
@@ -103,7 +122,10 @@ fn a_short_bench_run_reports_every_figure_and_cleans_up() {
     quantiles(&report["sample_to_estimate_ns"], "sample_to_estimate_ns");
     quantiles(&report["state_age_ns"], "state_age_ns");
     let ticks = &report["ticks"];
-    assert_eq!(number(&report["tick_jitter_ns"], "count"), number(ticks, "run"));
+    assert_eq!(
+        number(&report["tick_jitter_ns"], "count"),
+        number(ticks, "run")
+    );
     assert_eq!(
         number(&report, "tick_drift"),
         number(ticks, "expected") - number(ticks, "run")
@@ -123,7 +145,12 @@ fn a_short_bench_run_reports_every_figure_and_cleans_up() {
     let scale = report["scale"].as_array().unwrap();
     let cells: Vec<(u64, u64)> = scale
         .iter()
-        .map(|c| (c["publishers"].as_u64().unwrap(), c["subscribers"].as_u64().unwrap()))
+        .map(|c| {
+            (
+                c["publishers"].as_u64().unwrap(),
+                c["subscribers"].as_u64().unwrap(),
+            )
+        })
         .collect();
     assert_eq!(cells, [(1, 1), (1, 2), (2, 1), (2, 2)]);
     for c in scale {
@@ -131,14 +158,21 @@ fn a_short_bench_run_reports_every_figure_and_cleans_up() {
         let per_reader = expected / number(c, "subscribers");
         let nominal = number(c, "publishers") * IMU_RATE_HZ * 0.5;
         // Ticks a stalled publisher cannot catch up on are skipped, never doubled.
-        assert!(per_reader <= nominal + 1.0 && per_reader >= 0.5 * nominal, "{c}");
+        assert!(
+            per_reader <= nominal + 1.0 && per_reader >= 0.5 * nominal,
+            "{c}"
+        );
         assert_eq!(received, expected, "{c}");
         assert_eq!(number(c, "count"), received, "{c}");
         assert_eq!(c["gaps"], 0, "{c}");
     }
     assert!(!report["targets"].as_array().unwrap().is_empty());
 
-    assert!(leftovers(&prefix).is_empty(), "left behind: {:?}", leftovers(&prefix));
+    assert!(
+        leftovers(&prefix).is_empty(),
+        "left behind: {:?}",
+        leftovers(&prefix)
+    );
 }
 
 #[test]
@@ -158,4 +192,81 @@ fn bad_bench_arguments_are_refused_before_anything_starts() {
         assert!(stderr.contains(says), "{args:?}: {stderr}");
     }
     assert!(leftovers(&prefix).is_empty());
+}
+
+/// Spin mode end to end on the runtime: a publisher that sends no wake-up events and a reader
+/// that busy-polls still deliver every sample, in order.
+#[test]
+fn spin_mode_delivers_every_sample_without_wake_up_events() {
+    let prefix = unique_prefix("spin");
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().to_str().unwrap();
+    let common = [
+        "--prefix",
+        &prefix,
+        "--publishers",
+        "2",
+        "--wait-mode",
+        "spin",
+        "--bench-out",
+        out_dir,
+    ];
+    let reader = shmfusion_tests::Started::spawn(
+        "shmfusion-scale",
+        &[
+            &["--role", "subscribe", "--name", "reader"][..],
+            &common[..],
+        ]
+        .concat(),
+    );
+    let publisher = run(
+        "shmfusion-scale",
+        &[
+            &[
+                "--role",
+                "publish",
+                "--name",
+                "writer",
+                "--subscribers",
+                "1",
+            ][..],
+            &["--rate", "100", "--duration", "0.5"][..],
+            &common[..],
+        ]
+        .concat(),
+    );
+    assert!(
+        publisher.status.success(),
+        "{}",
+        String::from_utf8_lossy(&publisher.stderr)
+    );
+    std::thread::sleep(std::time::Duration::from_millis(100));
+    let reader = reader.stop();
+    assert!(
+        reader.status.success(),
+        "{}",
+        String::from_utf8_lossy(&reader.stderr)
+    );
+
+    let read = |name: &str| -> Value {
+        serde_json::from_str(
+            &std::fs::read_to_string(dir.path().join(format!("{name}.json"))).unwrap(),
+        )
+        .unwrap()
+    };
+    let (writer, reader) = (read("writer"), read("reader"));
+    let published = writer["values"]["published"].as_u64().unwrap();
+    assert!(published >= 50 && published <= 100, "{writer}");
+    assert_eq!(reader["values"]["received"].as_u64(), Some(published));
+    let series = reader["series"].as_array().unwrap();
+    assert_eq!(series.len(), 2, "one hop series per channel");
+    for s in series {
+        assert_eq!(s["name"], "hop");
+        assert_eq!(s["gaps"], 0, "{s}");
+    }
+    assert!(
+        leftovers(&prefix).is_empty(),
+        "left behind: {:?}",
+        leftovers(&prefix)
+    );
 }

@@ -32,8 +32,7 @@ impl Probe {
             self.newest_used_ns = Some(self.newest_used_ns.map_or(t, |n| n.max(t)));
         }
         if let Some(t) = self.newest_used_ns {
-            self.sample_to_estimate
-                .record(publish_ns.saturating_sub(t));
+            self.sample_to_estimate.record(publish_ns.saturating_sub(t));
         }
     }
 

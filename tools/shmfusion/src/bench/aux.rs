@@ -9,7 +9,12 @@ use crate::up::plan::ChildSpec;
 use super::Env;
 
 /// Starts `program` (built beside `shmfusion`) as `name`, its output in the work directory.
-pub fn start(env: &Env, name: &str, program: &str, args: Vec<String>) -> anyhow::Result<Supervised> {
+pub fn start(
+    env: &Env,
+    name: &str,
+    program: &str,
+    args: Vec<String>,
+) -> anyhow::Result<Supervised> {
     let program_path = env.setup.program(program);
     if !program_path.is_file() {
         anyhow::bail!(

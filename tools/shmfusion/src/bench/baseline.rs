@@ -44,7 +44,12 @@ pub fn run_all(env: &Env, when: &str, secs: f64) -> anyhow::Result<Baseline> {
     Ok(Baseline { event, spin, lost })
 }
 
-fn pingpong(env: &Env, mode: WaitMode, phase: &str, secs: f64) -> anyhow::Result<(Histogram<u64>, u64)> {
+fn pingpong(
+    env: &Env,
+    mode: WaitMode,
+    phase: &str,
+    secs: f64,
+) -> anyhow::Result<(Histogram<u64>, u64)> {
     let dir = env.phase_dir(phase)?;
     let common = |role: &str, name: &str| {
         vec![
@@ -65,8 +70,18 @@ fn pingpong(env: &Env, mode: WaitMode, phase: &str, secs: f64) -> anyhow::Result
         ]
     };
     let program = "shmfusion-pingpong";
-    let mut pong = vec![aux::start(env, &format!("{phase}-pong"), program, common("pong", "pong"))?];
-    let mut ping = aux::start(env, &format!("{phase}-ping"), program, common("ping", "ping"))?;
+    let mut pong = vec![aux::start(
+        env,
+        &format!("{phase}-pong"),
+        program,
+        common("pong", "pong"),
+    )?];
+    let mut ping = aux::start(
+        env,
+        &format!("{phase}-ping"),
+        program,
+        common("ping", "ping"),
+    )?;
     let done = aux::wait_done(&mut ping, Duration::from_secs_f64(secs + 20.0));
     aux::stop(&mut pong);
     done?;
@@ -79,6 +94,10 @@ fn pingpong(env: &Env, mode: WaitMode, phase: &str, secs: f64) -> anyhow::Result
         .iter()
         .find(|s| s.name() == "hop")
         .ok_or_else(|| anyhow::anyhow!("{}: no hop series", dir.display()))?;
-    let lost = ping.values.get("lost").and_then(|v| v.as_u64()).unwrap_or(0);
+    let lost = ping
+        .values
+        .get("lost")
+        .and_then(|v| v.as_u64())
+        .unwrap_or(0);
     Ok((hops.histogram.clone(), lost))
 }

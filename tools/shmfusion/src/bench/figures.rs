@@ -14,7 +14,13 @@ pub struct Quantiles {
 
 impl Quantiles {
     pub fn of(h: &Histogram<u64>) -> Self {
-        let at = |q| if h.is_empty() { 0 } else { h.value_at_quantile(q) };
+        let at = |q| {
+            if h.is_empty() {
+                0
+            } else {
+                h.value_at_quantile(q)
+            }
+        };
         Self {
             p50: at(0.5),
             p99: at(0.99),
@@ -82,7 +88,10 @@ pub fn cdf(h: &Histogram<u64>) -> Vec<(u64, f64)> {
     h.iter_recorded()
         .map(|v| {
             seen += v.count_at_value();
-            (h.highest_equivalent(v.value_iterated_to()), seen as f64 / total)
+            (
+                h.highest_equivalent(v.value_iterated_to()),
+                seen as f64 / total,
+            )
         })
         .collect()
 }

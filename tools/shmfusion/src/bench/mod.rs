@@ -121,7 +121,11 @@ fn bench(args: BenchArgs) -> Result<ExitCode, Failure> {
             "--scale-sizes {bad}: each count must be 1 to {max}"
         )));
     }
-    let mut setup = Setup::new(args.config.clone(), args.prefix.clone(), args.log_dir.clone())?;
+    let mut setup = Setup::new(
+        args.config.clone(),
+        args.prefix.clone(),
+        args.log_dir.clone(),
+    )?;
     setup.capture_stdout = true;
     let work_dir = setup.log_dir.join(format!("{}.bench", setup.stem));
     std::fs::create_dir_all(&work_dir)
@@ -160,11 +164,18 @@ fn bench(args: BenchArgs) -> Result<ExitCode, Failure> {
 
     let before = baseline::run_all(&env, "before", args.baseline_secs)?;
     let pipeline = pipeline_phase::run(&env, args.duration)?;
-    let scale = scale::run_all(&env, &args.scale_sizes, args.scale_secs, args.scale_rate.unwrap_or(imu_rate_hz))?;
+    let scale = scale::run_all(
+        &env,
+        &args.scale_sizes,
+        args.scale_secs,
+        args.scale_rate.unwrap_or(imu_rate_hz),
+    )?;
     let after = baseline::run_all(&env, "after", args.baseline_secs)?;
     env.progress.finish_and_clear();
     if env.shutdown.requested() {
-        return Err(Failure::Run(anyhow::anyhow!("interrupted; no report written")));
+        return Err(Failure::Run(anyhow::anyhow!(
+            "interrupted; no report written"
+        )));
     }
 
     let report = report::Report {
@@ -176,15 +187,17 @@ fn bench(args: BenchArgs) -> Result<ExitCode, Failure> {
         scale: &scale,
     };
     let json = report.json();
-    let json_path = args
-        .json
-        .clone()
-        .unwrap_or_else(|| env.setup.log_dir.join(format!("{}.bench.json", env.setup.stem)));
+    let json_path = args.json.clone().unwrap_or_else(|| {
+        env.setup
+            .log_dir
+            .join(format!("{}.bench.json", env.setup.stem))
+    });
     write_file(&json_path, format!("{json:#}\n").as_bytes())?;
-    let plot_path = args
-        .plot
-        .clone()
-        .unwrap_or_else(|| env.setup.log_dir.join(format!("{}.bench.svg", env.setup.stem)));
+    let plot_path = args.plot.clone().unwrap_or_else(|| {
+        env.setup
+            .log_dir
+            .join(format!("{}.bench.svg", env.setup.stem))
+    });
     plot::write(&plot_path, &report.cdf_series())?;
     print!("{}", report.table());
     println!("report: {}", json_path.display());
@@ -206,7 +219,8 @@ fn write_file(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
     }
-    std::fs::write(path, bytes).map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", path.display()))
+    std::fs::write(path, bytes)
+        .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", path.display()))
 }
 
 /// Sets every IMU driver and fusion daemon of `config` to `rate_hz` and writes the result where

@@ -70,9 +70,15 @@ fn draw<DB: DrawingBackend>(
     let err = |e: &dyn std::fmt::Debug| format!("{e:?}");
     area.fill(&WHITE).map_err(|e| err(&e))?;
     let to_us = |ns: u64| (ns.max(1) as f64) / 1e3;
-    let all = curves.iter().flat_map(|(_, c)| c.iter().map(|&(ns, _)| to_us(ns)));
+    let all = curves
+        .iter()
+        .flat_map(|(_, c)| c.iter().map(|&(ns, _)| to_us(ns)));
     let (lo, hi) = all.fold((f64::MAX, f64::MIN), |(lo, hi), v| (lo.min(v), hi.max(v)));
-    let (lo, hi) = if lo <= hi { (lo * 0.8, hi * 1.25) } else { (0.1, 1000.0) };
+    let (lo, hi) = if lo <= hi {
+        (lo * 0.8, hi * 1.25)
+    } else {
+        (0.1, 1000.0)
+    };
     let mut chart = ChartBuilder::on(&area)
         .caption("shmfusion bench: latency CDF", ("sans-serif", 24))
         .margin(15)
@@ -88,7 +94,11 @@ fn draw<DB: DrawingBackend>(
         .map_err(|e| err(&e))?;
     for (i, (label, points)) in curves.iter().enumerate() {
         let color = Palette99::pick(i).to_rgba();
-        let style = if i < 2 { color.stroke_width(3) } else { color.stroke_width(2) };
+        let style = if i < 2 {
+            color.stroke_width(3)
+        } else {
+            color.stroke_width(2)
+        };
         chart
             .draw_series(LineSeries::new(
                 points.iter().map(|&(ns, q)| (to_us(ns), q)),
@@ -96,7 +106,9 @@ fn draw<DB: DrawingBackend>(
             ))
             .map_err(|e| err(&e))?
             .label(label.as_str())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3))
+            });
     }
     chart
         .configure_series_labels()

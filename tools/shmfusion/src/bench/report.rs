@@ -153,7 +153,8 @@ impl<'a> Report<'a> {
                 ));
             }
         }
-        let jitter = Self::quantiles(self.series_of(|r| matches!(r, Role::Fusion(_)), "tick_jitter"));
+        let jitter =
+            Self::quantiles(self.series_of(|r| matches!(r, Role::Fusion(_)), "tick_jitter"));
         t.push((
             "fusion tick jitter p99".into(),
             format!("≤ {}", human_ns(TICK_JITTER_P99_NS)),
@@ -167,17 +168,37 @@ impl<'a> Report<'a> {
             drift.map_or("n/a".into(), |d| d.to_string()),
             drift == Some(0),
         ));
-        let period = self.fusion_value("period_ns").and_then(Value::as_u64).unwrap_or(0);
-        let age = Self::quantiles(self.series_of(|r| matches!(r, Role::Fusion(_)), "sample_to_estimate"));
+        let period = self
+            .fusion_value("period_ns")
+            .and_then(Value::as_u64)
+            .unwrap_or(0);
+        let age =
+            Self::quantiles(self.series_of(|r| matches!(r, Role::Fusion(_)), "sample_to_estimate"));
         t.push((
             "sample-to-estimate age p99".into(),
-            format!("≤ period + 50 µs = {}", human_ns(period + SAMPLE_AGE_MARGIN_NS)),
+            format!(
+                "≤ period + 50 µs = {}",
+                human_ns(period + SAMPLE_AGE_MARGIN_NS)
+            ),
             human_ns(age.p99),
             age.count > 0 && age.p99 <= period + SAMPLE_AGE_MARGIN_NS,
         ));
-        let gaps: u64 = self.hops().iter().filter_map(|h| h.series.number("gaps")).sum();
-        t.push(("pipeline sequence gaps".into(), "0".into(), gaps.to_string(), gaps == 0));
-        if let Some(c) = self.scale.iter().find(|c| c.publishers == 16 && c.subscribers == 16) {
+        let gaps: u64 = self
+            .hops()
+            .iter()
+            .filter_map(|h| h.series.number("gaps"))
+            .sum();
+        t.push((
+            "pipeline sequence gaps".into(),
+            "0".into(),
+            gaps.to_string(),
+            gaps == 0,
+        ));
+        if let Some(c) = self
+            .scale
+            .iter()
+            .find(|c| c.publishers == 16 && c.subscribers == 16)
+        {
             t.push((
                 "scale 16 × 16 gaps".into(),
                 "0".into(),
@@ -219,7 +240,8 @@ impl<'a> Report<'a> {
                 Value::Object(m)
             })
             .collect();
-        let fusion = |name| Self::quantiles(self.series_of(|r| matches!(r, Role::Fusion(_)), name)).json();
+        let fusion =
+            |name| Self::quantiles(self.series_of(|r| matches!(r, Role::Fusion(_)), name)).json();
         let processes: Vec<Value> = self
             .pipeline
             .usage
@@ -311,16 +333,35 @@ impl<'a> Report<'a> {
                 q.count
             )
         };
-        let head = format!("{:>10} {:>10} {:>10} {:>10} {:>8}", "p50", "p99", "p99.9", "max", "count");
-        let _ = writeln!(out, "shmfusion bench, {mode} mode, {} s pipeline run\n", self.args.duration);
+        let head = format!(
+            "{:>10} {:>10} {:>10} {:>10} {:>8}",
+            "p50", "p99", "p99.9", "max", "count"
+        );
+        let _ = writeln!(
+            out,
+            "shmfusion bench, {mode} mode, {} s pipeline run\n",
+            self.args.duration
+        );
         let _ = writeln!(out, "{:<34} {head}", "raw iceoryx2 one-way hop");
         for m in [WaitMode::Event, WaitMode::Spin] {
-            for (when, h) in [("before", self.baseline_before.of(m)), ("after", self.baseline_after.of(m))] {
-                let _ = writeln!(out, "  {:<32} {}", format!("{m}, {when}"), row(&Quantiles::of(h)));
+            for (when, h) in [
+                ("before", self.baseline_before.of(m)),
+                ("after", self.baseline_after.of(m)),
+            ] {
+                let _ = writeln!(
+                    out,
+                    "  {:<32} {}",
+                    format!("{m}, {when}"),
+                    row(&Quantiles::of(h))
+                );
             }
         }
         let raw = Quantiles::of(&self.raw(mode));
-        let _ = writeln!(out, "\n{:<34} {head}  {:>6} {:>6} {:>5}", "hop (publish → receive)", "×p50", "×p99", "gaps");
+        let _ = writeln!(
+            out,
+            "\n{:<34} {head}  {:>6} {:>6} {:>5}",
+            "hop (publish → receive)", "×p50", "×p99", "gaps"
+        );
         for h in self.hops() {
             let q = Quantiles::of(&h.series.histogram);
             let name = format!(
@@ -341,11 +382,25 @@ impl<'a> Report<'a> {
         }
         let _ = writeln!(out, "\n{:<34} {head}", "fusion loop");
         let fusion = |name| Self::quantiles(self.series_of(|r| matches!(r, Role::Fusion(_)), name));
-        let _ = writeln!(out, "  {:<32} {}", "tick jitter (start − deadline)", row(&fusion("tick_jitter")));
-        let _ = writeln!(out, "  {:<32} {}", "sample-to-estimate age", row(&fusion("sample_to_estimate")));
-        let ctrl = Self::quantiles(self.series_of(|r| matches!(r, Role::Controller(_)), "state_age"));
+        let _ = writeln!(
+            out,
+            "  {:<32} {}",
+            "tick jitter (start − deadline)",
+            row(&fusion("tick_jitter"))
+        );
+        let _ = writeln!(
+            out,
+            "  {:<32} {}",
+            "sample-to-estimate age",
+            row(&fusion("sample_to_estimate"))
+        );
+        let ctrl =
+            Self::quantiles(self.series_of(|r| matches!(r, Role::Controller(_)), "state_age"));
         let _ = writeln!(out, "  {:<32} {}", "controller state age", row(&ctrl));
-        let v = |k| self.fusion_value(k).map_or("?".to_string(), |v| v.to_string());
+        let v = |k| {
+            self.fusion_value(k)
+                .map_or("?".to_string(), |v| v.to_string())
+        };
         let _ = writeln!(
             out,
             "  ticks: {} run of {} expected, {} skipped; drift {}",
@@ -354,14 +409,27 @@ impl<'a> Report<'a> {
             v("ticks_skipped"),
             v("tick_drift")
         );
-        let _ = writeln!(out, "\n{:<34} {:>8} {:>12}", "process", "CPU %", "max RSS KiB");
+        let _ = writeln!(
+            out,
+            "\n{:<34} {:>8} {:>12}",
+            "process", "CPU %", "max RSS KiB"
+        );
         for u in &self.pipeline.usage {
             let cpu = u.cpu_percent().map_or("-".into(), |c| format!("{c:.1}"));
             let rss = u.max_rss_kib.map_or("-".into(), |r| r.to_string());
             let _ = writeln!(out, "  {:<32} {cpu:>8} {rss:>12}", u.name);
         }
-        let _ = writeln!(out, "  {:<32} {:>8.1}", "total", self.pipeline_cpu_percent());
-        let _ = writeln!(out, "\n{:<34} {head}  {:>6} {:>5} {:>14}", "scale (publishers × subscribers)", "×p50", "gaps", "received");
+        let _ = writeln!(
+            out,
+            "  {:<32} {:>8.1}",
+            "total",
+            self.pipeline_cpu_percent()
+        );
+        let _ = writeln!(
+            out,
+            "\n{:<34} {head}  {:>6} {:>5} {:>14}",
+            "scale (publishers × subscribers)", "×p50", "gaps", "received"
+        );
         for c in self.scale {
             let q = Quantiles::of(&c.hops);
             let _ = writeln!(
@@ -388,8 +456,14 @@ impl<'a> Report<'a> {
     /// The curves of the CDF plot: the raw baseline of each mode, then every hop.
     pub fn cdf_series(&self) -> Vec<(String, Vec<(u64, f64)>)> {
         let mut curves = vec![
-            ("raw iceoryx2, event".to_string(), cdf(&self.raw(WaitMode::Event))),
-            ("raw iceoryx2, spin".to_string(), cdf(&self.raw(WaitMode::Spin))),
+            (
+                "raw iceoryx2, event".to_string(),
+                cdf(&self.raw(WaitMode::Event)),
+            ),
+            (
+                "raw iceoryx2, spin".to_string(),
+                cdf(&self.raw(WaitMode::Spin)),
+            ),
         ];
         for h in self.hops() {
             curves.push((
@@ -410,7 +484,11 @@ impl<'a> Report<'a> {
 
 /// What the figures were measured on.
 fn machine() -> Value {
-    let read = |p: &str| std::fs::read_to_string(p).ok().map(|s| s.trim().to_string());
+    let read = |p: &str| {
+        std::fs::read_to_string(p)
+            .ok()
+            .map(|s| s.trim().to_string())
+    };
     let cpu_model = read("/proc/cpuinfo").and_then(|s| {
         s.lines()
             .find(|l| l.starts_with("model name"))

@@ -88,7 +88,12 @@ fn cell(
     };
     let program = "shmfusion-scale";
     // The publisher first: it creates the services, then waits for every reader to subscribe.
-    let mut publisher = aux::start(env, &format!("{phase}-pub"), program, args("publish", "scale-pub"))?;
+    let mut publisher = aux::start(
+        env,
+        &format!("{phase}-pub"),
+        program,
+        args("publish", "scale-pub"),
+    )?;
     let mut readers = Vec::new();
     let mut started = aux::wait_ready(env, &mut publisher, CONNECT_TIMEOUT);
     for k in 0..subscribers {
@@ -96,13 +101,21 @@ fn cell(
             break;
         }
         let name = format!("scale-sub-{k}");
-        match aux::start(env, &format!("{phase}-{name}"), program, args("subscribe", &name)) {
+        match aux::start(
+            env,
+            &format!("{phase}-{name}"),
+            program,
+            args("subscribe", &name),
+        ) {
             Ok(child) => readers.push(child),
             Err(e) => started = Err(e),
         }
     }
     let published = match started {
-        Ok(()) => aux::wait_done(&mut publisher, CONNECT_TIMEOUT + Duration::from_secs_f64(secs + 10.0)),
+        Ok(()) => aux::wait_done(
+            &mut publisher,
+            CONNECT_TIMEOUT + Duration::from_secs_f64(secs + 10.0),
+        ),
         Err(e) => {
             aux::stop(std::slice::from_mut(&mut publisher));
             Err(e)
@@ -119,7 +132,11 @@ fn cell(
     let publisher = recorded
         .get("scale-pub")
         .ok_or_else(|| anyhow::anyhow!("{}: the publisher wrote no figures", dir.display()))?;
-    let published = publisher.values.get("published").and_then(|v| v.as_u64()).unwrap_or(0);
+    let published = publisher
+        .values
+        .get("published")
+        .and_then(|v| v.as_u64())
+        .unwrap_or(0);
     let reader_series: Vec<_> = recorded
         .values()
         .filter(|r| r.process.starts_with("scale-sub-"))

@@ -80,7 +80,10 @@ fn main() -> ExitCode {
         Ok(args) => args,
         Err(code) => return code,
     };
-    if !(args.rate.is_finite() && args.rate > 0.0 && args.duration.is_finite() && args.duration > 0.0)
+    if !(args.rate.is_finite()
+        && args.rate > 0.0
+        && args.duration.is_finite()
+        && args.duration > 0.0)
     {
         eprintln!("--rate and --duration must be positive numbers");
         return ExitCode::from(shmfusion_runtime::process::EXIT_CONFIG);
@@ -148,14 +151,23 @@ fn run(args: &Args) -> anyhow::Result<()> {
     let (in_samples, in_events) = open(receive_name)?;
     let port = |e: &dyn std::fmt::Debug| anyhow::anyhow!("cannot create a port: {e:?}");
     let link = Link {
-        publisher: out_samples.publisher_builder().create().map_err(|e| port(&e))?,
-        notifier: out_events.notifier_builder().create().map_err(|e| port(&e))?,
+        publisher: out_samples
+            .publisher_builder()
+            .create()
+            .map_err(|e| port(&e))?,
+        notifier: out_events
+            .notifier_builder()
+            .create()
+            .map_err(|e| port(&e))?,
         subscriber: in_samples
             .subscriber_builder()
             .buffer_size(shmfusion_runtime::bus::SUBSCRIBER_BUFFER)
             .create()
             .map_err(|e| port(&e))?,
-        listener: in_events.listener_builder().create().map_err(|e| port(&e))?,
+        listener: in_events
+            .listener_builder()
+            .create()
+            .map_err(|e| port(&e))?,
     };
     let waitset = WaitSetBuilder::new()
         .signal_handling_mode(SignalHandlingMode::Disabled)

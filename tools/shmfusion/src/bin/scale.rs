@@ -15,8 +15,8 @@ use clap::Parser;
 use shm_types::ImuSample;
 use shmfusion_runtime::clock::{monotonic_ns, sleep_until_ns, use_fine_timer_slack};
 use shmfusion_runtime::schedule::Due;
-use shmfusion_runtime::{bench, wait_mode, Bus, Inbox, Publisher, Schedule, Shutdown, Subscriber};
 use shmfusion_runtime::WaitMode;
+use shmfusion_runtime::{bench, wait_mode, Bus, Inbox, Publisher, Schedule, Shutdown, Subscriber};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 enum Role {

@@ -210,17 +210,28 @@ impl Pipeline {
 
 fn up(args: UpArgs) -> Result<ExitCode, Failure> {
     check_duration(args.duration)?;
-    let setup = Setup::new(args.config.clone(), args.prefix.clone(), args.log_dir.clone())?;
+    let setup = Setup::new(
+        args.config.clone(),
+        args.prefix.clone(),
+        args.log_dir.clone(),
+    )?;
     let shutdown =
         Shutdown::install().map_err(|e| anyhow::anyhow!("cannot install signal handlers: {e}"))?;
     let (mut pipeline, started) = Pipeline::start(&setup, &shutdown, &[]);
     let outcome = match started {
-        Ok(()) => pipeline.supervise(&shutdown, args.duration).map_err(Failure::Run),
+        Ok(()) => pipeline
+            .supervise(&shutdown, args.duration)
+            .map_err(Failure::Run),
         Err(e) => Err(e),
     };
     pipeline.stop();
 
-    let summary = summary(&pipeline.children, &setup.mcap_path, &setup.stem, &setup.log_dir);
+    let summary = summary(
+        &pipeline.children,
+        &setup.mcap_path,
+        &setup.stem,
+        &setup.log_dir,
+    );
     let summary_path = setup.log_dir.join(format!("{}.summary.json", setup.stem));
     if let Err(e) = std::fs::write(&summary_path, format!("{summary:#}\n")) {
         tracing::error!(
