@@ -6,7 +6,7 @@ use hdrhistogram::Histogram;
 use shmfusion_runtime::bench::read_dir;
 use shmfusion_runtime::WaitMode;
 
-use super::{aux, Env};
+use super::{helpers, Env};
 
 /// Ping-pong runs per baseline (one per wait mode).
 pub const PHASES: usize = 2;
@@ -70,20 +70,20 @@ fn pingpong(
         ]
     };
     let program = "shmfusion-pingpong";
-    let mut pong = vec![aux::start(
+    let mut pong = vec![helpers::start(
         env,
         &format!("{phase}-pong"),
         program,
         common("pong", "pong"),
     )?];
-    let mut ping = aux::start(
+    let mut ping = helpers::start(
         env,
         &format!("{phase}-ping"),
         program,
         common("ping", "ping"),
     )?;
-    let done = aux::wait_done(&mut ping, Duration::from_secs_f64(secs + 20.0));
-    aux::stop(&mut pong);
+    let done = helpers::wait_done(&mut ping, Duration::from_secs_f64(secs + 20.0));
+    helpers::stop(&mut pong);
     done?;
     let recorded = read_dir(&dir)?;
     let ping = recorded

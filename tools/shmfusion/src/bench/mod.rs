@@ -6,9 +6,9 @@
 //! once more, so that a machine whose load changed during the run shows it. The report is a
 //! table on stdout, a JSON file and a latency CDF plot; progress goes to stderr.
 
-mod aux;
 mod baseline;
 mod figures;
+mod helpers;
 mod pipeline_phase;
 mod plot;
 mod procstat;

@@ -7,7 +7,7 @@ use hdrhistogram::Histogram;
 use shmfusion_runtime::bench::read_dir;
 
 use super::figures::merged;
-use super::{aux, Env};
+use super::{helpers, Env};
 
 /// How long a cell may take to connect (the publisher waits as long for its readers).
 const CONNECT_TIMEOUT: Duration = Duration::from_secs(90);
@@ -88,20 +88,20 @@ fn cell(
     };
     let program = "shmfusion-scale";
     // The publisher first: it creates the services, then waits for every reader to subscribe.
-    let mut publisher = aux::start(
+    let mut publisher = helpers::start(
         env,
         &format!("{phase}-pub"),
         program,
         args("publish", "scale-pub"),
     )?;
     let mut readers = Vec::new();
-    let mut started = aux::wait_ready(env, &mut publisher, CONNECT_TIMEOUT);
+    let mut started = helpers::wait_ready(env, &mut publisher, CONNECT_TIMEOUT);
     for k in 0..subscribers {
         if started.is_err() {
             break;
         }
         let name = format!("scale-sub-{k}");
-        match aux::start(
+        match helpers::start(
             env,
             &format!("{phase}-{name}"),
             program,
@@ -112,18 +112,18 @@ fn cell(
         }
     }
     let published = match started {
-        Ok(()) => aux::wait_done(
+        Ok(()) => helpers::wait_done(
             &mut publisher,
             CONNECT_TIMEOUT + Duration::from_secs_f64(secs + 10.0),
         ),
         Err(e) => {
-            aux::stop(std::slice::from_mut(&mut publisher));
+            helpers::stop(std::slice::from_mut(&mut publisher));
             Err(e)
         }
     };
     // Let the readers take what is still queued for them; they drain once more on SIGTERM too.
     std::thread::sleep(Duration::from_millis(50));
-    let readers_clean = aux::stop(&mut readers);
+    let readers_clean = helpers::stop(&mut readers);
     published?;
     if !readers_clean {
         anyhow::bail!("a scale reader failed; see {}", env.work_dir.display());
