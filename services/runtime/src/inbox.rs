@@ -1,9 +1,9 @@
 //! Blocking until a channel has news or a deadline passes.
 //!
 //! A process attaches the wake-up listeners of its subscribers to one iceoryx2 WaitSet and sleeps
-//! in it; a publisher's notify wakes it. The WaitSet's timeout is only as fine as the kernel's
-//! select, so a deadline is finished with an absolute `clock_nanosleep`, which keeps fixed-rate
-//! loops on time to the microsecond.
+//! in it; a publisher's notify wakes it. The deadline is a timer descriptor in the same WaitSet
+//! ([`DeadlineTimer`]), so the process listens for samples right up to the deadline and still
+//! wakes on it to the microsecond (the WaitSet's own timeout rounds up to milliseconds).
 //!
 //! In spin mode ([`crate::wait_mode`]) nothing blocks: [`Inbox::wait_until`] reports news at
 //! once, and the caller's drain of its subscribers is the poll.
@@ -13,11 +13,13 @@ use iceoryx2::prelude::*;
 use iceoryx2::waitset::{WaitSetGuard, WaitSetRunResult};
 
 use crate::clock::{monotonic_ns, sleep_until_ns};
+use crate::deadline_timer::DeadlineTimer;
 use crate::shutdown::Shutdown;
 use crate::wait_mode;
 
-/// How long before a deadline the WaitSet hands over to `clock_nanosleep`.
-const TIMER_SLACK_NS: u64 = 1_500_000;
+/// How much longer than the deadline the WaitSet's own timeout is: only a safety net, should the
+/// timer descriptor ever fail to fire.
+const SAFETY_TIMEOUT_NS: u64 = 10_000_000;
 
 /// Why [`Inbox::wait_until`] returned.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -36,6 +38,7 @@ pub struct Inbox {
     waitset: WaitSet<ipc::Service>,
     shutdown: Shutdown,
     watched: core::cell::Cell<usize>,
+    timer: DeadlineTimer,
     spin: bool,
 }
 
@@ -49,6 +52,8 @@ impl Inbox {
             waitset,
             shutdown: shutdown.clone(),
             watched: core::cell::Cell::new(0),
+            timer: DeadlineTimer::new()
+                .map_err(|e| anyhow::anyhow!("cannot create the deadline timer: {e}"))?,
             spin: wait_mode::spinning(),
         })
     }
@@ -85,32 +90,45 @@ impl Inbox {
                 core::hint::spin_loop();
                 continue;
             }
-            // The WaitSet's timeout may be rounded up to the kernel's millisecond, so it only
-            // covers the wait up to `TIMER_SLACK_NS` before the deadline; an absolute sleep
-            // finishes it (samples that come meanwhile wait for the caller's next drain).
-            if self.watched.get() == 0 || deadline_ns - now <= TIMER_SLACK_NS {
+            if self.watched.get() == 0 {
                 sleep_until_ns(deadline_ns);
                 continue;
             }
-            let remaining = core::time::Duration::from_nanos(deadline_ns - now - TIMER_SLACK_NS);
-            let mut news = false;
+            // The timer wakes the WaitSet at the deadline; it is attached for this wait only,
+            // because a guard kept in `self` would borrow `self`.
+            self.timer
+                .arm(deadline_ns)
+                .map_err(|e| anyhow::anyhow!("cannot arm the deadline timer: {e}"))?;
+            let timer = self
+                .waitset
+                .attach_notification(&self.timer)
+                .map_err(|e| anyhow::anyhow!("cannot attach the deadline timer: {e:?}"))?;
+            let (mut news, mut due) = (false, false);
             let result = self
                 .waitset
                 .wait_and_process_once_with_timeout(
-                    |_| {
-                        news = true;
+                    |id| {
+                        if id.has_event_from(&timer) {
+                            due = true;
+                        } else {
+                            news = true;
+                        }
                         CallbackProgression::Continue
                     },
-                    remaining,
+                    core::time::Duration::from_nanos(deadline_ns - now + SAFETY_TIMEOUT_NS),
                 )
                 .map_err(|e| anyhow::anyhow!("WaitSet wait failed: {e:?}"))?;
+            drop(timer);
+            if due {
+                self.timer.clear();
+            }
             if news {
                 return Ok(Wake::News);
             }
             match result {
                 // A signal: loop to look at the shutdown flag.
                 WaitSetRunResult::Interrupt | WaitSetRunResult::TerminationRequest => continue,
-                // Timed out: the loop finishes the wait with an absolute sleep.
+                // The deadline (or the safety timeout): the loop looks at the clock.
                 _ => {}
             }
         }

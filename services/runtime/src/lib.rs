@@ -7,6 +7,7 @@ pub mod any_subscriber;
 pub mod bench;
 pub mod bus;
 pub mod clock;
+pub mod deadline_timer;
 pub mod inbox;
 pub mod process;
 pub mod publisher;
