@@ -70,7 +70,7 @@ fn a_short_bench_run_reports_every_figure_and_cleans_up() {
         serde_json::from_str(&std::fs::read_to_string(&json_path).unwrap()).unwrap();
     assert!(report["machine"].is_object());
 
-    // The raw baseline ran in both modes, before and after: two one-way hops per ping.
+    // The raw baseline ran in both modes, before and after: one one-way hop per ping.
     for mode in ["event_hop_ns", "spin_hop_ns"] {
         let b = &report["baseline"][mode];
         quantiles(b, mode);
@@ -78,7 +78,7 @@ fn a_short_bench_run_reports_every_figure_and_cleans_up() {
             let count = number(&b[when], "count");
             let pings = (BASELINE_S * IMU_RATE_HZ).ceil();
             assert!(
-                count >= 1.8 * pings && count <= 2.0 * pings,
+                count >= 0.9 * pings && count <= pings,
                 "{mode}.{when}: {count}"
             );
         }

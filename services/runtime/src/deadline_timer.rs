@@ -17,7 +17,10 @@ impl DeadlineTimer {
     pub fn new() -> std::io::Result<Self> {
         // SAFETY: plain syscall; the returned descriptor is owned by the FileDescriptor below.
         let raw = unsafe {
-            libc::timerfd_create(libc::CLOCK_MONOTONIC, libc::TFD_NONBLOCK | libc::TFD_CLOEXEC)
+            libc::timerfd_create(
+                libc::CLOCK_MONOTONIC,
+                libc::TFD_NONBLOCK | libc::TFD_CLOEXEC,
+            )
         };
         if raw < 0 {
             return Err(std::io::Error::last_os_error());

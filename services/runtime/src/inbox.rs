@@ -35,25 +35,48 @@ pub enum Wake {
 /// The WaitSet of one process. Create it first, then [`Inbox::watch`] the listeners: the
 /// guards it returns keep them attached and must live as long as the loop.
 pub struct Inbox {
-    waitset: WaitSet<ipc::Service>,
+    /// Keeps the deadline timer attached to the WaitSet; taken first in `drop`.
+    timer_guard: Option<WaitSetGuard<'static, 'static, ipc::Service>>,
+    /// Leaked from boxes in [`Inbox::new`] and freed in `drop`, so that the guard can point at
+    /// them for the inbox's whole life wherever the inbox moves.
+    waitset: &'static WaitSet<ipc::Service>,
+    timer: &'static DeadlineTimer,
     shutdown: Shutdown,
     watched: core::cell::Cell<usize>,
-    timer: DeadlineTimer,
     spin: bool,
 }
 
 impl Inbox {
     pub fn new(shutdown: &Shutdown) -> anyhow::Result<Self> {
-        let waitset = WaitSetBuilder::new()
-            .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<ipc::Service>()
-            .map_err(|e| anyhow::anyhow!("cannot create the WaitSet: {e:?}"))?;
+        let waitset = Box::new(
+            WaitSetBuilder::new()
+                .signal_handling_mode(SignalHandlingMode::Disabled)
+                .create::<ipc::Service>()
+                .map_err(|e| anyhow::anyhow!("cannot create the WaitSet: {e:?}"))?,
+        );
+        let timer = Box::new(
+            DeadlineTimer::new()
+                .map_err(|e| anyhow::anyhow!("cannot create the deadline timer: {e}"))?,
+        );
+        // The timer stays attached for the inbox's life: attaching it per wait would cost two
+        // system calls per wake-up, one of them between a sample's arrival and its receipt.
+        // Leaked here, freed in `drop` after the guard (see there).
+        let waitset: &'static WaitSet<ipc::Service> = Box::leak(waitset);
+        let timer: &'static DeadlineTimer = Box::leak(timer);
+        let timer_guard = match waitset.attach_notification(timer) {
+            Ok(guard) => guard,
+            Err(e) => {
+                // SAFETY: just leaked, and nothing borrows them.
+                unsafe { free(waitset, timer) };
+                anyhow::bail!("cannot attach the deadline timer: {e:?}");
+            }
+        };
         Ok(Self {
+            timer_guard: Some(timer_guard),
             waitset,
+            timer,
             shutdown: shutdown.clone(),
             watched: core::cell::Cell::new(0),
-            timer: DeadlineTimer::new()
-                .map_err(|e| anyhow::anyhow!("cannot create the deadline timer: {e}"))?,
             spin: wait_mode::spinning(),
         })
     }
@@ -94,21 +117,20 @@ impl Inbox {
                 sleep_until_ns(deadline_ns);
                 continue;
             }
-            // The timer wakes the WaitSet at the deadline; it is attached for this wait only,
-            // because a guard kept in `self` would borrow `self`.
+            // The timer wakes the WaitSet at the deadline.
             self.timer
                 .arm(deadline_ns)
                 .map_err(|e| anyhow::anyhow!("cannot arm the deadline timer: {e}"))?;
-            let timer = self
-                .waitset
-                .attach_notification(&self.timer)
-                .map_err(|e| anyhow::anyhow!("cannot attach the deadline timer: {e:?}"))?;
             let (mut news, mut due) = (false, false);
             let result = self
                 .waitset
                 .wait_and_process_once_with_timeout(
                     |id| {
-                        if id.has_event_from(&timer) {
+                        if self
+                            .timer_guard
+                            .as_ref()
+                            .is_some_and(|g| id.has_event_from(g))
+                        {
                             due = true;
                         } else {
                             news = true;
@@ -118,7 +140,6 @@ impl Inbox {
                     core::time::Duration::from_nanos(deadline_ns - now + SAFETY_TIMEOUT_NS),
                 )
                 .map_err(|e| anyhow::anyhow!("WaitSet wait failed: {e:?}"))?;
-            drop(timer);
             if due {
                 self.timer.clear();
             }
@@ -132,6 +153,31 @@ impl Inbox {
                 _ => {}
             }
         }
+    }
+}
+
+impl Drop for Inbox {
+    fn drop(&mut self) {
+        drop(self.timer_guard.take());
+        // SAFETY: both were leaked from boxes in `new`. The timer guard is gone, and the watch
+        // guards borrow `self`, so they are gone too: nothing refers to either any more.
+        unsafe { free(self.waitset, self.timer) };
+    }
+}
+
+/// Frees what [`Inbox::new`] leaked.
+///
+/// # Safety
+/// Both must come from `Box::leak`, and nothing may use them afterwards.
+unsafe fn free(waitset: &'static WaitSet<ipc::Service>, timer: &'static DeadlineTimer) {
+    // SAFETY: per this function's contract.
+    unsafe {
+        drop(Box::from_raw(
+            waitset as *const WaitSet<ipc::Service> as *mut WaitSet<ipc::Service>,
+        ));
+        drop(Box::from_raw(
+            timer as *const DeadlineTimer as *mut DeadlineTimer,
+        ));
     }
 }
 

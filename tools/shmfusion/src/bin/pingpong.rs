@@ -3,8 +3,11 @@
 //! Two processes exchange a payload of the IMU sample's size over plain iceoryx2 publish-subscribe
 //! services, with none of shmfusion's runtime in between: `--role pong` answers every ping,
 //! `--role ping` sends one at `--rate` for `--duration` seconds. Each side stamps
-//! `CLOCK_MONOTONIC` just before sending and just after receiving, so both directions give a
-//! one-way hop (same machine, same clock). In event mode the receiver sleeps in a WaitSet and
+//! `CLOCK_MONOTONIC` just before sending and just after receiving (same machine, same clock).
+//! The baseline hop is the ping → pong direction: its receiver has slept since the last ping, as
+//! a pipeline subscriber sleeps between samples. The answer finds the ping side just gone to
+//! wait, still warm, which is faster than anything a pipeline sees; it is kept apart
+//! (`hop_reply`) rather than flattering the baseline. In event mode the receiver sleeps in a WaitSet and
 //! is woken by an iceoryx2 event, as shmfusion's inbox is; in spin mode it busy-polls the
 //! subscriber. The ping side writes its hop histogram through the same `--bench-out` mechanism
 //! as every shmfusion process.
@@ -282,6 +285,10 @@ fn ping(receiver: &Receiver, args: &Args) -> anyhow::Result<()> {
         .label("from", "ping")
         .label("to", "pong")
         .label("mode", args.mode.name());
+    let mut replies = Series::new("hop_reply")
+        .label("from", "pong")
+        .label("to", "ping")
+        .label("mode", args.mode.name());
     let period_ns = (1e9 / args.rate) as u64;
     let start = monotonic_ns();
     let count = (args.duration * args.rate).ceil() as u64;
@@ -303,7 +310,7 @@ fn ping(receiver: &Receiver, args: &Args) -> anyhow::Result<()> {
             match receiver.next(ANSWER_TIMEOUT)? {
                 Some((answer, received_ns)) if answer.seq == seq => {
                     hops.record(answer.echoed_ping_received_ns.saturating_sub(sent_ns));
-                    hops.record(received_ns.saturating_sub(answer.sent_ns));
+                    replies.record(received_ns.saturating_sub(answer.sent_ns));
                     break;
                 }
                 Some(_) => continue,
