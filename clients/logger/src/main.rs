@@ -14,13 +14,17 @@ use std::process::ExitCode;
 use shmfusion_config::Role;
 use shmfusion_runtime::any_subscriber::{self, AnySubscriber};
 use shmfusion_runtime::clock::monotonic_ns;
+use shmfusion_runtime::clock::sleep_until_ns;
+use shmfusion_runtime::schedule::Due;
 use shmfusion_runtime::topology::published_channels;
-use shmfusion_runtime::{Inbox, ProcessContext};
+use shmfusion_runtime::{ProcessContext, Schedule};
 
 use recorder::Recorder;
 
 /// Longest time a message waits in an open chunk before the chunk is written out.
 const FLUSH_PERIOD_NS: u64 = 1_000_000_000;
+/// How often the queues are drained into the open chunk.
+const DRAIN_PERIOD_NS: u64 = 20_000_000;
 
 fn main() -> ExitCode {
     shmfusion_runtime::run("logger", run)
@@ -42,15 +46,22 @@ fn run(context: ProcessContext) -> anyhow::Result<()> {
     let mut recorder = Recorder::create(&path, settings, &context, &subscribers)?;
     tracing::info!(path = %path.display(), channels = subscribers.len(), "recording");
 
-    let inbox = Inbox::new(&context.shutdown)?;
-    let _guards = subscribers
-        .iter()
-        .map(|s| inbox.watch(s.listener()))
-        .collect::<anyhow::Result<Vec<_>>>()?;
+    // The logger drains in batches on its own schedule instead of being woken by every sample:
+    // nothing waits for the file, and on a small machine each process a sample wakes delays the
+    // others it wakes (the fusion daemon's hop latency, shmfusion bench). The queues hold
+    // SUBSCRIBER_BUFFER samples, many batch periods even at 1 kHz.
+    let mut schedule = Schedule::new(monotonic_ns(), 1e9 / DRAIN_PERIOD_NS as f64);
     let mut next_flush = monotonic_ns() + FLUSH_PERIOD_NS;
     while !context.should_stop() {
-        let deadline = context.stop_at_ns.map_or(next_flush, |s| next_flush.min(s));
-        inbox.wait_until(deadline)?;
+        if let Due::Wait { deadline_ns } = schedule.due(monotonic_ns()) {
+            // A signal cuts the sleep short; the loop condition then sees it.
+            sleep_until_ns(
+                context
+                    .stop_at_ns
+                    .map_or(deadline_ns, |s| deadline_ns.min(s)),
+            );
+            continue;
+        }
         recorder.take(&subscribers)?;
         if monotonic_ns() >= next_flush {
             recorder.flush()?;

@@ -36,8 +36,8 @@ pub struct Report<'a> {
 /// One hop of the pipeline, with what the report says about it.
 struct Hop<'a> {
     series: &'a RecordedSeries,
-    /// Whether the reader is woken by the sample (false: it reads on its own schedule, so the
-    /// hop includes up to one of its periods of waiting).
+    /// Whether the reader is woken by the sample (false: it reads on its own schedule, as the
+    /// controller and the logger do, so the hop includes up to one of its periods of waiting).
     woken: bool,
     rate_hz: Option<f64>,
 }
@@ -57,7 +57,7 @@ impl<'a> Report<'a> {
                 let from = series.label("from").unwrap_or("");
                 let woken = !config
                     .process(to)
-                    .is_some_and(|p| matches!(p.role, Role::Controller(_)));
+                    .is_some_and(|p| matches!(p.role, Role::Controller(_) | Role::Logger(_)));
                 let rate_hz = channels.iter().find(|c| c.owner == from).map(|c| c.rate_hz);
                 hops.push(Hop {
                     series,
