@@ -59,11 +59,21 @@ impl RecordPublisher {
     /// whether it was.
     pub fn publish(&mut self, record: Record) -> Result<bool, BusError> {
         match (self, record) {
-            (RecordPublisher::Imu(p), Record::Imu(s)) => p.publish(s)?,
-            (RecordPublisher::Magnetometer(p), Record::Magnetometer(s)) => p.publish(s)?,
-            (RecordPublisher::Climate(p), Record::Climate(s)) => p.publish(s)?,
-            (RecordPublisher::Ultrasonic(p), Record::Ultrasonic(s)) => p.publish(s)?,
-            (RecordPublisher::Gnss(p), Record::Gnss(s)) => p.publish(s)?,
+            (RecordPublisher::Imu(p), Record::Imu(s)) => {
+                p.publish(s)?;
+            }
+            (RecordPublisher::Magnetometer(p), Record::Magnetometer(s)) => {
+                p.publish(s)?;
+            }
+            (RecordPublisher::Climate(p), Record::Climate(s)) => {
+                p.publish(s)?;
+            }
+            (RecordPublisher::Ultrasonic(p), Record::Ultrasonic(s)) => {
+                p.publish(s)?;
+            }
+            (RecordPublisher::Gnss(p), Record::Gnss(s)) => {
+                p.publish(s)?;
+            }
             _ => return Ok(false),
         }
         Ok(true)
@@ -81,11 +91,11 @@ impl RecordPublisher {
 
     pub fn subscribers(&self) -> usize {
         match self {
-            RecordPublisher::Imu(p) => p.subscribers(),
-            RecordPublisher::Magnetometer(p) => p.subscribers(),
-            RecordPublisher::Climate(p) => p.subscribers(),
-            RecordPublisher::Ultrasonic(p) => p.subscribers(),
-            RecordPublisher::Gnss(p) => p.subscribers(),
+            RecordPublisher::Imu(p) => p.subscriber_count(),
+            RecordPublisher::Magnetometer(p) => p.subscriber_count(),
+            RecordPublisher::Climate(p) => p.subscriber_count(),
+            RecordPublisher::Ultrasonic(p) => p.subscriber_count(),
+            RecordPublisher::Gnss(p) => p.subscriber_count(),
         }
     }
 

@@ -1,19 +1,25 @@
 //! Blocking until a channel has news or a deadline passes.
 //!
 //! A process attaches the wake-up listeners of its subscribers to one iceoryx2 WaitSet and sleeps
-//! in it; a publisher's notify wakes it. The WaitSet's timeout is only as fine as the kernel's
-//! select, so a deadline is finished with an absolute `clock_nanosleep`, which keeps fixed-rate
-//! loops on time to the microsecond.
+//! in it; a publisher's notify wakes it. The deadline is a timer descriptor in the same WaitSet
+//! ([`DeadlineTimer`]), so the process listens for samples right up to the deadline and still
+//! wakes on it to the microsecond (the WaitSet's own timeout rounds up to milliseconds).
+//!
+//! In spin mode ([`crate::wait_mode`]) nothing blocks: [`Inbox::wait_until`] reports news at
+//! once, and the caller's drain of its subscribers is the poll.
 
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::{WaitSetGuard, WaitSetRunResult};
 
 use crate::clock::{monotonic_ns, sleep_until_ns};
+use crate::deadline_timer::DeadlineTimer;
 use crate::shutdown::Shutdown;
+use crate::wait_mode;
 
-/// How long before a deadline the WaitSet hands over to `clock_nanosleep`.
-const TIMER_SLACK_NS: u64 = 1_500_000;
+/// How much longer than the deadline the WaitSet's own timeout is: only a safety net, should the
+/// timer descriptor ever fail to fire.
+const SAFETY_TIMEOUT_NS: u64 = 10_000_000;
 
 /// Why [`Inbox::wait_until`] returned.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -29,21 +35,49 @@ pub enum Wake {
 /// The WaitSet of one process. Create it first, then [`Inbox::watch`] the listeners: the
 /// guards it returns keep them attached and must live as long as the loop.
 pub struct Inbox {
-    waitset: WaitSet<ipc::Service>,
+    /// Keeps the deadline timer attached to the WaitSet; taken first in `drop`.
+    timer_guard: Option<WaitSetGuard<'static, 'static, ipc::Service>>,
+    /// Leaked from boxes in [`Inbox::new`] and freed in `drop`, so that the guard can point at
+    /// them for the inbox's whole life wherever the inbox moves.
+    waitset: &'static WaitSet<ipc::Service>,
+    timer: &'static DeadlineTimer,
     shutdown: Shutdown,
     watched: core::cell::Cell<usize>,
+    spin: bool,
 }
 
 impl Inbox {
     pub fn new(shutdown: &Shutdown) -> anyhow::Result<Self> {
-        let waitset = WaitSetBuilder::new()
-            .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<ipc::Service>()
-            .map_err(|e| anyhow::anyhow!("cannot create the WaitSet: {e:?}"))?;
+        let waitset = Box::new(
+            WaitSetBuilder::new()
+                .signal_handling_mode(SignalHandlingMode::Disabled)
+                .create::<ipc::Service>()
+                .map_err(|e| anyhow::anyhow!("cannot create the WaitSet: {e:?}"))?,
+        );
+        let timer = Box::new(
+            DeadlineTimer::new()
+                .map_err(|e| anyhow::anyhow!("cannot create the deadline timer: {e}"))?,
+        );
+        // The timer stays attached for the inbox's life: attaching it per wait would cost two
+        // system calls per wake-up, one of them between a sample's arrival and its receipt.
+        // Leaked here, freed in `drop` after the guard (see there).
+        let waitset: &'static WaitSet<ipc::Service> = Box::leak(waitset);
+        let timer: &'static DeadlineTimer = Box::leak(timer);
+        let timer_guard = match waitset.attach_notification(timer) {
+            Ok(guard) => guard,
+            Err(e) => {
+                // SAFETY: just leaked, and nothing borrows them.
+                unsafe { free(waitset, timer) };
+                anyhow::bail!("cannot attach the deadline timer: {e:?}");
+            }
+        };
         Ok(Self {
+            timer_guard: Some(timer_guard),
             waitset,
+            timer,
             shutdown: shutdown.clone(),
             watched: core::cell::Cell::new(0),
+            spin: wait_mode::spinning(),
         })
     }
 
@@ -60,7 +94,9 @@ impl Inbox {
 
     /// Blocks until news, `deadline_ns` (absolute `CLOCK_MONOTONIC`), or shutdown, whichever
     /// comes first. Pending news is reported at once; consuming it is the caller's job
-    /// ([`crate::Subscriber::drain`]), otherwise the next call returns at once again.
+    /// ([`crate::Subscriber::drain`]), otherwise the next call returns at once again. In spin
+    /// mode it returns [`Wake::News`] at once whenever a channel is watched (the caller then
+    /// polls the queues), and busy-waits for the deadline otherwise.
     pub fn wait_until(&self, deadline_ns: u64) -> anyhow::Result<Wake> {
         loop {
             if self.shutdown.requested() {
@@ -70,35 +106,78 @@ impl Inbox {
             if now >= deadline_ns {
                 return Ok(Wake::Deadline);
             }
-            // The WaitSet's timeout may be rounded up to the kernel's millisecond, so it only
-            // covers the wait up to `TIMER_SLACK_NS` before the deadline; an absolute sleep
-            // finishes it (samples that come meanwhile wait for the caller's next drain).
-            if self.watched.get() == 0 || deadline_ns - now <= TIMER_SLACK_NS {
+            if self.spin {
+                if self.watched.get() > 0 {
+                    return Ok(Wake::News);
+                }
+                core::hint::spin_loop();
+                continue;
+            }
+            if self.watched.get() == 0 {
                 sleep_until_ns(deadline_ns);
                 continue;
             }
-            let remaining = core::time::Duration::from_nanos(deadline_ns - now - TIMER_SLACK_NS);
-            let mut news = false;
+            // The timer wakes the WaitSet at the deadline.
+            self.timer
+                .arm(deadline_ns)
+                .map_err(|e| anyhow::anyhow!("cannot arm the deadline timer: {e}"))?;
+            let (mut news, mut due) = (false, false);
             let result = self
                 .waitset
                 .wait_and_process_once_with_timeout(
-                    |_| {
-                        news = true;
+                    |id| {
+                        if self
+                            .timer_guard
+                            .as_ref()
+                            .is_some_and(|g| id.has_event_from(g))
+                        {
+                            due = true;
+                        } else {
+                            news = true;
+                        }
                         CallbackProgression::Continue
                     },
-                    remaining,
+                    core::time::Duration::from_nanos(deadline_ns - now + SAFETY_TIMEOUT_NS),
                 )
                 .map_err(|e| anyhow::anyhow!("WaitSet wait failed: {e:?}"))?;
+            if due {
+                self.timer.clear();
+            }
             if news {
                 return Ok(Wake::News);
             }
             match result {
                 // A signal: loop to look at the shutdown flag.
                 WaitSetRunResult::Interrupt | WaitSetRunResult::TerminationRequest => continue,
-                // Timed out: the loop finishes the wait with an absolute sleep.
+                // The deadline (or the safety timeout): the loop looks at the clock.
                 _ => {}
             }
         }
+    }
+}
+
+impl Drop for Inbox {
+    fn drop(&mut self) {
+        drop(self.timer_guard.take());
+        // SAFETY: both were leaked from boxes in `new`. The timer guard is gone, and the watch
+        // guards borrow `self`, so they are gone too: nothing refers to either any more.
+        unsafe { free(self.waitset, self.timer) };
+    }
+}
+
+/// Frees what [`Inbox::new`] leaked.
+///
+/// # Safety
+/// Both must come from `Box::leak`, and nothing may use them afterwards.
+unsafe fn free(waitset: &'static WaitSet<ipc::Service>, timer: &'static DeadlineTimer) {
+    // SAFETY: per this function's contract.
+    unsafe {
+        drop(Box::from_raw(
+            waitset as *const WaitSet<ipc::Service> as *mut WaitSet<ipc::Service>,
+        ));
+        drop(Box::from_raw(
+            timer as *const DeadlineTimer as *mut DeadlineTimer,
+        ));
     }
 }
 

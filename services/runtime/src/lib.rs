@@ -4,8 +4,10 @@
 //! Processes stay thin: they call [`process::run`] and write only their own loop.
 
 pub mod any_subscriber;
+pub mod bench;
 pub mod bus;
 pub mod clock;
+pub mod deadline_timer;
 pub mod inbox;
 pub mod process;
 pub mod publisher;
@@ -14,6 +16,7 @@ pub mod screen;
 pub mod shutdown;
 pub mod subscriber;
 pub mod topology;
+pub mod wait_mode;
 
 pub use bus::{Bus, BusError};
 pub use inbox::Inbox;
@@ -22,3 +25,4 @@ pub use publisher::Publisher;
 pub use schedule::Schedule;
 pub use shutdown::Shutdown;
 pub use subscriber::Subscriber;
+pub use wait_mode::WaitMode;

@@ -19,17 +19,22 @@ pub const STUCK_SUBSCRIBER: std::time::Duration = std::time::Duration::from_secs
 
 /// Sleep between two delivery attempts to a full subscriber.
 const BACKPRESSURE_POLL: std::time::Duration = std::time::Duration::from_micros(200);
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
+use iceoryx2::service::port_factory::PortFactory;
 use crate::clock::monotonic_ns;
+use crate::wait_mode;
 
 /// Publishes `T` on this process's own channel of `T`'s kind.
 pub struct Publisher<T: Payload> {
     service: String,
     publisher: IoxPublisher<ipc::Service, T, ()>,
+    /// Kept for [`Publisher::subscriber_count`].
+    samples: PubSubFactory<ipc::Service, T, ()>,
     notifier: Notifier<ipc::Service>,
-    /// Kept for [`Publisher::subscribers`].
-    samples: iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>,
     next_seq: u64,
     source_id: u32,
+    /// Spin mode: subscribers poll, so no wake-up event is sent.
+    spin: bool,
 }
 
 impl<T: Payload> Publisher<T> {
@@ -86,10 +91,11 @@ impl<T: Payload> Publisher<T> {
         Ok(Self {
             service: channel.name,
             publisher,
-            notifier,
             samples: channel.samples,
+            notifier,
             next_seq: 0,
             source_id: source_id(bus.process()),
+            spin: wait_mode::spinning(),
         })
     }
 
@@ -97,9 +103,8 @@ impl<T: Payload> Publisher<T> {
         &self.service
     }
 
-    /// Subscribers connected to the service now (a replay waits for its audience).
-    pub fn subscribers(&self) -> usize {
-        use iceoryx2::service::port_factory::PortFactory as _;
+    /// Subscribers currently connected to this channel (from any process).
+    pub fn subscriber_count(&self) -> usize {
         self.samples.dynamic_config().number_of_subscribers()
     }
 
@@ -116,8 +121,8 @@ impl<T: Payload> Publisher<T> {
 
     /// Sends `payload`. Its `header.sample_ns` must already hold the acquisition time; the
     /// sequence number, source id and publish time are filled in here, the publish time as
-    /// late as possible, just before the sample is handed over.
-    pub fn publish(&mut self, payload: T) -> Result<(), BusError> {
+    /// late as possible, just before the sample is handed over. Returns that publish time.
+    pub fn publish(&mut self, payload: T) -> Result<u64, BusError> {
         let io_error = |what: &str, reason: String| BusError::Io {
             service: self.service.clone(),
             reason: format!("{what}: {reason}"),
@@ -127,19 +132,22 @@ impl<T: Payload> Publisher<T> {
             .loan_uninit()
             .map_err(|e| io_error("loan", format!("{e:?}")))?;
         let mut sample = sample.write_payload(payload);
+        let publish_ns = monotonic_ns();
         {
             let header = sample.payload_mut().header_mut();
             header.seq = self.next_seq;
             header.source_id = self.source_id;
-            header.publish_ns = monotonic_ns();
+            header.publish_ns = publish_ns;
         }
         sample
             .send()
             .map_err(|e| io_error("send", format!("{e:?}")))?;
         self.next_seq += 1;
-        self.notifier
-            .notify()
-            .map_err(|e| io_error("notify", format!("{e:?}")))?;
-        Ok(())
+        if !self.spin {
+            self.notifier
+                .notify()
+                .map_err(|e| io_error("notify", format!("{e:?}")))?;
+        }
+        Ok(publish_ns)
     }
 }

@@ -49,7 +49,7 @@ fn main() {
             report["publish"] = match Publisher::<ImuSample>::create_for(&bus, "imu") {
                 Err(e) => e.to_string().into(),
                 Ok(mut publisher) => match publisher.publish(ImuSample::default()) {
-                    Ok(()) => "ok".into(),
+                    Ok(_) => "ok".into(),
                     Err(e) => e.to_string().into(),
                 },
             };

@@ -6,6 +6,7 @@ mod analysis_input;
 mod calibrate;
 mod chaos;
 mod plan_rates;
+mod bench;
 mod up;
 
 use std::path::PathBuf;
@@ -38,6 +39,9 @@ enum Command {
     Allan(allan::AllanArgs),
     /// Plan sensor polling rates and the polling program (§4.4).
     PlanRates(plan_rates::PlanRatesArgs),
+    /// Measure hop latency, fusion timing, CPU and memory of the pipeline against a raw
+    /// iceoryx2 baseline in the same run; print a table, write JSON and a latency CDF plot.
+    Bench(bench::BenchArgs),
 }
 
 #[derive(Debug, Default, clap::Args)]
@@ -69,5 +73,6 @@ fn main() -> ExitCode {
         Command::Calibrate(args) => calibrate::run(args),
         Command::Allan(args) => allan::run(args),
         Command::PlanRates(args) => plan_rates::run(args),
+        Command::Bench(args) => bench::run(args),
     }
 }

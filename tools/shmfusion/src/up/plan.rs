@@ -43,6 +43,11 @@ pub struct Run<'a> {
     pub stem: &'a str,
     pub epoch_ns: u64,
     pub bin_dir: &'a Path,
+    /// Passed to every child after its own arguments (`shmfusion bench`: wait mode, bench output).
+    pub extra_args: &'a [String],
+    /// Sends every child's standard output to its file, the health table's too (`bench`, whose
+    /// own output is the report).
+    pub capture_stdout: bool,
 }
 
 /// The children of `run`, in start order.
@@ -73,8 +78,9 @@ pub fn children(run: &Run) -> anyhow::Result<Vec<ChildSpec>> {
         if matches!(process.role, Role::Logger(_)) {
             args.extend(["--output".to_string(), run.mcap_path.display().to_string()]);
         }
+        args.extend(run.extra_args.iter().cloned());
         let stdout = match process.role {
-            Role::Health(_) => None,
+            Role::Health(_) if !run.capture_stdout => None,
             _ => Some(
                 run.log_dir
                     .join(format!("{}.{}.out", run.stem, process.name)),
