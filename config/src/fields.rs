@@ -184,6 +184,50 @@ impl<'a> Section<'a> {
         }
     }
 
+    /// A boolean, if present.
+    pub fn boolean(&self, name: &str) -> Result<Option<(Field<'a>, bool)>> {
+        let Some(field) = self.get(name) else {
+            return Ok(None);
+        };
+        match field.value.get_ref() {
+            DeValue::Boolean(b) => {
+                let b = *b;
+                Ok(Some((field, b)))
+            }
+            _ => Err(field.wrong_type(&self.doc, "true or false")),
+        }
+    }
+
+    /// The tables of an array of tables (`[[name]]`), each as a section `name[i]`; `None` when
+    /// the key is absent.
+    pub fn tables(&self, name: &str) -> Result<Option<Vec<Section<'a>>>> {
+        let Some(field) = self.get(name) else {
+            return Ok(None);
+        };
+        let DeValue::Array(entries) = field.value.get_ref() else {
+            return Err(field.wrong_type(&self.doc, &format!("an array of tables ([[{name}]])")));
+        };
+        let mut sections = Vec::with_capacity(entries.len());
+        for (index, entry) in entries.iter().enumerate() {
+            let DeValue::Table(table) = entry.get_ref() else {
+                let found = with_article(entry.get_ref().type_str());
+                return Err(self.doc.error(
+                    Some(self.doc.line_of(entry.span().start)),
+                    format!("{}[{index}]", field.key),
+                    self.doc.snippet(entry.span()),
+                    format!("expected a table ([[{name}]]), found {found}"),
+                ));
+            };
+            sections.push(Section::nested(
+                self.doc,
+                table,
+                entry.span(),
+                format!("{}[{index}]", field.key),
+            ));
+        }
+        Ok(Some(sections))
+    }
+
     /// A sub-table (`[a.b]`, dotted keys or inline), if present.
     pub fn table(&self, name: &str) -> Result<Option<Section<'a>>> {
         let Some(field) = self.get(name) else {

@@ -18,15 +18,20 @@ mod fields;
 mod load;
 mod model;
 mod process;
+mod script;
+mod sim_source;
 mod validate;
 mod write;
 
 pub use error::{ConfigError, MISSING};
+pub use model::sensor_channel;
 pub use model::{
     ComplementarySettings, Compression, Config, ControllerSettings, FusionSettings, HealthSettings,
-    LoggerSettings, Process, Role, SensorKind, SensorSettings, Source, DEFAULT_CHUNK_SIZE_BYTES,
-    DEFAULT_STALE_AFTER_PERIODS, DEFAULT_TAU_S, MIN_CHUNK_SIZE_BYTES,
+    LoggerSettings, Process, Role, SensorKind, SensorSettings, SimScenario, SimSettings, Source,
+    DEFAULT_CHUNK_SIZE_BYTES, DEFAULT_SIM_SCENARIO, DEFAULT_SIM_SEED, DEFAULT_STALE_AFTER_PERIODS,
+    DEFAULT_TAU_S, MIN_CHUNK_SIZE_BYTES,
 };
+pub use script::{load_script, parse_script};
 
 /// The embedded default configuration: every sensor simulated, so it runs on any machine.
 pub const DEFAULT_TOML: &str = include_str!("../default.toml");

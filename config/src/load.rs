@@ -52,7 +52,7 @@ impl Config {
 ///
 /// The value shown is the whole offending line: the parser's span is often a fragment (`.0` of
 /// `200.0.0`), which is hard to recognise on its own.
-fn syntax_error(doc: &Document<'_>, err: &toml::de::Error) -> ConfigError {
+pub(crate) fn syntax_error(doc: &Document<'_>, err: &toml::de::Error) -> ConfigError {
     let message = err.message().lines().next().unwrap_or("invalid TOML");
     // toml says "..., expected nothing" when nothing may follow; that adds no information.
     let message = message

@@ -7,6 +7,8 @@
 use std::path::PathBuf;
 
 use serde::Serialize;
+use shm_types::Channel;
+use shmfusion_sim::{Preset, Scenario, Trajectory};
 
 /// Time constant of the complementary filter when the `[process.complementary]` table is absent.
 pub const DEFAULT_TAU_S: f64 = 0.5;
@@ -132,6 +134,66 @@ pub struct SensorSettings {
     /// Publish rate, hertz.
     pub rate_hz: f64,
     pub source: Source,
+    /// What the simulator makes this sensor read; used when `source` is `sim`.
+    pub sim: SimSettings,
+}
+
+/// The trajectory every simulated sensor follows when its `sim` table names none.
+pub const DEFAULT_SIM_SCENARIO: Scenario = Scenario::Tilt;
+
+/// The seed of a simulated sensor without one.
+pub const DEFAULT_SIM_SEED: u64 = 1;
+
+/// A simulated sensor's settings (`[process.sim]`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimSettings {
+    pub scenario: SimScenario,
+    /// The simulated device; its channel is the sensor kind's.
+    pub preset: Preset,
+    /// Seeds the sensor's random stream (with the process name, so two processes differ).
+    pub seed: u64,
+    /// Apply the device's deterministic calibration errors (scale, cross-axis, bias,
+    /// g-sensitivity, hard and soft iron), which the fusion daemon's calibration undoes.
+    pub device_errors: bool,
+}
+
+/// The trajectory of a simulation.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SimScenario {
+    Builtin(Scenario),
+    /// A script file, read and checked with the configuration; `path` as resolved.
+    Script {
+        path: PathBuf,
+        trajectory: Trajectory,
+    },
+}
+
+impl SimScenario {
+    pub fn trajectory(&self) -> Trajectory {
+        match self {
+            SimScenario::Builtin(scenario) => scenario.trajectory(),
+            SimScenario::Script { trajectory, .. } => trajectory.clone(),
+        }
+    }
+
+    /// The `scenario` value in the file.
+    pub fn name(&self) -> String {
+        match self {
+            SimScenario::Builtin(scenario) => scenario.name().to_string(),
+            SimScenario::Script { path, .. } => path.display().to_string(),
+        }
+    }
+}
+
+/// The channel a sensor kind publishes on.
+pub fn sensor_channel(kind: SensorKind) -> Channel {
+    match kind {
+        SensorKind::Imu => Channel::Imu,
+        SensorKind::Magnetometer => Channel::Magnetometer,
+        SensorKind::Climate => Channel::Climate,
+        SensorKind::Ultrasonic => Channel::Ultrasonic,
+        SensorKind::Gnss => Channel::Gnss,
+    }
 }
 
 /// Where a driver gets its samples.

@@ -15,6 +15,7 @@ use crate::model::{
     LoggerSettings, Process, Role, SensorKind, SensorSettings, Source, DEFAULT_STALE_AFTER_PERIODS,
     MIN_CHUNK_SIZE_BYTES,
 };
+use crate::sim_source::{sim_settings, GNSS_RATE_HZ};
 use crate::validate::{is_positive, is_valid_chunk_size, is_valid_name, NAME_RULE, RATE_RULE};
 
 /// Every accepted `kind`, in the order error messages list them.
@@ -30,7 +31,7 @@ pub(crate) const KINDS: [&str; 9] = [
     "logger",
 ];
 
-const SENSOR_KEYS: &[&str] = &["name", "kind", "rate_hz", "source"];
+const SENSOR_KEYS: &[&str] = &["name", "kind", "rate_hz", "source", "sim"];
 const FUSION_KEYS: &[&str] = &["name", "kind", "rate_hz", "complementary"];
 const CONTROLLER_KEYS: &[&str] = &["name", "kind", "rate_hz", "estimator"];
 const HEALTH_KEYS: &[&str] = &["name", "kind", "rate_hz", "stale_after_periods"];
@@ -148,10 +149,21 @@ fn sensor_settings(section: &Section<'_>, kind: SensorKind) -> Result<SensorSett
             format!("unknown source `{name}` (expected {})", names.join(" or ")),
         ));
     };
+    let sim = sim_settings(section, kind)?;
+    if source != Source::Sim {
+        if let Some(field) = section.get("sim") {
+            return Err(field.error(&section.doc, "a sim table needs source = \"sim\""));
+        }
+    }
+    if source == Source::Sim && kind == SensorKind::Gnss && !GNSS_RATE_HZ.contains(&rate_hz) {
+        let field = section.get("rate_hz").expect("rate_hz was read");
+        return Err(field.error(&section.doc, "a simulated GNSS receiver runs at 1 to 10 Hz"));
+    }
     Ok(SensorSettings {
         kind,
         rate_hz,
         source,
+        sim,
     })
 }
 

@@ -36,6 +36,18 @@ struct ProcessTable<'a> {
     chunk_size_bytes: Option<i64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     complementary: Option<&'a ComplementarySettings>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    sim: Option<SimTable>,
+}
+
+/// A `[process.sim]` table.
+#[derive(Serialize)]
+struct SimTable {
+    scenario: String,
+    preset: &'static str,
+    /// TOML integers are i64; a larger (hand-built) seed saturates.
+    seed: i64,
+    device_errors: bool,
 }
 
 impl<'a> ProcessTable<'a> {
@@ -50,9 +62,20 @@ impl<'a> ProcessTable<'a> {
             compression: None,
             chunk_size_bytes: None,
             complementary: None,
+            sim: None,
         };
         match role {
-            Role::Sensor(sensor) => table.source = Some(sensor.source),
+            Role::Sensor(sensor) => {
+                table.source = Some(sensor.source);
+                if sensor.source == Source::Sim {
+                    table.sim = Some(SimTable {
+                        scenario: sensor.sim.scenario.name(),
+                        preset: sensor.sim.preset.name(),
+                        seed: i64::try_from(sensor.sim.seed).unwrap_or(i64::MAX),
+                        device_errors: sensor.sim.device_errors,
+                    });
+                }
+            }
             Role::Fusion(fusion) => {
                 // A hand-built table with neither form means the default; writing it empty
                 // would not parse back.
