@@ -2,7 +2,7 @@ use iceoryx2::prelude::ZeroCopySend;
 
 use crate::{
     ClimateSample, ControllerCommand, FusedState, GnssFix, Header, HealthReport, ImuSample,
-    MagSample, RangeSample,
+    MagSample, RangeSample, TruthSample,
 };
 
 /// The version of every layout in this crate. Bump it (and the `v1` in every `type_name`) with
@@ -20,6 +20,8 @@ pub enum Channel {
     Fused,
     Command,
     Health,
+    /// The simulated truth (only when the IMU is simulated).
+    Truth,
 }
 
 impl Channel {
@@ -34,10 +36,11 @@ impl Channel {
             Channel::Fused => "fused",
             Channel::Command => "command",
             Channel::Health => "health",
+            Channel::Truth => "truth",
         }
     }
 
-    pub const ALL: [Channel; 8] = [
+    pub const ALL: [Channel; 9] = [
         Channel::Imu,
         Channel::Magnetometer,
         Channel::Climate,
@@ -46,6 +49,7 @@ impl Channel {
         Channel::Fused,
         Channel::Command,
         Channel::Health,
+        Channel::Truth,
     ];
 }
 
@@ -87,6 +91,7 @@ payload! {
     FusedState => Fused,
     ControllerCommand => Command,
     HealthReport => Health,
+    TruthSample => Truth,
 }
 
 #[cfg(test)]
@@ -110,6 +115,7 @@ mod tests {
             type_name::<FusedState>(),
             type_name::<ControllerCommand>(),
             type_name::<HealthReport>(),
+            type_name::<TruthSample>(),
         ] {
             assert!(name.contains(&tag), "{name} lacks {tag}");
         }
@@ -131,6 +137,7 @@ mod tests {
         assert_eq!(size_of::<ImuSample>(), size_of::<Header>() + 8 * 7);
         assert_eq!(size_of::<RangeSample>(), size_of::<Header>() + 8 * 4 + 8);
         assert_eq!(size_of::<GnssFix>(), size_of::<Header>() + 8 * 9 + 8);
+        assert_eq!(size_of::<TruthSample>(), size_of::<Header>() + 8 * 22);
     }
 
     #[test]

@@ -57,6 +57,7 @@ mod fused;
 mod header;
 mod health;
 mod sensors;
+mod truth;
 
 pub use channel::{service_name, Channel, Payload, LAYOUT_VERSION};
 pub use fixed_name::FixedName;
@@ -68,3 +69,4 @@ pub use health::{HealthEntry, HealthReport, HealthState, MAX_HEALTH_ENTRIES};
 pub use sensors::{
     ClimateSample, FixKind, GnssFix, ImuSample, MagSample, RangeSample, SensorIndex,
 };
+pub use truth::TruthSample;

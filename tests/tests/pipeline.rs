@@ -3,7 +3,7 @@
 //! simulated motion, and nothing is left in shared memory.
 
 use shm_types::{sensor_status, SensorIndex};
-use shmfusion_drivers::sim::motion::body_state;
+use shmfusion_config::{Config, Role};
 use shmfusion_tests::{leftovers, read_log, run, unique_prefix};
 
 const DURATION_S: f64 = 3.0;
@@ -58,6 +58,7 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
         ("/fused/fusion", 200.0),
         ("/command/controller", 100.0),
         ("/health/health", 1.0),
+        ("/truth/imu", 200.0),
     ];
     assert_eq!(log.topics.len(), expected.len(), "{:?}", log.topics.keys());
     for (topic, rate) in expected {
@@ -105,6 +106,25 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
     let epoch: u64 = log.metadata["shmfusion"]["motion_epoch_ns"]
         .parse()
         .unwrap();
+    let config = Config::load(None).unwrap();
+    let Role::Sensor(imu) = &config.process("imu").unwrap().role else {
+        panic!("the default's imu is a sensor")
+    };
+    let trajectory = imu.sim.scenario.trajectory();
+    let euler_at = |t: f64| {
+        let e = trajectory.truth(t).euler_rad;
+        [e.x, e.y, e.z]
+    };
+    // Every IMU sample has its truth, at the same instant, and it is the trajectory's.
+    let imu_times: Vec<u64> = log.topics["/imu/imu"].iter().map(|m| m.log_time).collect();
+    let truths = &log.topics["/truth/imu"];
+    let truth_times: Vec<u64> = truths.iter().map(|m| m.log_time).collect();
+    assert_eq!(imu_times, truth_times);
+    for m in truths.iter().step_by(50) {
+        let t = (m.log_time as f64 - epoch as f64) * 1e-9;
+        let roll = m.json["roll_rad"].as_f64().unwrap();
+        assert!((roll - euler_at(t)[0]).abs() < 1e-9, "truth roll at {t}");
+    }
     let fused = &log.topics["/fused/fusion"];
     let mut worst: f64 = 0.0;
     let mut worst_at = String::new();
@@ -123,7 +143,7 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
     );
     for m in fresh {
         let t = (m.log_time as f64 - epoch as f64) * 1e-9;
-        let truth = body_state(t).euler;
+        let truth = euler_at(t);
         let roll = m.json["roll_rad"].as_f64().unwrap();
         let pitch = m.json["pitch_rad"].as_f64().unwrap();
         let error = (roll - truth[0]).abs().max((pitch - truth[1]).abs());

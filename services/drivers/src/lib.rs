@@ -1,7 +1,7 @@
 //! Sensor drivers. Each driver samples its source at the configured rate on an absolute-deadline
 //! schedule, stamps the acquisition time, converts to SI units and publishes; calibration and
-//! filtering belong to the fusion daemon. The `sim` sources compute what a sensor on the
-//! simulated robot would read, from one deterministic motion shared by every driver.
+//! filtering belong to the fusion daemon. The `sim` source computes what a sensor on the
+//! simulated robot would read (`shmfusion-sim`), from one trajectory shared by every driver.
 
 pub mod driver;
 pub mod sim;

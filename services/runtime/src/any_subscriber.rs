@@ -7,7 +7,7 @@ use schemars::JsonSchema;
 use serde::Serialize;
 use shm_types::{
     Channel, ClimateSample, ControllerCommand, FusedState, GnssFix, Header, HealthReport,
-    ImuSample, MagSample, Payload, RangeSample,
+    ImuSample, MagSample, Payload, RangeSample, TruthSample,
 };
 
 use crate::bus::{Bus, BusError};
@@ -101,5 +101,6 @@ pub fn subscribe(
             typed::<ControllerCommand>(bus, published, "shmfusion.ControllerCommand")
         }
         Channel::Health => typed::<HealthReport>(bus, published, "shmfusion.HealthReport"),
+        Channel::Truth => typed::<TruthSample>(bus, published, "shmfusion.TruthSample"),
     }
 }

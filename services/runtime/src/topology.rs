@@ -2,7 +2,7 @@
 //! monitor watches.
 
 use shm_types::Channel;
-use shmfusion_config::{Config, Role, SensorKind};
+use shmfusion_config::{Config, Role, SensorKind, Source};
 
 /// One channel published by one process.
 #[derive(Debug, Clone, PartialEq)]
@@ -21,37 +21,40 @@ impl PublishedChannel {
     }
 }
 
-/// The channel a sensor kind publishes.
-pub fn sensor_channel(kind: SensorKind) -> Channel {
-    match kind {
-        SensorKind::Imu => Channel::Imu,
-        SensorKind::Magnetometer => Channel::Magnetometer,
-        SensorKind::Climate => Channel::Climate,
-        SensorKind::Ultrasonic => Channel::Ultrasonic,
-        SensorKind::Gnss => Channel::Gnss,
-    }
+/// The channel a sensor kind publishes (defined with the configuration's kinds).
+pub use shmfusion_config::sensor_channel;
+
+/// Whether a sensor process also publishes the simulated truth: a simulated IMU does, at the
+/// instant of each of its samples.
+pub fn publishes_truth(kind: SensorKind, source: Source) -> bool {
+    kind == SensorKind::Imu && source == Source::Sim
 }
 
 /// Every channel the processes of `config` publish, in configuration order.
 pub fn published_channels(config: &Config) -> Vec<PublishedChannel> {
-    config
-        .processes
-        .iter()
-        .filter_map(|process| {
-            let (channel, rate_hz) = match &process.role {
-                Role::Sensor(s) => (sensor_channel(s.kind), s.rate_hz),
-                Role::Fusion(f) => (Channel::Fused, f.rate_hz),
-                Role::Controller(c) => (Channel::Command, c.rate_hz),
-                Role::Health(h) => (Channel::Health, h.rate_hz),
-                Role::Logger(_) => return None,
-            };
-            Some(PublishedChannel {
+    let mut channels = Vec::new();
+    for process in &config.processes {
+        let mut publish = |channel, rate_hz| {
+            channels.push(PublishedChannel {
                 channel,
                 owner: process.name.clone(),
                 rate_hz,
             })
-        })
-        .collect()
+        };
+        match &process.role {
+            Role::Sensor(s) => {
+                publish(sensor_channel(s.kind), s.rate_hz);
+                if publishes_truth(s.kind, s.source) {
+                    publish(Channel::Truth, s.rate_hz);
+                }
+            }
+            Role::Fusion(f) => publish(Channel::Fused, f.rate_hz),
+            Role::Controller(c) => publish(Channel::Command, c.rate_hz),
+            Role::Health(h) => publish(Channel::Health, h.rate_hz),
+            Role::Logger(_) => {}
+        }
+    }
+    channels
 }
 
 #[cfg(test)]
@@ -59,11 +62,12 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_default_pipeline_publishes_eight_channels() {
+    fn the_default_pipeline_publishes_nine_channels() {
         let config = Config::load(None).unwrap();
         let channels = published_channels(&config);
         let topics: Vec<_> = channels.iter().map(|c| c.topic()).collect();
-        assert_eq!(topics.len(), 8, "{topics:?}");
+        assert_eq!(topics.len(), 9, "{topics:?}");
+        assert!(topics.contains(&"/truth/imu".to_string()));
         assert!(topics.contains(&"/imu/imu".to_string()));
         assert!(topics.contains(&"/fused/fusion".to_string()));
         assert!(topics.contains(&"/command/controller".to_string()));

@@ -1,6 +1,7 @@
 //! `shmfusion`: the command-line front end. `shmfusion up` (or plain `shmfusion`) starts the
 //! pipeline of a configuration, every part its own process, and supervises it.
 
+mod sim;
 mod up;
 
 use std::path::PathBuf;
@@ -24,6 +25,9 @@ enum Command {
     /// Start every process of a configuration and supervise them until Ctrl-C, SIGTERM or
     /// --duration.
     Up(UpArgs),
+    /// Simulate the configured sensors offline on a trajectory and write samples and truth as
+    /// CSV (no IPC; the same seed gives the same bytes).
+    Sim(sim::SimArgs),
 }
 
 #[derive(Debug, Default, clap::Args)]
@@ -50,5 +54,6 @@ fn main() -> ExitCode {
     };
     match cli.command.unwrap_or(Command::Up(UpArgs::default())) {
         Command::Up(args) => up::run(args),
+        Command::Sim(args) => sim::run(args),
     }
 }
