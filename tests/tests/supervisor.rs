@@ -31,7 +31,9 @@ fn a_killed_driver_is_restarted_and_the_log_goes_on() {
         assert!(Instant::now() < deadline, "the IMU driver never started");
         std::thread::sleep(Duration::from_millis(20));
     };
-    std::thread::sleep(Duration::from_millis(700));
+    // The simulated IMU creates two services (its samples and the truth) before its first
+    // sample, about half a second on a loaded machine: give it time to publish some.
+    std::thread::sleep(Duration::from_millis(1500));
     // SAFETY: kill on the pid of a process this test's `up` started.
     assert_eq!(unsafe { libc::kill(imu as libc::pid_t, libc::SIGKILL) }, 0);
 

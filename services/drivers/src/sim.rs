@@ -103,7 +103,7 @@ mod tests {
         let Measurement::Magnetometer(m) = m else {
             panic!()
         };
-        let expected = Scenario::Tilt.trajectory().truth(15.5);
+        let expected = Scenario::Tilt.trajectory().truth(motion_time(epoch, t));
         let field = nalgebra::Vector3::from(m.field_ut);
         let truth_field = expected.attitude.inverse() * shmfusion_sim::environment::earth_field();
         assert!(
