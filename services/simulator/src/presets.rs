@@ -265,6 +265,31 @@ pub fn gnss_l1() -> GnssSettings {
     }
 }
 
+/// Each sensor's settings default to the dissertation's device of that kind.
+impl Default for ImuSettings {
+    fn default() -> Self {
+        mpu6050()
+    }
+}
+
+impl Default for ClimateSettings {
+    fn default() -> Self {
+        bme280()
+    }
+}
+
+impl Default for RangerSettings {
+    fn default() -> Self {
+        ma40b8()
+    }
+}
+
+impl Default for GnssSettings {
+    fn default() -> Self {
+        gnss_l1()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
