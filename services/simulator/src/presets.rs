@@ -42,6 +42,8 @@ pub enum Preset {
 
 /// The settings of any simulated sensor.
 #[derive(Debug, Clone, PartialEq)]
+// One value per sensor process, never in bulk: boxing the large variant would buy nothing.
+#[allow(clippy::large_enum_variant)]
 pub enum SensorSettings {
     Imu(ImuSettings),
     Magnetometer(TriaxialSettings),

@@ -46,6 +46,8 @@ impl Measurement {
 
 /// One running sensor of any kind.
 #[derive(Debug, Clone)]
+// One value per sensor process, never in bulk: boxing the large variant would buy nothing.
+#[allow(clippy::large_enum_variant)]
 pub enum SimSensor {
     Imu(ImuSim),
     Magnetometer(MagnetometerSim),

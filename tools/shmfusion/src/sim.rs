@@ -123,9 +123,7 @@ fn write(plan: Plan, args: &SimArgs) -> anyhow::Result<()> {
             .write(&record)
             .with_context(|| with_path("cannot write"))?;
         count += 1;
-        if count % 4096 == 0 {
-            progress.set_position(count);
-        }
+        progress.set_position(count);
     }
     progress.finish_and_clear();
     writer.finish().with_context(|| with_path("cannot write"))?;
