@@ -2,6 +2,8 @@
 
 use std::time::{Duration, Instant};
 
+use shm_types::ImuSample;
+use shmfusion_runtime::{Bus, Subscriber};
 use shmfusion_tests::{children_named, leftovers, read_log, unique_prefix, Started};
 
 #[test]
@@ -14,7 +16,9 @@ fn a_killed_driver_is_restarted_and_the_log_goes_on() {
         &[
             "up",
             "--duration",
-            "4",
+            // Long enough for a loaded machine to start the pipeline, kill the IMU and bring it
+            // back (restart backoff plus the driver's start-up) before the end.
+            "6",
             "--prefix",
             &prefix,
             "--log-dir",
@@ -31,9 +35,23 @@ fn a_killed_driver_is_restarted_and_the_log_goes_on() {
         assert!(Instant::now() < deadline, "the IMU driver never started");
         std::thread::sleep(Duration::from_millis(20));
     };
-    // The simulated IMU creates two services (its samples and the truth) before its first
-    // sample, about half a second on a loaded machine: give it time to publish some.
-    std::thread::sleep(Duration::from_millis(1500));
+    // Start-up takes a varying time on a loaded machine (the simulated IMU creates two
+    // services before its first sample): kill it only once it has published.
+    let bus = Bus::open(&prefix, "supervisor-test").unwrap();
+    let samples = loop {
+        match Subscriber::<ImuSample>::create(&bus, "imu") {
+            Ok(subscriber) => break subscriber,
+            Err(e) => assert!(Instant::now() < deadline, "no IMU service: {e}"),
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    while samples.latest().unwrap().is_none() {
+        assert!(Instant::now() < deadline, "the IMU driver never published");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    drop(samples);
+    bus.close();
+    std::thread::sleep(Duration::from_millis(200));
     // SAFETY: kill on the pid of a process this test's `up` started.
     assert_eq!(unsafe { libc::kill(imu as libc::pid_t, libc::SIGKILL) }, 0);
 
