@@ -8,11 +8,10 @@ use shmfusion_runtime::{ProcessContext, Publisher, Schedule};
 use crate::sim::{truth_sample, SimSource};
 
 /// Publishes `acquire(t_ns)` at the process's configured rate until shutdown. `acquire` gets the
-/// acquisition time (`CLOCK_MONOTONIC` ns), which becomes the sample's `header.sample_ns`; an
-/// error from it ends the driver.
+/// acquisition time (`CLOCK_MONOTONIC` ns), which becomes the sample's `header.sample_ns`.
 pub fn run<T: Payload>(
     context: ProcessContext,
-    mut acquire: impl FnMut(u64) -> anyhow::Result<T>,
+    mut acquire: impl FnMut(u64) -> T,
 ) -> anyhow::Result<()> {
     let rate_hz = context
         .process
@@ -26,7 +25,7 @@ pub fn run<T: Payload>(
         match schedule.due(monotonic_ns()) {
             Due::Tick { .. } => {
                 let t_ns = monotonic_ns();
-                let mut sample = acquire(t_ns)?;
+                let mut sample = acquire(t_ns);
                 sample.header_mut().sample_ns = t_ns;
                 publisher.publish(sample)?;
             }
@@ -74,51 +73,53 @@ fn run_sim(
     kind: shmfusion_config::SensorKind,
     settings: shmfusion_config::SensorSettings,
 ) -> anyhow::Result<()> {
-    use shmfusion_config::SensorKind;
-    use shmfusion_sim::Measurement;
+    use shm_types::{ClimateSample, GnssFix, ImuSample, MagSample, RangeSample};
+    use shmfusion_config::{sensor_channel, SensorKind};
 
-    let mut source = SimSource::new(
+    // The configuration pairs presets with their kinds; this guards hand-built settings, so
+    // that every sample below is of the driver's payload type.
+    let preset = settings.sim.preset;
+    if preset.channel() != sensor_channel(kind) {
+        anyhow::bail!(
+            "preset `{}` simulates {}, not {}",
+            preset.name(),
+            preset.channel().name(),
+            kind.name()
+        );
+    }
+    let source = SimSource::new(
         context.name(),
         &settings.sim,
         settings.rate_hz,
         context.epoch_ns,
     );
-    // The configuration pairs presets with their kinds; this guards hand-built settings.
-    let preset = settings.sim.preset.name();
-    let wrong = move |m: Measurement| {
-        anyhow::anyhow!(
-            "preset `{preset}` simulates {}, not {}",
-            m.channel().name(),
-            kind.name()
-        )
-    };
     match kind {
         SensorKind::Imu => {
-            let mut truth = Publisher::<TruthSample>::create(&context.bus)?;
+            let truth = Publisher::<TruthSample>::create(&context.bus)?;
             tracing::info!(service = truth.service(), "publishing the simulated truth");
-            run(context, move |t| match source.acquire(t) {
-                (Measurement::Imu(sample), at) => {
-                    truth.publish(truth_sample(&at, t))?;
-                    Ok(sample)
-                }
-                (other, _) => Err(wrong(other)),
-            })
+            run_source::<ImuSample>(context, source, Some(truth))
         }
-        SensorKind::Magnetometer => run(context, move |t| match source.acquire(t).0 {
-            Measurement::Magnetometer(sample) => Ok(sample),
-            other => Err(wrong(other)),
-        }),
-        SensorKind::Climate => run(context, move |t| match source.acquire(t).0 {
-            Measurement::Climate(sample) => Ok(sample),
-            other => Err(wrong(other)),
-        }),
-        SensorKind::Ultrasonic => run(context, move |t| match source.acquire(t).0 {
-            Measurement::Ultrasonic(sample) => Ok(sample),
-            other => Err(wrong(other)),
-        }),
-        SensorKind::Gnss => run(context, move |t| match source.acquire(t).0 {
-            Measurement::Gnss(sample) => Ok(sample),
-            other => Err(wrong(other)),
-        }),
+        SensorKind::Magnetometer => run_source::<MagSample>(context, source, None),
+        SensorKind::Climate => run_source::<ClimateSample>(context, source, None),
+        SensorKind::Ultrasonic => run_source::<RangeSample>(context, source, None),
+        SensorKind::Gnss => run_source::<GnssFix>(context, source, None),
     }
+}
+
+/// Publishes the simulated samples of payload `T`, and the truth at each when `truth` is given.
+fn run_source<T: Payload + shmfusion_sim::FromMeasurement>(
+    context: ProcessContext,
+    mut source: SimSource,
+    mut truth: Option<Publisher<TruthSample>>,
+) -> anyhow::Result<()> {
+    run(context, move |t| {
+        let (measurement, at) = source.acquire(t);
+        if let Some(publisher) = truth.as_mut() {
+            // A bus that fails here fails the sample's own publish next, which ends the driver.
+            if let Err(e) = publisher.publish(truth_sample(&at, t)) {
+                tracing::error!("cannot publish the truth: {e}");
+            }
+        }
+        T::from_measurement(measurement).expect("the preset's channel was checked")
+    })
 }

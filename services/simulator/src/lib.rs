@@ -32,7 +32,7 @@ pub mod truth;
 
 pub use presets::{Preset, SensorSettings};
 pub use scenario::Scenario;
-pub use sensor::{Measurement, SimSensor};
+pub use sensor::{FromMeasurement, Measurement, SimSensor};
 pub use simulation::{RigSensor, SimRecord, Simulation};
 pub use trajectory::{Segment, Trajectory, TrajectoryError, Vibration};
 pub use truth::Truth;

@@ -44,6 +44,33 @@ impl Measurement {
     }
 }
 
+/// A payload that a [`Measurement`] may hold.
+pub trait FromMeasurement: Sized {
+    /// The payload, when `m` is of this type.
+    fn from_measurement(m: Measurement) -> Option<Self>;
+}
+
+macro_rules! from_measurement {
+    ($($ty:ty => $variant:ident),* $(,)?) => {
+        $(impl FromMeasurement for $ty {
+            fn from_measurement(m: Measurement) -> Option<Self> {
+                match m {
+                    Measurement::$variant(sample) => Some(sample),
+                    _ => None,
+                }
+            }
+        })*
+    };
+}
+
+from_measurement! {
+    ImuSample => Imu,
+    MagSample => Magnetometer,
+    ClimateSample => Climate,
+    RangeSample => Ultrasonic,
+    GnssFix => Gnss,
+}
+
 /// One running sensor of any kind.
 #[derive(Debug, Clone)]
 // One value per sensor process, never in bulk: boxing the large variant would buy nothing.
