@@ -43,6 +43,18 @@ struct ProcessTable<'a> {
     serial: Option<SourceTable>,
     #[serde(skip_serializing_if = "Option::is_none")]
     i2c: Option<SourceTable>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    sim: Option<SimTable>,
+}
+
+/// A `[process.sim]` table.
+#[derive(Serialize)]
+struct SimTable {
+    scenario: String,
+    preset: &'static str,
+    /// TOML integers are i64; a larger (hand-built) seed saturates.
+    seed: i64,
+    device_errors: bool,
 }
 
 impl<'a> ProcessTable<'a> {
@@ -60,6 +72,7 @@ impl<'a> ProcessTable<'a> {
             replay: None,
             serial: None,
             i2c: None,
+            sim: None,
         };
         match role {
             Role::Sensor(sensor) => {
@@ -71,6 +84,14 @@ impl<'a> ProcessTable<'a> {
                     None => &mut None,
                 };
                 *slot = sensor.device.as_ref().map(SourceTable::new);
+                if sensor.source == Source::Sim {
+                    table.sim = Some(SimTable {
+                        scenario: sensor.sim.scenario.name(),
+                        preset: sensor.sim.preset.name(),
+                        seed: i64::try_from(sensor.sim.seed).unwrap_or(i64::MAX),
+                        device_errors: sensor.sim.device_errors,
+                    });
+                }
             }
             Role::Fusion(fusion) => {
                 // A hand-built table with neither form means the default; writing it empty

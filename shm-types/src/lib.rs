@@ -57,6 +57,7 @@ mod fused;
 mod header;
 mod health;
 mod sensors;
+mod truth;
 
 pub use channel::{service_name, Channel, Payload, LAYOUT_VERSION};
 pub use fixed_name::FixedName;
@@ -70,3 +71,4 @@ pub use health::{
 pub use sensors::{
     ClimateSample, FixKind, GnssFix, ImuSample, MagSample, RangeSample, SensorIndex,
 };
+pub use truth::TruthSample;

@@ -1,10 +1,11 @@
 //! The loop every driver runs.
 
-use shm_types::Payload;
+use shm_types::{Payload, TruthSample};
 use shmfusion_runtime::clock::{monotonic_ns, sleep_until_ns};
 use shmfusion_runtime::schedule::Due;
 use shmfusion_runtime::{ProcessContext, Publisher, Schedule};
 
+use crate::sim::{truth_sample, SimSource};
 use crate::stall::StallSwitch;
 
 /// Publishes `acquire(t_ns)` at the process's configured rate until shutdown. `acquire` gets the
@@ -83,34 +84,75 @@ pub(crate) fn stop_bound(context: &ProcessContext, deadline_ns: u64) -> u64 {
 
 /// The `main` of the driver binary for `kind`: runs the configured source of that sensor.
 pub fn main(kind: shmfusion_config::SensorKind) -> std::process::ExitCode {
-    use crate::sim::sensors::{self, motion_time};
-    use shmfusion_config::{DeviceSource, Role, SensorKind};
+    use shmfusion_config::{DeviceSource, Role};
 
     shmfusion_runtime::run(kind.name(), move |context| {
         let Role::Sensor(settings) = &context.process.role else {
             anyhow::bail!("process `{}` is not a sensor", context.name());
         };
+        let settings = settings.clone();
         match settings.device.clone() {
-            None => {}
-            Some(DeviceSource::Replay(replay)) => {
-                return crate::replay::run(context, kind, &replay)
-            }
-            Some(DeviceSource::Serial(serial)) => {
-                return crate::serial::run(context, kind, &serial)
-            }
-            Some(DeviceSource::I2c(i2c)) => return crate::i2c::run(context, &i2c),
+            None => run_sim(context, kind, settings),
+            Some(DeviceSource::Replay(replay)) => crate::replay::run(context, kind, &replay),
+            Some(DeviceSource::Serial(serial)) => crate::serial::run(context, kind, &serial),
+            Some(DeviceSource::I2c(i2c)) => crate::i2c::run(context, &i2c),
         }
-        let epoch = context.epoch_ns;
-        let at = move |t_ns| motion_time(epoch, t_ns);
-        match kind {
-            SensorKind::Imu => run(context, move |t| sensors::imu(at(t))),
-            SensorKind::Magnetometer => run(context, move |t| sensors::magnetometer(at(t))),
-            SensorKind::Climate => run(context, move |t| sensors::climate(at(t))),
-            SensorKind::Ultrasonic => {
-                let ranger = sensors::RangerSettings::default();
-                run(context, move |t| sensors::ultrasonic(at(t), &ranger))
-            }
-            SensorKind::Gnss => run(context, move |t| sensors::gnss(at(t))),
+    })
+}
+
+/// A simulated sensor; a simulated IMU also publishes the truth at each of its samples.
+fn run_sim(
+    context: ProcessContext,
+    kind: shmfusion_config::SensorKind,
+    settings: shmfusion_config::SensorSettings,
+) -> anyhow::Result<()> {
+    use shm_types::{ClimateSample, GnssFix, ImuSample, MagSample, RangeSample};
+    use shmfusion_config::{sensor_channel, SensorKind};
+
+    // The configuration pairs presets with their kinds; this guards hand-built settings, so
+    // that every sample below is of the driver's payload type.
+    let preset = settings.sim.preset;
+    if preset.channel() != sensor_channel(kind) {
+        anyhow::bail!(
+            "preset `{}` simulates {}, not {}",
+            preset.name(),
+            preset.channel().name(),
+            kind.name()
+        );
+    }
+    let source = SimSource::new(
+        context.name(),
+        &settings.sim,
+        settings.rate_hz,
+        context.epoch_ns,
+    );
+    match kind {
+        SensorKind::Imu => {
+            let truth = Publisher::<TruthSample>::create(&context.bus)?;
+            tracing::info!(service = truth.service(), "publishing the simulated truth");
+            run_source::<ImuSample>(context, source, Some(truth))
         }
+        SensorKind::Magnetometer => run_source::<MagSample>(context, source, None),
+        SensorKind::Climate => run_source::<ClimateSample>(context, source, None),
+        SensorKind::Ultrasonic => run_source::<RangeSample>(context, source, None),
+        SensorKind::Gnss => run_source::<GnssFix>(context, source, None),
+    }
+}
+
+/// Publishes the simulated samples of payload `T`, and the truth at each when `truth` is given.
+fn run_source<T: Payload + shmfusion_sim::FromMeasurement>(
+    context: ProcessContext,
+    mut source: SimSource,
+    mut truth: Option<Publisher<TruthSample>>,
+) -> anyhow::Result<()> {
+    run(context, move |t| {
+        let (measurement, at) = source.acquire(t);
+        if let Some(publisher) = truth.as_mut() {
+            // A bus that fails here fails the sample's own publish next, which ends the driver.
+            if let Err(e) = publisher.publish(truth_sample(&at, t)) {
+                tracing::error!("cannot publish the truth: {e}");
+            }
+        }
+        T::from_measurement(measurement).expect("the preset's channel was checked")
     })
 }

@@ -11,7 +11,7 @@ use std::collections::HashMap;
 use nalgebra::Vector3;
 use shm_types::{
     ClimateSample, ControllerCommand, CorruptCounts, FixKind, FusedState, GnssFix, Header,
-    HealthReport, ImuSample, MagSample, RangeSample, MAX_HEALTH_ENTRIES,
+    HealthReport, ImuSample, MagSample, RangeSample, TruthSample, MAX_HEALTH_ENTRIES,
 };
 use shmfusion_estimators::plausibility::{within, ImuLimits, MAX_MAGNETIC_FIELD_UT};
 
@@ -137,6 +137,22 @@ impl Plausible for FusedState {
             .chain(&self.velocity_m_s)
             .chain(&self.position_m)
             .chain(&self.covariance_diagonal);
+        let norm = self.attitude_wxyz.iter().map(|q| q * q).sum::<f64>().sqrt();
+        judge(values, (norm - 1.0).abs() < 1e-3)
+    }
+}
+
+impl Plausible for TruthSample {
+    fn value_fault(&self) -> Option<Fault> {
+        let values = self
+            .attitude_wxyz
+            .iter()
+            .chain([&self.roll_rad, &self.pitch_rad, &self.yaw_rad])
+            .chain(&self.angular_rate_rad_s)
+            .chain(&self.specific_force_m_s2)
+            .chain(&self.acceleration_m_s2)
+            .chain(&self.velocity_m_s)
+            .chain(&self.position_m);
         let norm = self.attitude_wxyz.iter().map(|q| q * q).sum::<f64>().sqrt();
         judge(values, (norm - 1.0).abs() < 1e-3)
     }

@@ -7,6 +7,7 @@ mod calibrate;
 mod chaos;
 mod plan_rates;
 mod bench;
+mod sim;
 mod up;
 
 use std::path::PathBuf;
@@ -32,6 +33,9 @@ enum Command {
     Up(UpArgs),
     /// Inject a fault into a running pipeline: kill, stop, stall, flood or corrupt a process.
     Chaos(chaos::ChaosArgs),
+    /// Simulate the configured sensors offline on a trajectory and write samples and truth as
+    /// CSV (no IPC; the same seed gives the same bytes).
+    Sim(sim::SimArgs),
     /// Fit the calibration model of an accelerometer, gyro or magnetometer (§6.3) and print
     /// its configuration block.
     Calibrate(calibrate::CalibrateArgs),
@@ -70,6 +74,7 @@ fn main() -> ExitCode {
     match cli.command.unwrap_or(Command::Up(UpArgs::default())) {
         Command::Up(args) => up::run(args),
         Command::Chaos(args) => chaos::run(args),
+        Command::Sim(args) => sim::run(args),
         Command::Calibrate(args) => calibrate::run(args),
         Command::Allan(args) => allan::run(args),
         Command::PlanRates(args) => plan_rates::run(args),

@@ -6,7 +6,8 @@ use shm_types::{
     ClimateSample, CorruptCounts, GnssFix, ImuSample, MagSample, Payload, RangeSample,
 };
 use shmfusion_config::{Role, SensorKind};
-use shmfusion_drivers::sim::sensors::{self, motion_time, RangerSettings};
+use shmfusion_drivers::sim::SimSource;
+use shmfusion_sim::FromMeasurement;
 use shmfusion_runtime::clock::{monotonic_ns, sleep_until_ns};
 use shmfusion_runtime::schedule::Due;
 use shmfusion_runtime::{Bus, Publisher, Schedule, Shutdown};
@@ -71,8 +72,14 @@ pub fn run(
         &target.state.prefix,
         &format!("chaos-{}", std::process::id()),
     )?;
-    let epoch = target.state.epoch_ns;
-    let at = move |t_ns| motion_time(epoch, t_ns);
+    // The flood is the driver's own simulated sensor (same trajectory, same epoch, its own
+    // random stream), so only its rate gives it away.
+    let source = SimSource::new(
+        &format!("chaos-{}", target.name),
+        &sensor.sim,
+        rate_hz,
+        target.state.epoch_ns,
+    );
     let job = Job {
         bus: &bus,
         target: target.name,
@@ -81,14 +88,11 @@ pub fn run(
         duration_s,
     };
     let report = match sensor.kind {
-        SensorKind::Imu => job.publish(move |t| sensors::imu(at(t))),
-        SensorKind::Magnetometer => job.publish(move |t| sensors::magnetometer(at(t))),
-        SensorKind::Climate => job.publish(move |t| sensors::climate(at(t))),
-        SensorKind::Ultrasonic => {
-            let ranger = RangerSettings::default();
-            job.publish(move |t| sensors::ultrasonic(at(t), &ranger))
-        }
-        SensorKind::Gnss => job.publish(move |t| sensors::gnss(at(t))),
+        SensorKind::Imu => job.publish::<ImuSample>(source),
+        SensorKind::Magnetometer => job.publish::<MagSample>(source),
+        SensorKind::Climate => job.publish::<ClimateSample>(source),
+        SensorKind::Ultrasonic => job.publish::<RangeSample>(source),
+        SensorKind::Gnss => job.publish::<GnssFix>(source),
     };
     bus.close();
     report
@@ -103,9 +107,9 @@ struct Job<'a> {
 }
 
 impl Job<'_> {
-    fn publish<T: Measured>(
+    fn publish<T: Measured + FromMeasurement>(
         &self,
-        simulate: impl Fn(u64) -> T,
+        mut source: SimSource,
     ) -> anyhow::Result<serde_json::Value> {
         let mut publisher = Publisher::<T>::create_for(self.bus, self.target)?;
         let shutdown = Shutdown::install()?;
@@ -131,7 +135,12 @@ impl Job<'_> {
                     sleep_until_ns(deadline_ns.min(end_ns));
                 }
                 Due::Tick { .. } => {
-                    let mut sample = simulate(now);
+                    let Some(mut sample) = T::from_measurement(source.acquire(now).0) else {
+                        anyhow::bail!(
+                            "`{}`'s simulated preset does not match its sensor kind",
+                            self.target
+                        );
+                    };
                     sample.header_mut().sample_ns = now;
                     if self.kind == Kind::Corrupt {
                         match sent % 5 {
