@@ -1,0 +1,94 @@
+//! The complementary filter (§5.3, eq. 5.18) behind the engine's interface: every IMU sample is
+//! one filter step, with the newest magnetometer field if it is recent enough.
+
+use nalgebra::Vector3;
+
+use crate::attitude::{euler_rates, wrap_pi};
+use crate::complementary::{ComplementaryFilter, ComplementarySettings, Euler};
+use crate::engine::estimate::Estimate;
+use crate::engine::estimator::{ComplementaryConfig, Estimator, Handled};
+use crate::engine::sample::{ImuSample, MagSample, Sample};
+use crate::STANDARD_GRAVITY;
+
+/// The longest a state is carried forward past its newest IMU sample, s.
+const MAX_EXTRAPOLATION_S: f64 = 0.05;
+
+/// A magnetometer field older than this (relative to the IMU sample) is not used for yaw, s.
+const MAG_MAX_AGE_S: f64 = 0.1;
+
+pub struct Complementary {
+    filter: ComplementaryFilter,
+    attitude_variance: Option<f64>,
+    newest_imu: Option<ImuSample>,
+    newest_mag: Option<MagSample>,
+}
+
+impl Complementary {
+    pub fn new(config: &ComplementaryConfig) -> Self {
+        Self {
+            filter: ComplementaryFilter::new(ComplementarySettings {
+                tau_s: config.tau_s,
+                ..Default::default()
+            }),
+            attitude_variance: config.attitude_variance,
+            newest_imu: None,
+            newest_mag: None,
+        }
+    }
+}
+
+impl Estimator for Complementary {
+    fn kind(&self) -> &'static str {
+        "complementary"
+    }
+
+    fn handle(&mut self, sample: &Sample) -> Handled {
+        match sample {
+            Sample::Imu(imu) => {
+                let mag = self
+                    .newest_mag
+                    .filter(|m| (imu.t_s - m.t_s).abs() <= MAG_MAX_AGE_S)
+                    .map(|m| m.field_ut);
+                if self.filter.update(
+                    imu.t_s,
+                    &imu.specific_force,
+                    &imu.angular_rate,
+                    mag.as_ref(),
+                ) {
+                    self.newest_imu = Some(*imu);
+                    Handled::Used
+                } else {
+                    Handled::Refused
+                }
+            }
+            // Counted as used when it is: the field enters through the next IMU steps.
+            Sample::Magnetometer(m) => {
+                self.newest_mag = Some(*m);
+                Handled::Used
+            }
+            _ => Handled::Ignored,
+        }
+    }
+
+    /// The filter's angles refer to the newest IMU sample; they are carried forward to the tick
+    /// with that sample's rate (at most [`MAX_EXTRAPOLATION_S`]), so every estimate refers to
+    /// its own tick time.
+    fn estimate(&mut self, t_s: f64) -> Option<Estimate> {
+        let imu = self.newest_imu?;
+        let ahead_s = (t_s - imu.t_s).clamp(0.0, MAX_EXTRAPOLATION_S);
+        let a = self.filter.angles();
+        let rates = euler_rates(a.roll, a.pitch, &imu.angular_rate);
+        let euler = Euler {
+            roll: wrap_pi(a.roll + rates.x * ahead_s),
+            pitch: wrap_pi(a.pitch + rates.y * ahead_s),
+            yaw: wrap_pi(a.yaw + rates.z * ahead_s),
+        };
+        let mut estimate = Estimate::attitude_only(t_s, euler, imu.angular_rate);
+        estimate.acceleration =
+            estimate.attitude * imu.specific_force - Vector3::new(0.0, 0.0, STANDARD_GRAVITY);
+        if let Some(variance) = self.attitude_variance {
+            estimate.covariance_diagonal[..3].fill(variance);
+        }
+        Some(estimate)
+    }
+}

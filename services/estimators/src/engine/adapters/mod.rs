@@ -1,0 +1,4 @@
+//! One adapter per estimation method: each turns the engine's samples into its filter's inputs
+//! and its filter's state into an [`super::Estimate`].
+
+pub mod complementary;

@@ -1,0 +1,72 @@
+//! The interface every estimator offers the engine, and the description it is built from.
+
+use super::adapters;
+use super::estimate::Estimate;
+use super::sample::Sample;
+
+/// What an estimator did with a sample.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Handled {
+    /// It went into the estimate.
+    Used,
+    /// This estimator has no use for this sensor.
+    Ignored,
+    /// It could not be used (e.g. no gravity direction, or time going backwards).
+    Refused,
+}
+
+/// One estimation method, driven by the engine.
+///
+/// The engine hands it every accepted sample in time order, then asks for the estimate at each
+/// of the estimator's ticks. Samples reach it checked (finite, in range), calibrated and
+/// pre-filtered; a stale sensor simply sends nothing, so an estimator must age its own inputs
+/// (never assume a sensor it has not heard from reads zero).
+pub trait Estimator: Send {
+    /// The method, as in the configuration's `kind`.
+    fn kind(&self) -> &'static str;
+
+    /// Takes one sample.
+    fn handle(&mut self, sample: &Sample) -> Handled;
+
+    /// The estimate at `t_s` (a tick time, not earlier than the last sample handled), or `None`
+    /// before the estimator has what it needs to start.
+    fn estimate(&mut self, t_s: f64) -> Option<Estimate>;
+}
+
+/// Settings of the complementary filter (dissertation §5.3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ComplementaryConfig {
+    /// Time constant τ, s.
+    pub tau_s: f64,
+    /// Attitude variance the noise figures predict (eq. 5.17), rad²; `None` when unknown.
+    pub attitude_variance: Option<f64>,
+}
+
+/// Which method an estimator runs, with its settings.
+#[derive(Debug, Clone)]
+pub enum Method {
+    Complementary(ComplementaryConfig),
+    /// An estimator made by a function, for the engine's own tests.
+    #[cfg(test)]
+    Test(fn() -> Box<dyn Estimator>),
+}
+
+impl Method {
+    /// A fresh estimator of this method.
+    pub fn build(&self) -> Box<dyn Estimator> {
+        match self {
+            Method::Complementary(c) => Box::new(adapters::complementary::Complementary::new(c)),
+            #[cfg(test)]
+            Method::Test(make) => make(),
+        }
+    }
+}
+
+/// One estimator the engine runs: its name (unique, it names its output service), its output
+/// rate and its method.
+#[derive(Debug, Clone)]
+pub struct EstimatorSpec {
+    pub name: String,
+    pub rate_hz: f64,
+    pub method: Method,
+}

@@ -1,0 +1,72 @@
+//! Per-sensor bookkeeping in sample time: when each sensor last sent something, whether its
+//! newest sample was rejected, and the counts of what happened to its samples.
+
+use super::sample::Sensor;
+
+/// Flags of one sensor in one output.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SensorFlags {
+    /// A sample of it went into this estimator since its previous output.
+    pub used: bool,
+    /// Nothing arrived from it within its staleness limit (or never anything).
+    pub stale: bool,
+    /// A sample of it failed the checks or a pre-filter since this estimator's previous
+    /// output, or its newest sample did.
+    pub rejected: bool,
+}
+
+/// Flags of one output: one [`SensorFlags`] per [`Sensor`], and divergence.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Status {
+    pub sensors: [SensorFlags; 5],
+    /// The estimator diverged (non-finite or implausible state) and was reset.
+    pub diverged_reset: bool,
+}
+
+impl Status {
+    pub fn sensor(&self, sensor: Sensor) -> SensorFlags {
+        self.sensors[sensor.index()]
+    }
+}
+
+/// What happened to one sensor's samples.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SampleCounts {
+    /// Passed every check and went to the estimators.
+    pub accepted: u64,
+    /// Non-finite or out of range.
+    pub rejected: u64,
+    /// Removed by a pre-filter.
+    pub filtered: u64,
+    /// Older than samples already processed, dropped.
+    pub late: u64,
+}
+
+/// Freshness of one sensor.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Freshness {
+    /// Staleness limit, s; `None` when the sensor is not expected (never flagged stale).
+    pub stale_after_s: Option<f64>,
+    pub newest_s: Option<f64>,
+    pub rejected: bool,
+}
+
+impl Freshness {
+    pub fn saw(&mut self, t_s: f64, accepted: bool) {
+        self.newest_s = Some(self.newest_s.map_or(t_s, |n| n.max(t_s)));
+        self.rejected = !accepted;
+    }
+
+    pub fn is_stale(&self, t_s: f64) -> bool {
+        match self.stale_after_s {
+            None => false,
+            Some(limit) => self.newest_s.is_none_or(|n| t_s - n > limit),
+        }
+    }
+}
+
+/// The staleness limit of a sensor publishing at `rate_hz`: three periods, at least 50 ms (the
+/// daemon's rule for its inputs).
+pub fn stale_after_s(rate_hz: f64) -> f64 {
+    (3.0 / rate_hz).max(0.05)
+}

@@ -1,0 +1,219 @@
+//! Engine behaviour: rates in sample time, determinism, rejection before the filters, status
+//! flags, and the reset of an estimator whose state stops being finite.
+
+use nalgebra::Vector3;
+
+use super::*;
+
+fn complementary(name: &str, rate_hz: f64) -> EstimatorSpec {
+    EstimatorSpec {
+        name: name.to_string(),
+        rate_hz,
+        method: Method::Complementary(ComplementaryConfig {
+            tau_s: 0.5,
+            attitude_variance: None,
+        }),
+    }
+}
+
+fn settings(estimators: Vec<EstimatorSpec>) -> EngineSettings {
+    let mut settings = EngineSettings {
+        estimators,
+        ..Default::default()
+    };
+    settings.stale_after_s[Sensor::Imu.index()] = Some(stale_after_s(200.0));
+    settings.stale_after_s[Sensor::Magnetometer.index()] = Some(stale_after_s(50.0));
+    settings
+}
+
+fn imu(t_s: f64, roll: f64) -> Sample {
+    Sample::Imu(ImuSample {
+        t_s,
+        specific_force: Vector3::new(0.0, 9.81 * roll.sin(), 9.81 * roll.cos()),
+        angular_rate: Vector3::new(0.01, -0.02, 0.03),
+        temperature_c: 25.0,
+    })
+}
+
+fn mag(t_s: f64) -> Sample {
+    Sample::Magnetometer(MagSample {
+        t_s,
+        field_ut: Vector3::new(18.0, 0.0, -45.0),
+    })
+}
+
+/// 2 s of a 200 Hz IMU (rolled 0.2 rad) and a 50 Hz magnetometer, pushed and advanced the
+/// way the daemon does: a few samples, then up to a tick.
+fn run(engine: &mut Engine, samples: impl Fn(usize) -> Vec<Sample>) -> Vec<Output> {
+    let mut out = Vec::new();
+    engine.start(0.0);
+    for i in 0..400 {
+        for s in samples(i) {
+            engine.push(s);
+        }
+        engine.advance_to(i as f64 * 0.005, &mut out);
+    }
+    out
+}
+
+fn normal(i: usize) -> Vec<Sample> {
+    let t = i as f64 * 0.005 - 0.001;
+    let mut v = vec![imu(t.max(0.0), 0.2)];
+    if i % 4 == 0 {
+        v.push(mag(t.max(0.0)));
+    }
+    v
+}
+
+#[test]
+fn each_estimator_runs_at_its_own_rate_in_sample_time() {
+    let mut engine = Engine::new(&settings(vec![
+        complementary("fast", 200.0),
+        complementary("slow", 50.0),
+    ]))
+    .unwrap();
+    let out = run(&mut engine, normal);
+    let fast: Vec<_> = out.iter().filter(|o| o.estimator == 0).collect();
+    let slow: Vec<_> = out.iter().filter(|o| o.estimator == 1).collect();
+    // Ticks at 0, 5 ms, ..., 1.995 s and 0, 20 ms, ..., 1.98 s.
+    assert_eq!(fast.len(), 400);
+    assert_eq!(slow.len(), 100);
+    for pair in slow.windows(2) {
+        assert!((pair[1].estimate.t_s - pair[0].estimate.t_s - 0.02).abs() < 1e-9);
+    }
+    let last = slow.last().unwrap();
+    assert!((last.estimate.euler.roll - 0.2).abs() < 0.01, "{:?}", last.estimate.euler);
+    let flags = last.status.sensor(Sensor::Imu);
+    assert!(flags.used && !flags.stale && !flags.rejected);
+    assert!(last.status.sensor(Sensor::Magnetometer).used);
+}
+
+#[test]
+fn same_input_gives_the_same_output() {
+    let specs = vec![complementary("a", 200.0), complementary("b", 30.0)];
+    let first = run(&mut Engine::new(&settings(specs.clone())).unwrap(), normal);
+    let second = run(&mut Engine::new(&settings(specs)).unwrap(), normal);
+    assert_eq!(first, second);
+}
+
+#[test]
+fn non_finite_and_implausible_samples_never_reach_an_estimator() {
+    let mut engine = Engine::new(&settings(vec![complementary("c", 100.0)])).unwrap();
+    let out = run(&mut engine, |i| {
+        let mut v = normal(i);
+        if i % 10 == 5 {
+            let t = i as f64 * 0.005;
+            v.push(Sample::Imu(ImuSample {
+                t_s: t,
+                specific_force: Vector3::new(f64::NAN, 0.0, 9.8),
+                angular_rate: Vector3::zeros(),
+                temperature_c: 0.0,
+            }));
+            v.push(Sample::Imu(ImuSample {
+                t_s: t,
+                specific_force: Vector3::new(0.0, 0.0, 9.8),
+                angular_rate: Vector3::new(1e9, 0.0, 0.0),
+                temperature_c: 0.0,
+            }));
+        }
+        v
+    });
+    let counts = engine.sample_counts()[Sensor::Imu.index()];
+    assert_eq!(counts.rejected, 80);
+    assert_eq!(counts.accepted, 400);
+    assert!(out.iter().all(|o| o.estimate.is_finite()));
+    assert!(out.iter().any(|o| o.status.sensor(Sensor::Imu).rejected));
+    let last = out.last().unwrap();
+    assert!((last.estimate.euler.roll - 0.2).abs() < 0.01);
+}
+
+#[test]
+fn a_silent_sensor_is_flagged_stale_and_not_used() {
+    let mut engine = Engine::new(&settings(vec![complementary("c", 100.0)])).unwrap();
+    // The magnetometer stops after 1 s.
+    let out = run(&mut engine, |i| {
+        let mut v = normal(i);
+        if i >= 200 {
+            v.retain(|s| s.sensor() == Sensor::Imu);
+        }
+        v
+    });
+    let at = |t: f64| {
+        out.iter()
+            .find(|o| (o.estimate.t_s - t).abs() < 1e-9)
+            .unwrap()
+            .status
+            .sensor(Sensor::Magnetometer)
+    };
+    assert!(!at(0.9).stale && at(0.9).used);
+    assert!(at(1.5).stale && !at(1.5).used);
+    // A sensor that is not expected is never stale.
+    assert!(!out.last().unwrap().status.sensor(Sensor::Gnss).stale);
+}
+
+#[test]
+fn late_samples_are_dropped_and_counted() {
+    let mut engine = Engine::new(&settings(vec![complementary("c", 100.0)])).unwrap();
+    let mut out = Vec::new();
+    engine.push(imu(0.0, 0.0));
+    engine.advance_to(1.0, &mut out);
+    engine.push(imu(0.5, 0.0));
+    engine.advance_to(1.1, &mut out);
+    assert_eq!(engine.sample_counts()[Sensor::Imu.index()].late, 1);
+}
+
+/// An estimator whose state turns non-finite.
+struct Exploding(u32);
+
+impl Estimator for Exploding {
+    fn kind(&self) -> &'static str {
+        "exploding"
+    }
+    fn handle(&mut self, _: &Sample) -> Handled {
+        self.0 += 1;
+        Handled::Used
+    }
+    fn estimate(&mut self, t_s: f64) -> Option<Estimate> {
+        let mut e = Estimate::attitude_only(t_s, Default::default(), Vector3::zeros());
+        if self.0 == 3 {
+            e.euler.roll = f64::NAN;
+        }
+        Some(e)
+    }
+}
+
+#[test]
+fn a_non_finite_state_is_never_output_and_resets_the_estimator() {
+    let spec = EstimatorSpec {
+        name: "x".into(),
+        rate_hz: 100.0,
+        method: Method::Test(|| Box::new(Exploding(0))),
+    };
+    let mut engine = Engine::new(&settings(vec![spec])).unwrap();
+    let mut out = Vec::new();
+    engine.start(0.0);
+    // Samples 1, 2 and 3 (which explodes), then 1 and 2 of the fresh estimator.
+    for i in 1..6 {
+        let t = i as f64 * 0.01;
+        engine.push(imu(t, 0.0));
+        engine.advance_to(t, &mut out);
+    }
+    assert!(out.iter().all(|o| o.estimate.is_finite()));
+    assert_eq!(engine.estimator_counts(0).unwrap().resets, 1);
+    let flagged: Vec<_> = out.iter().filter(|o| o.status.diverged_reset).collect();
+    assert_eq!(flagged.len(), 1);
+    // Ticks at 0, 10, ..., 50 ms, less the one that exploded.
+    assert_eq!(out.len(), 5);
+}
+
+#[test]
+fn bad_settings_are_refused() {
+    assert!(matches!(
+        Engine::new(&settings(vec![complementary("a", 0.0)])),
+        Err(EngineError::BadRate { .. })
+    ));
+    assert!(matches!(
+        Engine::new(&settings(vec![complementary("a", 1.0), complementary("a", 2.0)])),
+        Err(EngineError::DuplicateName(_))
+    ));
+}
