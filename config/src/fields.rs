@@ -185,6 +185,7 @@ impl<'a> Section<'a> {
     }
 
     /// A sub-table (`[a.b]`, dotted keys or inline), if present.
+    #[allow(dead_code)] // no process kind has a plain sub-table at the moment
     pub fn table(&self, name: &str) -> Result<Option<Section<'a>>> {
         let Some(field) = self.get(name) else {
             return Ok(None);

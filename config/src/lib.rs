@@ -14,6 +14,7 @@
 
 mod document;
 mod error;
+mod estimator;
 mod fields;
 mod load;
 mod model;
@@ -23,9 +24,10 @@ mod write;
 
 pub use error::{ConfigError, MISSING};
 pub use model::{
-    ComplementarySettings, Compression, Config, ControllerSettings, FusionSettings, HealthSettings,
-    LoggerSettings, Process, Role, SensorKind, SensorSettings, Source, DEFAULT_CHUNK_SIZE_BYTES,
-    DEFAULT_STALE_AFTER_PERIODS, DEFAULT_TAU_S, MIN_CHUNK_SIZE_BYTES,
+    ComplementarySettings, Compression, Config, ControllerSettings, EstimatorMethod,
+    EstimatorSettings, FusionSettings, HealthSettings, LoggerSettings, Process, Role, SensorKind,
+    SensorSettings, Source, DEFAULT_CHUNK_SIZE_BYTES, DEFAULT_STALE_AFTER_PERIODS, DEFAULT_TAU_S,
+    MIN_CHUNK_SIZE_BYTES,
 };
 
 /// The embedded default configuration: every sensor simulated, so it runs on any machine.

@@ -12,7 +12,9 @@ use crate::error::ConfigError;
 use crate::fields::{with_article, Result, Section};
 use crate::model::Config;
 use crate::process::{self, Decoded};
-use crate::validate::{check_estimators, check_unique_names, is_valid_name, NAME_RULE};
+use crate::validate::{
+    check_estimators, check_unique_estimators, check_unique_names, is_valid_name, NAME_RULE,
+};
 use crate::{DEFAULT_TOML, EMBEDDED_ORIGIN};
 
 const TOP_LEVEL_KEYS: &[&str] = &["prefix", "log_dir", "process"];
@@ -80,6 +82,7 @@ fn decode_root(root: &Section<'_>) -> Result<Config> {
     }
     let decoded = decode_processes(root)?;
     check_unique_names(&root.doc, &decoded)?;
+    check_unique_estimators(&root.doc, &decoded)?;
     check_estimators(&root.doc, &decoded)?;
     Ok(Config {
         prefix: prefix.to_string(),

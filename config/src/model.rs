@@ -8,7 +8,7 @@ use std::path::PathBuf;
 
 use serde::Serialize;
 
-/// Time constant of the complementary filter when the `[process.complementary]` table is absent.
+/// Time constant of the complementary filter when neither `tau_s` nor the noise figures are given.
 pub const DEFAULT_TAU_S: f64 = 0.5;
 
 /// How many nominal periods a publisher may stay silent before the health monitor calls it stale.
@@ -169,9 +169,37 @@ impl Source {
 /// Settings of the fusion daemon.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FusionSettings {
-    /// Estimator update rate, hertz.
+    /// Rate of the daemon's loop of absolute deadlines, hertz: no estimator runs faster.
     pub rate_hz: f64,
-    pub complementary: ComplementarySettings,
+    /// The estimators it runs side by side, in file order; at least one.
+    pub estimators: Vec<EstimatorSettings>,
+}
+
+/// One `[[process.estimator]]` table: an estimator the fusion daemon runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EstimatorSettings {
+    /// Unique within the configuration: it names the estimator's fused-state service and is
+    /// what a controller's `estimator` refers to.
+    pub name: String,
+    /// Output rate, hertz; at most the fusion process's rate (its default).
+    pub rate_hz: f64,
+    pub method: EstimatorMethod,
+}
+
+/// An estimator's method (`kind`) with the method's own settings.
+#[derive(Debug, Clone, PartialEq)]
+pub enum EstimatorMethod {
+    /// The complementary filter, dissertation §5.3.
+    Complementary(ComplementarySettings),
+}
+
+impl EstimatorMethod {
+    /// The `kind` as written in the file.
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            EstimatorMethod::Complementary(_) => "complementary",
+        }
+    }
 }
 
 /// The complementary filter's time constant, given directly or through the sensor noise figures
@@ -208,7 +236,7 @@ impl ComplementarySettings {
 }
 
 impl Default for ComplementarySettings {
-    /// What a fusion process without a `[process.complementary]` table gets.
+    /// The plain default time constant.
     fn default() -> Self {
         ComplementarySettings {
             tau_s: Some(DEFAULT_TAU_S),
@@ -223,7 +251,8 @@ impl Default for ComplementarySettings {
 pub struct ControllerSettings {
     /// Control loop rate, hertz.
     pub rate_hz: f64,
-    /// Name of the fusion process whose state estimate the controller acts on.
+    /// Name of the estimator (a `[[process.estimator]]` of a fusion process) whose state the
+    /// controller acts on.
     pub estimator: String,
 }
 
@@ -287,6 +316,31 @@ impl Config {
     /// The process called `name`.
     pub fn process(&self, name: &str) -> Option<&Process> {
         self.processes.iter().find(|process| process.name == name)
+    }
+
+    /// Every estimator of every fusion process, with its process, in file order.
+    pub fn estimators(
+        &self,
+    ) -> impl Iterator<Item = (&Process, &FusionSettings, &EstimatorSettings)> {
+        self.processes
+            .iter()
+            .filter_map(|process| match &process.role {
+                Role::Fusion(fusion) => Some((process, fusion)),
+                _ => None,
+            })
+            .flat_map(|(process, fusion)| {
+                fusion
+                    .estimators
+                    .iter()
+                    .map(move |estimator| (process, fusion, estimator))
+            })
+    }
+
+    /// The estimator called `name`, with its fusion process.
+    pub fn estimator(&self, name: &str) -> Option<(&Process, &EstimatorSettings)> {
+        self.estimators()
+            .find(|(_, _, e)| e.name == name)
+            .map(|(p, _, e)| (p, e))
     }
 
     /// Every sensor driver process with its settings, in file order.

@@ -9,11 +9,11 @@ use toml::de::DeValue;
 use toml::Spanned;
 
 use crate::document::Document;
+use crate::estimator::{decode_estimators, optional_positive, DecodedEstimator};
 use crate::fields::{with_article, Field, Result, Section};
 use crate::model::{
-    ComplementarySettings, Compression, ControllerSettings, FusionSettings, HealthSettings,
-    LoggerSettings, Process, Role, SensorKind, SensorSettings, Source, DEFAULT_STALE_AFTER_PERIODS,
-    MIN_CHUNK_SIZE_BYTES,
+    Compression, ControllerSettings, FusionSettings, HealthSettings, LoggerSettings, Process, Role,
+    SensorKind, SensorSettings, Source, DEFAULT_STALE_AFTER_PERIODS, MIN_CHUNK_SIZE_BYTES,
 };
 use crate::validate::{is_positive, is_valid_chunk_size, is_valid_name, NAME_RULE, RATE_RULE};
 
@@ -31,15 +31,10 @@ pub(crate) const KINDS: [&str; 9] = [
 ];
 
 const SENSOR_KEYS: &[&str] = &["name", "kind", "rate_hz", "source"];
-const FUSION_KEYS: &[&str] = &["name", "kind", "rate_hz", "complementary"];
+const FUSION_KEYS: &[&str] = &["name", "kind", "rate_hz", "estimator"];
 const CONTROLLER_KEYS: &[&str] = &["name", "kind", "rate_hz", "estimator"];
 const HEALTH_KEYS: &[&str] = &["name", "kind", "rate_hz", "stale_after_periods"];
 const LOGGER_KEYS: &[&str] = &["name", "kind", "compression", "chunk_size_bytes"];
-const COMPLEMENTARY_KEYS: &[&str] = &["tau_s", "accel_vrw", "gyro_arw"];
-
-/// Why a complementary table must hold one of the two forms.
-const COMPLEMENTARY_RULE: &str =
-    "give tau_s, or both accel_vrw and gyro_arw (then tau = accel_vrw / (g * gyro_arw))";
 
 /// A process as read, with the located fields the cross-process checks report on.
 pub(crate) struct Decoded<'a> {
@@ -48,6 +43,8 @@ pub(crate) struct Decoded<'a> {
     pub name: Field<'a>,
     /// A controller's `estimator` key, resolved once every process is known.
     pub estimator: Option<Field<'a>>,
+    /// A fusion process's estimators, whose names must be unique across the file.
+    pub estimators: Vec<DecodedEstimator<'a>>,
 }
 
 /// Reads `process[index]`.
@@ -81,11 +78,16 @@ pub(crate) fn decode<'a>(
     );
     let (kind_field, kind) = section.required_string("kind", "for every process")?;
     let mut estimator = None;
+    let mut estimators = Vec::new();
     let role = if let Some(sensor) = SensorKind::from_name(kind) {
         Role::Sensor(sensor_settings(&section, sensor)?)
     } else {
         match kind {
-            "fusion" => Role::Fusion(fusion_settings(&section)?),
+            "fusion" => {
+                let (settings, decoded) = fusion_settings(&section)?;
+                estimators = decoded;
+                Role::Fusion(settings)
+            }
             "controller" => {
                 let (settings, field) = controller_settings(&section)?;
                 estimator = Some(field);
@@ -112,6 +114,7 @@ pub(crate) fn decode<'a>(
         },
         name: name_field,
         estimator,
+        estimators,
     })
 }
 
@@ -127,14 +130,6 @@ fn rate(section: &Section<'_>, kind: &str) -> Result<f64> {
         return Err(field.error(&section.doc, RATE_RULE));
     }
     Ok(rate)
-}
-
-/// An optional positive number, `rule` being the message when it is not.
-fn optional_positive(section: &Section<'_>, name: &str, rule: &str) -> Result<Option<f64>> {
-    match section.number(name)? {
-        Some((field, x)) if !is_positive(x) => Err(field.error(&section.doc, rule)),
-        found => Ok(found.map(|(_, x)| x)),
-    }
 }
 
 fn sensor_settings(section: &Section<'_>, kind: SensorKind) -> Result<SensorSettings> {
@@ -155,45 +150,17 @@ fn sensor_settings(section: &Section<'_>, kind: SensorKind) -> Result<SensorSett
     })
 }
 
-fn fusion_settings(section: &Section<'_>) -> Result<FusionSettings> {
+fn fusion_settings<'a>(
+    section: &Section<'a>,
+) -> Result<(FusionSettings, Vec<DecodedEstimator<'a>>)> {
     section.deny_unknown(FUSION_KEYS, &what("fusion"))?;
     let rate_hz = rate(section, "fusion")?;
-    let complementary = match section.table("complementary")? {
-        Some(table) => complementary_settings(&table)?,
-        None => ComplementarySettings::default(),
-    };
-    Ok(FusionSettings {
+    let estimators = decode_estimators(section, rate_hz)?;
+    let settings = FusionSettings {
         rate_hz,
-        complementary,
-    })
-}
-
-fn complementary_settings(table: &Section<'_>) -> Result<ComplementarySettings> {
-    table.deny_unknown(COMPLEMENTARY_KEYS, "the complementary filter table")?;
-    let tau_s = optional_positive(
-        table,
-        "tau_s",
-        "time constant must be a positive number of seconds",
-    )?;
-    let noise_rule = "noise figure must be a positive number";
-    let accel_vrw = optional_positive(table, "accel_vrw", noise_rule)?;
-    let gyro_arw = optional_positive(table, "gyro_arw", noise_rule)?;
-    if tau_s.is_none() {
-        let absent = match (accel_vrw, gyro_arw) {
-            (Some(_), Some(_)) => None,
-            (None, None) => Some("tau_s"),
-            (None, Some(_)) => Some("accel_vrw"),
-            (Some(_), None) => Some("gyro_arw"),
-        };
-        if let Some(absent) = absent {
-            return Err(table.missing(absent, COMPLEMENTARY_RULE));
-        }
-    }
-    Ok(ComplementarySettings {
-        tau_s,
-        accel_vrw,
-        gyro_arw,
-    })
+        estimators: estimators.iter().map(|e| e.settings.clone()).collect(),
+    };
+    Ok((settings, estimators))
 }
 
 fn controller_settings<'a>(section: &Section<'a>) -> Result<(ControllerSettings, Field<'a>)> {

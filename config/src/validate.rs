@@ -7,7 +7,7 @@
 use std::collections::HashMap;
 
 use crate::document::Document;
-use crate::fields::{Field, Result};
+use crate::fields::Result;
 use crate::model::{Role, MIN_CHUNK_SIZE_BYTES};
 use crate::process::Decoded;
 
@@ -52,39 +52,46 @@ pub(crate) fn check_unique_names(doc: &Document<'_>, decoded: &[Decoded<'_>]) ->
     Ok(())
 }
 
-/// Every controller's `estimator` names a process of kind fusion.
+/// Estimator names are unique across the file: each names a fused-state service.
+pub(crate) fn check_unique_estimators(doc: &Document<'_>, decoded: &[Decoded<'_>]) -> Result<()> {
+    let mut first_line: HashMap<&str, usize> = HashMap::new();
+    for estimator in decoded.iter().flat_map(|entry| &entry.estimators) {
+        let name = estimator.settings.name.as_str();
+        if let Some(&line) = first_line.get(name) {
+            return Err(estimator.name.error(
+                doc,
+                format!("duplicate estimator name `{name}` (first defined at line {line})"),
+            ));
+        }
+        first_line.insert(name, estimator.name.line);
+    }
+    Ok(())
+}
+
+/// Every controller's `estimator` names an estimator of a fusion process.
 pub(crate) fn check_estimators(doc: &Document<'_>, decoded: &[Decoded<'_>]) -> Result<()> {
+    let names: Vec<&str> = decoded
+        .iter()
+        .flat_map(|entry| &entry.estimators)
+        .map(|e| e.settings.name.as_str())
+        .collect();
     for entry in decoded {
         let (Role::Controller(controller), Some(field)) = (&entry.process.role, &entry.estimator)
         else {
             continue;
         };
-        check_estimator(doc, decoded, &controller.estimator, field)?;
+        let name = controller.estimator.as_str();
+        if !names.contains(&name) {
+            return Err(field.error(
+                doc,
+                format!(
+                    "estimator `{name}` is not an estimator of any fusion process (they are: {})",
+                    names.join(", ")
+                ),
+            ));
+        }
     }
     Ok(())
-}
-
-fn check_estimator(
-    doc: &Document<'_>,
-    decoded: &[Decoded<'_>],
-    name: &str,
-    field: &Field<'_>,
-) -> Result<()> {
-    let target = decoded.iter().find(|entry| entry.process.name == name);
-    match target.map(|entry| &entry.process.role) {
-        Some(Role::Fusion(_)) => Ok(()),
-        Some(other) => Err(field.error(
-            doc,
-            format!(
-                "estimator `{name}` is a process of kind {}, not fusion",
-                other.kind_name()
-            ),
-        )),
-        None => Err(field.error(
-            doc,
-            format!("estimator `{name}` names no process (it must name a process of kind fusion)"),
-        )),
-    }
 }
 
 #[cfg(test)]

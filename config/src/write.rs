@@ -6,7 +6,7 @@
 
 use serde::Serialize;
 
-use crate::model::{ComplementarySettings, Compression, Config, Role, Source};
+use crate::model::{ComplementarySettings, Compression, Config, EstimatorMethod, Role, Source};
 
 /// The file's top level, in the order people expect to read it.
 #[derive(Serialize)]
@@ -25,8 +25,9 @@ struct ProcessTable<'a> {
     rate_hz: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     source: Option<Source>,
+    /// A controller's estimator name, or a fusion process's estimator tables.
     #[serde(skip_serializing_if = "Option::is_none")]
-    estimator: Option<&'a str>,
+    estimator: Option<EstimatorKey<'a>>,
     #[serde(skip_serializing_if = "Option::is_none")]
     stale_after_periods: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -34,8 +35,24 @@ struct ProcessTable<'a> {
     /// TOML integers are i64; a larger (hand-built) value saturates instead of failing.
     #[serde(skip_serializing_if = "Option::is_none")]
     chunk_size_bytes: Option<i64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    complementary: Option<&'a ComplementarySettings>,
+}
+
+/// The `estimator` key, whose type depends on the process kind.
+#[derive(Serialize)]
+#[serde(untagged)]
+enum EstimatorKey<'a> {
+    Name(&'a str),
+    Tables(Vec<EstimatorTable<'a>>),
+}
+
+/// One `[[process.estimator]]` table.
+#[derive(Serialize)]
+struct EstimatorTable<'a> {
+    name: &'a str,
+    kind: &'static str,
+    rate_hz: f64,
+    #[serde(flatten)]
+    complementary: Option<ComplementarySettings>,
 }
 
 impl<'a> ProcessTable<'a> {
@@ -49,18 +66,34 @@ impl<'a> ProcessTable<'a> {
             stale_after_periods: None,
             compression: None,
             chunk_size_bytes: None,
-            complementary: None,
         };
         match role {
             Role::Sensor(sensor) => table.source = Some(sensor.source),
             Role::Fusion(fusion) => {
-                // A hand-built table with neither form means the default; writing it empty
-                // would not parse back.
-                let c = &fusion.complementary;
-                let empty = c.tau_s.is_none() && c.accel_vrw.is_none() && c.gyro_arw.is_none();
-                table.complementary = (!empty).then_some(c);
+                let tables = fusion.estimators.iter().map(|e| {
+                    let mut table = EstimatorTable {
+                        name: &e.name,
+                        kind: e.method.kind_name(),
+                        rate_hz: e.rate_hz,
+                        complementary: None,
+                    };
+                    match &e.method {
+                        EstimatorMethod::Complementary(c) => {
+                            // A hand-built table with neither form means the default; written
+                            // empty it would not parse back.
+                            let empty =
+                                c.tau_s.is_none() && c.accel_vrw.is_none() && c.gyro_arw.is_none();
+                            table.complementary =
+                                Some(if empty { Default::default() } else { c.clone() });
+                        }
+                    }
+                    table
+                });
+                table.estimator = Some(EstimatorKey::Tables(tables.collect()));
             }
-            Role::Controller(controller) => table.estimator = Some(&controller.estimator),
+            Role::Controller(controller) => {
+                table.estimator = Some(EstimatorKey::Name(&controller.estimator))
+            }
             Role::Health(health) => table.stale_after_periods = Some(health.stale_after_periods),
             Role::Logger(logger) => {
                 table.compression = Some(logger.compression);

@@ -3,7 +3,7 @@
 use std::io::Write;
 
 use shmfusion_config::{
-    Compression, Config, Role, SensorKind, Source, DEFAULT_TOML, EMBEDDED_ORIGIN,
+    Compression, Config, EstimatorMethod, Role, SensorKind, Source, DEFAULT_TOML, EMBEDDED_ORIGIN,
 };
 
 fn default() -> Config {
@@ -68,7 +68,7 @@ fn default_settings_of_the_other_kinds() {
     let Role::Controller(controller) = &config.process("controller").unwrap().role else {
         panic!("controller is a controller");
     };
-    assert_eq!(controller.estimator, "fusion");
+    assert_eq!(controller.estimator, "complementary");
     let Role::Health(health) = &config.process("health").unwrap().role else {
         panic!("health is health");
     };
@@ -83,10 +83,10 @@ fn default_settings_of_the_other_kinds() {
 #[test]
 fn default_time_constant_is_the_noise_optimum() {
     let config = default();
-    let Role::Fusion(fusion) = &config.process("fusion").unwrap().role else {
-        panic!("fusion is fusion");
-    };
-    let c = &fusion.complementary;
+    let (process, estimator) = config.estimator("complementary").unwrap();
+    assert_eq!(process.name, "fusion");
+    assert_eq!(estimator.rate_hz, 200.0);
+    let EstimatorMethod::Complementary(c) = &estimator.method;
     assert_eq!(c.tau_s, None);
     assert_eq!(c.accel_vrw, Some(9.81e-4));
     assert_eq!(c.gyro_arw, Some(1.5961e-4));
@@ -113,6 +113,11 @@ fn defaults_are_written_out_and_round_trip() {
         name = "f"
         kind = "fusion"
         rate_hz = 100
+        [[process.estimator]]
+        name = "e"
+        kind = "complementary"
+        accel_vrw = 1e-3
+        gyro_arw = 2e-4
         [[process]]
         name = "h"
         kind = "health"
@@ -123,7 +128,8 @@ fn defaults_are_written_out_and_round_trip() {
     "#;
     let config = Config::parse(text, "t.toml").unwrap();
     let written = config.to_toml();
-    assert!(written.contains("tau_s = 0.5"), "{written}");
+    assert!(written.contains("[[process.estimator]]"), "{written}");
+    assert!(written.contains("rate_hz = 100.0"), "{written}");
     assert!(written.contains("stale_after_periods = 3.0"), "{written}");
     assert!(written.contains("compression = \"zstd\""), "{written}");
     assert!(written.contains("chunk_size_bytes = 262144"), "{written}");
@@ -147,7 +153,9 @@ fn equivalent_toml_spellings_are_accepted() {
         log_dir = "logs"
         process = [
             { name = "imu", kind = "imu", rate_hz = 200, source = "sim" },
-            { name = "f", kind = "fusion", rate_hz = 1e2, complementary = { tau_s = 0.3 } },
+            { name = "f", kind = "fusion", rate_hz = 1e2, estimator = [
+                { name = "e", kind = "complementary", tau_s = 0.3 },
+            ] },
         ]
     "#;
     let config = Config::parse(text, "t.toml").unwrap();
@@ -159,7 +167,11 @@ fn equivalent_toml_spellings_are_accepted() {
         name = "f"
         kind = "fusion"
         rate_hz = 100.0
-        complementary.tau_s = 0.3
+        [[process.estimator]]
+        name = "e"
+        kind = "complementary"
+        rate_hz = 100
+        tau_s = 0.3
     "#;
     let other = Config::parse(dotted, "t.toml").unwrap();
     assert_eq!(other.process("f"), config.process("f"));

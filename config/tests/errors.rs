@@ -9,6 +9,9 @@ use shmfusion_config::{Config, ConfigError, DEFAULT_TOML, MISSING};
 
 const ORIGIN: &str = "config/bad.toml";
 
+/// Key path of the default's first estimator.
+const C: &str = "process[5] (fusion).estimator[0] (complementary).";
+
 /// The default with `from` (which must occur exactly once) replaced by `to`.
 fn edit(from: &str, to: &str) -> String {
     assert_eq!(
@@ -33,6 +36,18 @@ fn last_line_of(text: &str, needle: &str) -> usize {
         .rfind(needle)
         .unwrap_or_else(|| panic!("`{needle}` not in text"));
     text[..at].matches('\n').count() + 1
+}
+
+/// The default with the fusion process's estimator tables replaced by `tables` (TOML text that
+/// ends the fusion table).
+fn with_estimators(tables: &str) -> String {
+    let start = DEFAULT_TOML.find("[[process.estimator]]").unwrap();
+    let end = DEFAULT_TOML.find("# ---- clients").unwrap();
+    format!(
+        "{}{tables}\n{}",
+        &DEFAULT_TOML[..start],
+        &DEFAULT_TOML[end..]
+    )
 }
 
 fn rejected(text: &str) -> ConfigError {
@@ -195,9 +210,9 @@ fn unknown_key_in_the_complementary_table() {
     check(
         &err,
         Some(line_of(&text, "alpha")),
-        "process[5] (fusion).complementary.alpha",
+        "process[5] (fusion).estimator[0] (complementary).alpha",
         "0.98",
-        "tau_s, accel_vrw, gyro_arw",
+        "name, kind, rate_hz, tau_s, accel_vrw, gyro_arw",
     );
 }
 
@@ -236,25 +251,27 @@ fn wrong_type_of_other_keys() {
         "expected a string",
     );
 
-    let text = edit("estimator = \"fusion\"", "estimator = [\"fusion\"]");
+    let text = edit(
+        "estimator = \"complementary\"",
+        "estimator = [\"complementary\"]",
+    );
     let err = rejected(&text);
     check(
         &err,
-        Some(line_of(&text, "estimator")),
+        Some(line_of(&text, "estimator = [")),
         "process[6] (controller).estimator",
-        "[\"fusion\"]",
+        "[\"complementary\"]",
         "expected a string, found an array",
     );
 
-    let block = "[process.complementary]\naccel_vrw = 9.81e-4";
-    let text = edit(block, "complementary = 0.5\n").replace("gyro_arw = 1.5961e-4", "");
+    let text = with_estimators("estimator = 0.5\n");
     let err = rejected(&text);
     check(
         &err,
-        Some(line_of(&text, "complementary = 0.5")),
-        "process[5] (fusion).complementary",
+        Some(line_of(&text, "estimator = 0.5")),
+        "process[5] (fusion).estimator",
         "0.5",
-        "expected a table, found a float",
+        "expected an array of tables ([[process.estimator]]), found a float",
     );
 }
 
@@ -367,7 +384,7 @@ fn missing_required_keys() {
         "required",
     );
 
-    let text = edit("estimator = \"fusion\"", "");
+    let text = edit("estimator = \"complementary\"", "");
     let header = line_of(&text, "[[process]]\nname = \"controller\"");
     check(
         &rejected(&text),
@@ -450,29 +467,25 @@ fn unknown_source() {
 }
 
 #[test]
-fn estimator_naming_a_missing_process() {
-    let text = edit("estimator = \"fusion\"", "estimator = \"fuson\"");
-    let err = rejected(&text);
-    check(
-        &err,
-        Some(line_of(&text, "\"fuson\"")),
-        "process[6] (controller).estimator",
-        "\"fuson\"",
-        "`fuson` names no process",
-    );
-}
-
-#[test]
-fn estimator_naming_a_process_of_another_kind() {
-    let text = edit("estimator = \"fusion\"", "estimator = \"imu\"");
-    let err = rejected(&text);
-    check(
-        &err,
-        Some(line_of(&text, "estimator")),
-        "process[6] (controller).estimator",
-        "\"imu\"",
-        "estimator `imu` is a process of kind imu, not fusion",
-    );
+fn estimator_naming_no_estimator() {
+    for (bad, shown) in [
+        ("fuson", "\"fuson\""),
+        ("fusion", "\"fusion\""),
+        ("imu", "\"imu\""),
+    ] {
+        let text = edit(
+            "estimator = \"complementary\"",
+            &format!("estimator = \"{bad}\""),
+        );
+        let err = rejected(&text);
+        check(
+            &err,
+            Some(line_of(&text, &format!("estimator = {shown}"))),
+            "process[6] (controller).estimator",
+            shown,
+            &format!("`{bad}` is not an estimator of any fusion process (they are: complementary)"),
+        );
+    }
 }
 
 #[test]
@@ -484,27 +497,141 @@ fn estimator_may_point_forward() {
         name = "c"
         kind = "controller"
         rate_hz = 50
-        estimator = "f"
+        estimator = "e"
         [[process]]
         name = "f"
         kind = "fusion"
         rate_hz = 100
+        [[process.estimator]]
+        name = "e"
+        kind = "complementary"
+        tau_s = 0.3
     "#;
     assert!(Config::parse(text, ORIGIN).is_ok());
+}
+
+#[test]
+fn fusion_without_estimators() {
+    let text = with_estimators("");
+    let err = rejected(&text);
+    check(
+        &err,
+        Some(line_of(&text, "kind = \"fusion\"") - 2),
+        "process[5] (fusion).estimator",
+        MISSING,
+        "at least one [[process.estimator]] table",
+    );
+    let text = with_estimators("estimator = []\n");
+    let err = rejected(&text);
+    check(
+        &err,
+        Some(line_of(&text, "estimator = []")),
+        "process[5] (fusion).estimator",
+        "[]",
+        "at least one [[process.estimator]] table",
+    );
+}
+
+#[test]
+fn estimator_errors_name_the_estimator() {
+    let table = |body: &str| {
+        with_estimators(&format!(
+            "[[process.estimator]]\nname = \"complementary\"\ntau_s = 0.5\n{body}"
+        ))
+    };
+    let key = |k: &str| format!("{C}{k}");
+    let cases = [
+        (
+            table("kind = \"kalman\"\n"),
+            "kind = \"kalman",
+            key("kind"),
+            "\"kalman\"",
+            "unknown estimator kind `kalman` (expected one of complementary)",
+        ),
+        (
+            table("kind = \"complementary\"\nrate_hz = 0\n"),
+            "rate_hz = 0",
+            key("rate_hz"),
+            "0",
+            "rate must be a positive number of hertz",
+        ),
+        (
+            table("kind = \"complementary\"\nrate_hz = 400\n"),
+            "rate_hz = 400",
+            key("rate_hz"),
+            "400",
+            "cannot run faster than its fusion process (200 Hz)",
+        ),
+        (
+            table("kind = \"complementary\"\nalpha = 1\n"),
+            "alpha",
+            key("alpha"),
+            "1",
+            "unknown key in a complementary estimator",
+        ),
+        (
+            table("\n"),
+            "[[process.estimator]]",
+            key("kind"),
+            MISSING,
+            "required for every estimator",
+        ),
+    ];
+    for (text, at, key, value, message) in cases {
+        let err = rejected(&text);
+        check(&err, Some(line_of(&text, at)), &key, value, message);
+    }
+    let text = with_estimators("[[process.estimator]]\nname = \"a b\"\nkind = \"complementary\"\n");
+    let err = rejected(&text);
+    check(
+        &err,
+        Some(line_of(&text, "\"a b\"")),
+        "process[5] (fusion).estimator[0].name",
+        "\"a b\"",
+        "estimator name must be 1 to 32 characters",
+    );
+}
+
+#[test]
+fn estimator_names_are_unique_across_the_file() {
+    let one =
+        "[[process.estimator]]\nname = \"complementary\"\nkind = \"complementary\"\ntau_s = 0.5\n";
+    let text = with_estimators(&format!("{one}{one}"));
+    let err = rejected(&text);
+    check(
+        &err,
+        Some(last_line_of(&text, "name = \"complementary\"")),
+        "process[5] (fusion).estimator[1] (complementary).name",
+        "\"complementary\"",
+        &format!(
+            "duplicate estimator name `complementary` (first defined at line {})",
+            line_of(&text, "name = \"complementary\"")
+        ),
+    );
+}
+
+#[test]
+fn estimator_rate_defaults_to_the_process_rate() {
+    let text = with_estimators(
+        "[[process.estimator]]\nname = \"complementary\"\nkind = \"complementary\"\ntau_s = 0.5\n",
+    );
+    let config = Config::parse(&text, ORIGIN).unwrap();
+    let (_, estimator) = config.estimator("complementary").unwrap();
+    assert_eq!(estimator.rate_hz, 200.0);
 }
 
 #[test]
 fn complementary_time_constant_not_positive() {
     for bad in ["0.0", "-0.5", "nan"] {
         let text = edit(
-            "[process.complementary]\n",
-            &format!("[process.complementary]\ntau_s = {bad}\n"),
+            "kind = \"complementary\"\n",
+            &format!("kind = \"complementary\"\ntau_s = {bad}\n"),
         );
         let err = rejected(&text);
         check(
             &err,
             Some(line_of(&text, "tau_s =")),
-            "process[5] (fusion).complementary.tau_s",
+            "process[5] (fusion).estimator[0] (complementary).tau_s",
             bad,
             "time constant must be a positive number of seconds",
         );
@@ -518,8 +645,8 @@ fn complementary_with_neither_form() {
     let err = rejected(&text);
     check(
         &err,
-        Some(line_of(&text, "[process.complementary]")),
-        "process[5] (fusion).complementary.gyro_arw",
+        Some(line_of(&text, "[[process.estimator]]")),
+        "process[5] (fusion).estimator[0] (complementary).gyro_arw",
         MISSING,
         "give tau_s, or both accel_vrw and gyro_arw",
     );
@@ -528,8 +655,8 @@ fn complementary_with_neither_form() {
     let err = rejected(&text);
     check(
         &err,
-        Some(line_of(&text, "[process.complementary]")),
-        "process[5] (fusion).complementary.accel_vrw",
+        Some(line_of(&text, "[[process.estimator]]")),
+        "process[5] (fusion).estimator[0] (complementary).accel_vrw",
         MISSING,
         "give tau_s",
     );
@@ -539,8 +666,8 @@ fn complementary_with_neither_form() {
     let err = rejected(&text);
     check(
         &err,
-        Some(line_of(&text, "[process.complementary]")),
-        "process[5] (fusion).complementary.tau_s",
+        Some(line_of(&text, "[[process.estimator]]")),
+        "process[5] (fusion).estimator[0] (complementary).tau_s",
         MISSING,
         "give tau_s",
     );
@@ -553,7 +680,7 @@ fn complementary_noise_figures_not_positive() {
     check(
         &err,
         Some(line_of(&text, "accel_vrw")),
-        "process[5] (fusion).complementary.accel_vrw",
+        "process[5] (fusion).estimator[0] (complementary).accel_vrw",
         "0",
         "noise figure must be a positive number",
     );
@@ -563,7 +690,7 @@ fn complementary_noise_figures_not_positive() {
     check(
         &err,
         Some(line_of(&text, "gyro_arw")),
-        "process[5] (fusion).complementary.gyro_arw",
+        "process[5] (fusion).estimator[0] (complementary).gyro_arw",
         "-1.5961e-4",
         "noise figure must be a positive number",
     );
@@ -572,14 +699,13 @@ fn complementary_noise_figures_not_positive() {
 #[test]
 fn complementary_explicit_time_constant_wins() {
     let text = edit(
-        "[process.complementary]\n",
-        "[process.complementary]\ntau_s = 0.25\n",
+        "kind = \"complementary\"\n",
+        "kind = \"complementary\"\ntau_s = 0.25\n",
     );
     let config = Config::parse(&text, ORIGIN).unwrap();
-    let shmfusion_config::Role::Fusion(fusion) = &config.process("fusion").unwrap().role else {
-        panic!("fusion is fusion");
-    };
-    assert_eq!(fusion.complementary.tau_s(9.80665), 0.25);
+    let (_, estimator) = config.estimator("complementary").unwrap();
+    let shmfusion_config::EstimatorMethod::Complementary(c) = &estimator.method;
+    assert_eq!(c.tau_s(9.80665), 0.25);
 }
 
 #[test]

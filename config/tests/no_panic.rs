@@ -32,7 +32,8 @@ impl Rng {
 const FRAGMENTS: &[&str] = &[
     "[[process]]\n",
     "[process]\n",
-    "[process.complementary]\n",
+    "[[process.estimator]]\n",
+    "kind = \"complementary\"\n",
     "name = \"imu\"\n",
     "kind = \"fusion\"\n",
     "kind = \"controller\"\n",

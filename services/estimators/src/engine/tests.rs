@@ -82,7 +82,11 @@ fn each_estimator_runs_at_its_own_rate_in_sample_time() {
         assert!((pair[1].estimate.t_s - pair[0].estimate.t_s - 0.02).abs() < 1e-9);
     }
     let last = slow.last().unwrap();
-    assert!((last.estimate.euler.roll - 0.2).abs() < 0.01, "{:?}", last.estimate.euler);
+    assert!(
+        (last.estimate.euler.roll - 0.2).abs() < 0.01,
+        "{:?}",
+        last.estimate.euler
+    );
     let flags = last.status.sensor(Sensor::Imu);
     assert!(flags.used && !flags.stale && !flags.rejected);
     assert!(last.status.sensor(Sensor::Magnetometer).used);
@@ -213,7 +217,10 @@ fn bad_settings_are_refused() {
         Err(EngineError::BadRate { .. })
     ));
     assert!(matches!(
-        Engine::new(&settings(vec![complementary("a", 1.0), complementary("a", 2.0)])),
+        Engine::new(&settings(vec![
+            complementary("a", 1.0),
+            complementary("a", 2.0)
+        ])),
         Err(EngineError::DuplicateName(_))
     ));
 }
