@@ -6,6 +6,10 @@ pub mod attitude;
 pub mod calibration;
 pub mod complementary;
 pub mod plausibility;
+pub mod prefilter;
+pub mod rejected;
+
+pub use rejected::Rejected;
 
 /// Standard gravity, m/s². (The dissertation's calibration uses Kyiv's local 9.8106.)
 pub const STANDARD_GRAVITY: f64 = 9.80665;
