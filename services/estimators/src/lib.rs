@@ -6,8 +6,11 @@ pub mod attitude;
 pub mod calibration;
 pub mod complementary;
 pub mod plausibility;
+pub mod grouped_average;
 pub mod prefilter;
+pub mod range;
 pub mod rejected;
+pub mod speed_of_sound;
 
 pub use rejected::Rejected;
 

@@ -22,6 +22,8 @@ pub enum Rejected {
     },
     #[error("{what}: the innovation covariance is not positive definite")]
     SingularInnovation { what: &'static str },
+    #[error("{what} is not physically possible")]
+    Implausible { what: &'static str },
     #[error("no echo: the counter ran to its end ({count} periods)")]
     NoEcho { count: u64 },
 }
