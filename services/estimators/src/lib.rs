@@ -7,6 +7,13 @@ pub mod calibration;
 pub mod complementary;
 pub mod engine;
 pub mod plausibility;
+pub mod grouped_average;
+pub mod prefilter;
+pub mod range;
+pub mod rejected;
+pub mod speed_of_sound;
+
+pub use rejected::Rejected;
 
 /// Standard gravity, m/s². (The dissertation's calibration uses Kyiv's local 9.8106.)
 pub const STANDARD_GRAVITY: f64 = 9.80665;
