@@ -12,7 +12,7 @@ use super::checks::InputLimits;
 use super::conditioning::Calibration;
 use super::estimate::Estimate;
 use super::estimator::{Estimator, EstimatorSpec, Handled};
-use super::prefilter::ChannelFilters;
+use super::prefilter::{ChannelFilters, Filtered, PrefilterSettings};
 use super::sample::{Sample, Sensor};
 use super::status::{Freshness, SampleCounts, SensorFlags, Status};
 
@@ -22,7 +22,7 @@ pub struct EngineSettings {
     pub estimators: Vec<EstimatorSpec>,
     pub limits: InputLimits,
     pub calibration: Calibration,
-    pub prefilters: super::prefilter::PrefilterSettings,
+    pub prefilters: PrefilterSettings,
     /// Per sensor ([`Sensor::index`]): how long it may stay silent before it is flagged stale,
     /// s; `None` for a sensor that is not expected.
     pub stale_after_s: [Option<f64>; 5],
@@ -211,13 +211,24 @@ impl Engine {
             return;
         }
         let calibrated = self.calibration.apply(&sample);
-        let Some(filtered) = self.filters.apply(&calibrated) else {
-            self.counts[sensor].filtered += 1;
-            self.sensors[sensor].saw(sample.t_s(), false);
-            return;
+        let filtered = match self.filters.apply(&calibrated) {
+            Filtered::Refused => {
+                self.counts[sensor].filtered += 1;
+                self.sensors[sensor].saw(sample.t_s(), false);
+                return;
+            }
+            // The filter's estimate stands in for a faulty value (§5.2): used, but flagged.
+            Filtered::Replaced(filtered) => {
+                self.counts[sensor].filtered += 1;
+                self.sensors[sensor].saw(sample.t_s(), false);
+                filtered
+            }
+            Filtered::Passed(filtered) => {
+                self.counts[sensor].accepted += 1;
+                self.sensors[sensor].saw(sample.t_s(), true);
+                filtered
+            }
         };
-        self.counts[sensor].accepted += 1;
-        self.sensors[sensor].saw(sample.t_s(), true);
         for slot in &mut self.slots {
             match slot.estimator.handle(&filtered) {
                 Handled::Used => slot.used[sensor] = true,

@@ -36,7 +36,7 @@ pub struct SampleCounts {
     pub accepted: u64,
     /// Non-finite or out of range.
     pub rejected: u64,
-    /// Removed by a pre-filter.
+    /// Replaced (then used) or refused by a pre-filter.
     pub filtered: u64,
     /// Older than samples already processed, dropped.
     pub late: u64,

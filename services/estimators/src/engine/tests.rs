@@ -224,3 +224,45 @@ fn bad_settings_are_refused() {
         Err(EngineError::DuplicateName(_))
     ));
 }
+
+#[test]
+fn a_pre_filter_removes_a_spike_before_the_estimators() {
+    let spiky = |i: usize| {
+        let mut v = normal(i);
+        if i % 50 == 25 {
+            if let Sample::Imu(imu) = &mut v[0] {
+                // A plausible but false reading: within range, so only the median catches it.
+                imu.specific_force = Vector3::new(60.0, -60.0, 0.0);
+            }
+        }
+        v
+    };
+    let plain = run(
+        &mut Engine::new(&settings(vec![complementary("c", 200.0)])).unwrap(),
+        spiky,
+    );
+    let mut with_median = settings(vec![complementary("c", 200.0)]);
+    with_median.prefilters.accelerometer =
+        crate::prefilter::PrefilterSettings::Median { faults: 1 };
+    let mut engine = Engine::new(&with_median).unwrap();
+    let filtered = run(&mut engine, spiky);
+    let clean = run(
+        &mut Engine::new(&settings(vec![complementary("c", 200.0)])).unwrap(),
+        normal,
+    );
+    // The median delays the accelerometer by one sample, so it is compared from 0.5 s on, where
+    // the roll is steady.
+    let worst = |out: &[Output]| {
+        out.iter()
+            .zip(&clean)
+            .skip(100)
+            .map(|(o, c)| (o.estimate.euler.roll - c.estimate.euler.roll).abs())
+            .fold(0.0, f64::max)
+    };
+    assert!(worst(&plain) > 2e-3, "{}", worst(&plain));
+    assert!(worst(&filtered) < 1e-4, "{}", worst(&filtered));
+    assert_eq!(engine.sample_counts()[Sensor::Imu.index()].filtered, 8);
+    assert!(filtered
+        .iter()
+        .any(|o| o.status.sensor(Sensor::Imu).rejected));
+}
