@@ -55,7 +55,7 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
         ("/climate/climate", 10.0),
         ("/ultrasonic/ultrasonic", 10.0),
         ("/gnss/gnss", 5.0),
-        ("/fused/fusion", 200.0),
+        ("/fused/complementary", 200.0),
         ("/command/controller", 100.0),
         ("/health/health", 1.0),
     ];
@@ -105,7 +105,7 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
     let epoch: u64 = log.metadata["shmfusion"]["motion_epoch_ns"]
         .parse()
         .unwrap();
-    let fused = &log.topics["/fused/fusion"];
+    let fused = &log.topics["/fused/complementary"];
     let mut worst: f64 = 0.0;
     let mut worst_at = String::new();
     // A state whose IMU input went stale (the machine stalled the driver for more than 50 ms)

@@ -22,10 +22,9 @@ fn run(context: ProcessContext) -> anyhow::Result<()> {
     };
     let fusion_rate = context
         .config
-        .process(&settings.estimator)
-        .and_then(|p| p.role.rate_hz())
-        .unwrap_or(settings.rate_hz);
-    // A state older than three fusion periods (at least 50 ms) is not acted on.
+        .estimator(&settings.estimator)
+        .map_or(settings.rate_hz, |(_, estimator)| estimator.rate_hz);
+    // A state older than three of the estimator's periods (at least 50 ms) is not acted on.
     let max_age_ns = ((3e9 / fusion_rate) as u64).max(50_000_000);
     let states = Subscriber::<FusedState>::create(&context.bus, &settings.estimator)?;
     let mut commands = Publisher::<ControllerCommand>::create(&context.bus)?;

@@ -27,7 +27,7 @@ fn run(context: ProcessContext) -> anyhow::Result<()> {
     };
     let watched: Vec<_> = published_channels(&context.config)
         .into_iter()
-        .filter(|c| c.owner != context.name())
+        .filter(|c| c.process != context.name())
         .collect();
     let subscribers = watched
         .iter()

@@ -14,7 +14,8 @@ const MIN_STALE_NS: u64 = 50_000_000;
 
 struct Track {
     label: String,
-    owner: String,
+    /// The publishing process, whose node's liveness counts.
+    process: String,
     nominal_rate_hz: f64,
     received: u64,
     received_at_last_report: u64,
@@ -41,7 +42,7 @@ impl Monitor {
             .iter()
             .map(|c| Track {
                 label: c.topic(),
-                owner: c.owner.clone(),
+                process: c.process.clone(),
                 nominal_rate_hz: c.rate_hz,
                 received: 0,
                 received_at_last_report: 0,
@@ -91,7 +92,7 @@ impl Monitor {
             t.received_at_last_report = t.received;
             t.last_report_ns = Some(now_ns);
             let age_ns = t.newest_publish_ns.map(|p| now_ns.saturating_sub(p));
-            let node = nodes.map(|n| n.get(&t.owner).copied());
+            let node = nodes.map(|n| n.get(&t.process).copied());
             let node_alive = matches!(node, Some(Some(NodeLiveness::Alive)));
             // Never below 50 ms: a scheduler hiccup on a loaded machine is not a stalled publisher.
             let stale_after_ns =
@@ -193,6 +194,7 @@ mod tests {
         PublishedChannel {
             channel: shm_types::Channel::Imu,
             owner: owner.to_string(),
+            process: owner.to_string(),
             rate_hz: rate,
         }
     }

@@ -67,6 +67,7 @@ impl Recorder {
             let published = s.published();
             let metadata = BTreeMap::from([
                 ("owner".to_string(), published.owner.clone()),
+                ("process".to_string(), published.process.clone()),
                 ("nominal_rate_hz".to_string(), published.rate_hz.to_string()),
             ]);
             let id = writer

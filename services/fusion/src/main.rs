@@ -1,29 +1,35 @@
-//! The fusion daemon: reads every sensor, runs the estimators on a fixed-rate loop of absolute
-//! deadlines and publishes the fused state.
+//! The fusion daemon: reads every sensor, runs the configured estimators (the engine of
+//! `shmfusion-estimators`, the same code offline replay runs) on a fixed-rate loop of absolute
+//! deadlines, and publishes each estimator's fused state on its own service.
 //!
 //! Between ticks it sleeps in a WaitSet and drains samples as they arrive (so their queue never
-//! overflows); at each tick it feeds the waiting samples to the estimators and publishes. On exit
-//! it prints one JSON line with its tick counts, for `shmfusion up` and the tests.
+//! overflows); at each tick it hands the engine the samples up to the tick's deadline and
+//! advances it to the deadline, which yields every estimator tick that fell due. On exit it
+//! prints one JSON line with its tick counts, for `shmfusion up` and the tests.
 
-mod complementary_stage;
 mod inputs;
 
 use std::process::ExitCode;
 
-use nalgebra::Vector3;
-use shm_types::{FusedState, ImuSample};
+use shm_types::{FixedName, FusedState, ImuSample};
 use shmfusion_config::Role;
-use shmfusion_estimators::plausibility::{within, ImuLimits, MAX_MAGNETIC_FIELD_UT};
+use shmfusion_estimators::engine::{Engine, Output, Sensor};
+use shmfusion_fusion::{fused, samples, setup};
 use shmfusion_runtime::clock::{monotonic_ns, seconds_between};
 use shmfusion_runtime::inbox::Wake;
 use shmfusion_runtime::schedule::Due;
 use shmfusion_runtime::{Inbox, ProcessContext, Publisher, Schedule};
 
-use complementary_stage::ComplementaryStage;
 use inputs::{drain, Inputs, MAX_PENDING_IMU};
 
 fn main() -> ExitCode {
     shmfusion_runtime::run("fusion", run)
+}
+
+/// One estimator's output service.
+struct EstimatorService {
+    name: FixedName,
+    publisher: Publisher<FusedState>,
 }
 
 fn run(mut context: ProcessContext) -> anyhow::Result<()> {
@@ -31,38 +37,48 @@ fn run(mut context: ProcessContext) -> anyhow::Result<()> {
         anyhow::bail!("process `{}` is not a fusion daemon", context.name());
     };
     let inputs = Inputs::subscribe(&context.bus, &context.config)?;
-    let mut publisher = Publisher::<FusedState>::create(&context.bus)?;
-    let mut complementary = ComplementaryStage::new("complementary", &settings.complementary);
+    let mut engine = Engine::new(&setup::engine_settings(&context.config, &settings))?;
+    let mut outputs = settings
+        .estimators
+        .iter()
+        .map(|e| {
+            Ok(EstimatorService {
+                name: FixedName::new(&e.name),
+                publisher: Publisher::<FusedState>::create_for(&context.bus, &e.name)?,
+            })
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
     let inbox = Inbox::new(&context.shutdown)?;
-    let limits = ImuLimits::default();
 
     let start_ns = monotonic_ns();
     context.count_duration_from(start_ns);
+    engine.start(samples::seconds(start_ns));
     let mut schedule = Schedule::new(start_ns, settings.rate_hz);
     let mut pending: Vec<ImuSample> = Vec::with_capacity(MAX_PENDING_IMU);
+    let mut produced: Vec<Output> = Vec::new();
     let mut dropped_imu = 0u64;
-    let mut refused_imu = 0u64;
     let mut last_tick_ns = start_ns;
-    tracing::info!(
-        rate_hz = settings.rate_hz,
-        service = publisher.service(),
-        "fusing"
-    );
+    for (output, estimator) in outputs.iter().zip(&settings.estimators) {
+        tracing::info!(
+            estimator = estimator.name,
+            kind = estimator.method.kind_name(),
+            rate_hz = estimator.rate_hz,
+            service = output.publisher.service(),
+            "fusing"
+        );
+    }
 
-    // Drains every input into the estimator's queues; returns nothing, bounded work.
+    // Drains every input: IMU samples wait in `pending` for their tick (bounded: a flood drops
+    // the oldest, counted), the slower sensors go to the engine's queue at once. The engine
+    // checks every sample itself, so the drain accepts all of them here.
     let mut take_samples = |inputs: &Inputs,
-                            complementary: &mut ComplementaryStage,
+                            engine: &mut Engine,
                             pending: &mut Vec<ImuSample>|
      -> anyhow::Result<()> {
         for input in &inputs.imu {
             drain(
                 input,
-                |s| {
-                    limits.accepts(
-                        &Vector3::from(s.specific_force_m_s2),
-                        &Vector3::from(s.angular_rate_rad_s),
-                    )
-                },
+                |_| true,
                 |s| {
                     if pending.len() == MAX_PENDING_IMU {
                         pending.remove(0);
@@ -73,29 +89,16 @@ fn run(mut context: ProcessContext) -> anyhow::Result<()> {
             )?;
         }
         for input in &inputs.magnetometer {
-            drain(
-                input,
-                |s| within(&Vector3::from(s.field_ut), MAX_MAGNETIC_FIELD_UT),
-                |s| complementary.magnetometer(s),
-            )?;
+            drain(input, |_| true, |s| engine.push(samples::magnetometer(s)))?;
         }
-        // Not used by the complementary filter yet; drained for their freshness and rejects.
         for input in &inputs.climate {
-            drain(
-                input,
-                |s| s.temperature_c.is_finite() && s.pressure_pa > 0.0,
-                |_| {},
-            )?;
+            drain(input, |_| true, |s| engine.push(samples::climate(s)))?;
         }
         for input in &inputs.ultrasonic {
-            drain(input, |s| s.distance_m.is_finite(), |_| {})?;
+            drain(input, |_| true, |s| engine.push(samples::range(s)))?;
         }
         for input in &inputs.gnss {
-            drain(
-                input,
-                |s| s.latitude_rad.is_finite() && s.longitude_rad.is_finite(),
-                |_| {},
-            )?;
+            drain(input, |_| true, |s| engine.push(samples::gnss(s)))?;
         }
         Ok(())
     };
@@ -109,29 +112,69 @@ fn run(mut context: ProcessContext) -> anyhow::Result<()> {
                     .stop_at_ns
                     .map_or(deadline_ns, |s| deadline_ns.min(s));
                 if inbox.wait_until(deadline_ns)? == Wake::News {
-                    take_samples(&inputs, &mut complementary, &mut pending)?;
+                    take_samples(&inputs, &mut engine, &mut pending)?;
                 }
             }
-            Due::Tick { tick, deadline_ns } => {
-                take_samples(&inputs, &mut complementary, &mut pending)?;
-                // The state of this tick is the estimate at its deadline: samples taken after it
-                // (the tick ran late) wait for the next tick.
+            Due::Tick { deadline_ns, .. } => {
+                take_samples(&inputs, &mut engine, &mut pending)?;
+                // The states of this tick are the estimates at its deadline: samples taken after
+                // it (the tick ran late) wait for the next tick.
                 pending.sort_by_key(|s| s.header.sample_ns);
                 let due = pending.partition_point(|s| s.header.sample_ns <= deadline_ns);
-                let (used, refused) = complementary.run(&pending[..due]);
-                refused_imu += refused;
-                pending.drain(..due);
-                let now = monotonic_ns();
+                for sample in pending.drain(..due) {
+                    engine.push(samples::imu(&sample));
+                }
+                produced.clear();
+                engine.advance_to(samples::seconds(deadline_ns), &mut produced);
                 last_tick_ns = deadline_ns;
-                let status = used | inputs.status_bits(now);
-                if let Some(state) = complementary.state(tick, deadline_ns, status) {
-                    publisher.publish(state)?;
+                // What the inputs know beyond the engine: a sensor silent on the bus, or
+                // samples refused before they were samples at all.
+                let input_bits = inputs.status_bits(monotonic_ns());
+                for output in &produced {
+                    let target = &mut outputs[output.estimator];
+                    // The tick's time on the monotonic clock, exactly (the engine's f64
+                    // seconds would round it).
+                    let tick_ns = start_ns
+                        + (output.tick as f64 * 1e9 / settings.estimators[output.estimator].rate_hz)
+                            .round() as u64;
+                    let mut state = fused::fused_state(&target.name, output, tick_ns);
+                    state.status |= input_bits;
+                    target.publisher.publish(state)?;
                 }
             }
         }
     }
     // Wall time from the first deadline to the stop, measured apart from the schedule, so the
     // tick count can be checked against it: a loop that drifts runs fewer ticks than it should.
+    let counts = engine.sample_counts();
+    let per_sensor: serde_json::Map<_, _> = Sensor::ALL
+        .iter()
+        .map(|s| {
+            let c = counts[s.index()];
+            (
+                s.name().to_string(),
+                serde_json::json!({
+                    "accepted": c.accepted, "rejected": c.rejected,
+                    "filtered": c.filtered, "late": c.late,
+                }),
+            )
+        })
+        .collect();
+    let estimators: Vec<_> = outputs
+        .iter()
+        .enumerate()
+        .map(|(i, o)| {
+            let c = engine.estimator_counts(i).unwrap_or_default();
+            serde_json::json!({
+                "estimator": o.name.as_str(),
+                "service": o.publisher.service(),
+                "published": o.publisher.next_seq(),
+                "silent_ticks": c.silent_ticks,
+                "refused": c.refused,
+                "resets": c.resets,
+            })
+        })
+        .collect();
     let summary = serde_json::json!({
         "process": context.name(),
         "ticks_run": schedule.ticks_run(),
@@ -139,9 +182,11 @@ fn run(mut context: ProcessContext) -> anyhow::Result<()> {
         "wall_s": seconds_between(start_ns, monotonic_ns()),
         "last_deadline_s": seconds_between(start_ns, last_tick_ns),
         "rate_hz": settings.rate_hz,
-        "published": publisher.next_seq(),
+        "published": outputs.iter().map(|o| o.publisher.next_seq()).sum::<u64>(),
+        "estimators": estimators,
+        "samples": per_sensor,
         "imu_dropped": dropped_imu,
-        "imu_refused": refused_imu,
+        "imu_refused": engine.sample_counts()[Sensor::Imu.index()].rejected,
     });
     println!("{summary}");
     Ok(())

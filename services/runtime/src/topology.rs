@@ -8,8 +8,11 @@ use shmfusion_config::{Config, Role, SensorKind};
 #[derive(Debug, Clone, PartialEq)]
 pub struct PublishedChannel {
     pub channel: Channel,
-    /// The publishing process.
+    /// The owner segment of the service name: the publishing process, or for fused states the
+    /// estimator (a fusion process publishes one fused-state service per estimator).
     pub owner: String,
+    /// The publishing process (its iceoryx2 node name).
+    pub process: String,
     /// Its nominal rate, Hz.
     pub rate_hz: f64,
 }
@@ -32,26 +35,31 @@ pub fn sensor_channel(kind: SensorKind) -> Channel {
     }
 }
 
-/// Every channel the processes of `config` publish, in configuration order.
+/// Every channel the processes of `config` publish, in configuration order; a fusion process
+/// publishes one fused-state channel per estimator, at the estimator's rate.
 pub fn published_channels(config: &Config) -> Vec<PublishedChannel> {
-    config
-        .processes
-        .iter()
-        .filter_map(|process| {
-            let (channel, rate_hz) = match &process.role {
-                Role::Sensor(s) => (sensor_channel(s.kind), s.rate_hz),
-                Role::Fusion(f) => (Channel::Fused, f.rate_hz),
-                Role::Controller(c) => (Channel::Command, c.rate_hz),
-                Role::Health(h) => (Channel::Health, h.rate_hz),
-                Role::Logger(_) => return None,
-            };
-            Some(PublishedChannel {
-                channel,
-                owner: process.name.clone(),
-                rate_hz,
-            })
-        })
-        .collect()
+    let mut channels = Vec::new();
+    for process in &config.processes {
+        let own = |channel, rate_hz| PublishedChannel {
+            channel,
+            owner: process.name.clone(),
+            process: process.name.clone(),
+            rate_hz,
+        };
+        match &process.role {
+            Role::Sensor(s) => channels.push(own(sensor_channel(s.kind), s.rate_hz)),
+            Role::Fusion(f) => channels.extend(f.estimators.iter().map(|e| PublishedChannel {
+                channel: Channel::Fused,
+                owner: e.name.clone(),
+                process: process.name.clone(),
+                rate_hz: e.rate_hz,
+            })),
+            Role::Controller(c) => channels.push(own(Channel::Command, c.rate_hz)),
+            Role::Health(h) => channels.push(own(Channel::Health, h.rate_hz)),
+            Role::Logger(_) => {}
+        }
+    }
+    channels
 }
 
 #[cfg(test)]
@@ -65,7 +73,12 @@ mod tests {
         let topics: Vec<_> = channels.iter().map(|c| c.topic()).collect();
         assert_eq!(topics.len(), 8, "{topics:?}");
         assert!(topics.contains(&"/imu/imu".to_string()));
-        assert!(topics.contains(&"/fused/fusion".to_string()));
+        assert!(topics.contains(&"/fused/complementary".to_string()));
+        let fused = channels
+            .iter()
+            .find(|c| c.channel == Channel::Fused)
+            .unwrap();
+        assert_eq!(fused.process, "fusion");
         assert!(topics.contains(&"/command/controller".to_string()));
         assert!(topics.contains(&"/health/health".to_string()));
     }

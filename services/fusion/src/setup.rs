@@ -1,0 +1,88 @@
+//! The engine a configuration describes: the estimators of a fusion process, with the
+//! staleness limits of the configured sensors.
+
+use shmfusion_config::{Config, EstimatorMethod, FusionSettings, SensorKind};
+use shmfusion_estimators::complementary::filtered_sigma;
+use shmfusion_estimators::engine::{
+    stale_after_s, ComplementaryConfig, EngineSettings, EstimatorSpec, Method, Sensor,
+};
+use shmfusion_estimators::STANDARD_GRAVITY;
+
+/// The engine settings of fusion process `fusion` of `config`.
+pub fn engine_settings(config: &Config, fusion: &FusionSettings) -> EngineSettings {
+    let mut settings = EngineSettings {
+        estimators: fusion.estimators.iter().map(estimator_spec).collect(),
+        ..Default::default()
+    };
+    for (_, sensor) in config.sensors() {
+        let index = sensor_of(sensor.kind).index();
+        // With two sensors of a kind, the slower one's limit: stale means all are silent.
+        let limit = stale_after_s(sensor.rate_hz);
+        let slot = &mut settings.stale_after_s[index];
+        *slot = Some(slot.map_or(limit, |l: f64| l.max(limit)));
+    }
+    settings
+}
+
+/// The engine's sensor of a configured sensor kind.
+fn sensor_of(kind: SensorKind) -> Sensor {
+    match kind {
+        SensorKind::Imu => Sensor::Imu,
+        SensorKind::Magnetometer => Sensor::Magnetometer,
+        SensorKind::Climate => Sensor::Climate,
+        SensorKind::Ultrasonic => Sensor::Ultrasonic,
+        SensorKind::Gnss => Sensor::Gnss,
+    }
+}
+
+/// The fusion process of `config`: the first one, or the one called `name`.
+pub fn fusion_process<'c>(
+    config: &'c Config,
+    name: Option<&str>,
+) -> Option<(&'c str, &'c FusionSettings)> {
+    config.processes.iter().find_map(|p| match &p.role {
+        shmfusion_config::Role::Fusion(f) if name.is_none_or(|n| n == p.name) => {
+            Some((p.name.as_str(), f))
+        }
+        _ => None,
+    })
+}
+
+fn estimator_spec(configured: &shmfusion_config::EstimatorSettings) -> EstimatorSpec {
+    let method = match &configured.method {
+        EstimatorMethod::Complementary(c) => {
+            let tau_s = c.tau_s(STANDARD_GRAVITY);
+            Method::Complementary(ComplementaryConfig {
+                tau_s,
+                attitude_variance: match (c.accel_vrw, c.gyro_arw) {
+                    (Some(v), Some(theta)) => {
+                        Some(filtered_sigma(tau_s, v, theta, STANDARD_GRAVITY).powi(2))
+                    }
+                    _ => None,
+                },
+            })
+        }
+    };
+    EstimatorSpec {
+        name: configured.name.clone(),
+        rate_hz: configured.rate_hz,
+        method,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_default_configuration_gives_every_estimator_and_sensor_limit() {
+        let config = Config::load(None).unwrap();
+        let (name, fusion) = fusion_process(&config, None).unwrap();
+        assert_eq!(name, "fusion");
+        let settings = engine_settings(&config, fusion);
+        assert_eq!(settings.estimators.len(), fusion.estimators.len());
+        assert_eq!(settings.stale_after_s[Sensor::Imu.index()], Some(0.05));
+        assert_eq!(settings.stale_after_s[Sensor::Gnss.index()], Some(0.6));
+        assert!(shmfusion_estimators::engine::Engine::new(&settings).is_ok());
+    }
+}
