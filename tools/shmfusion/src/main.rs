@@ -1,6 +1,7 @@
 //! `shmfusion`: the command-line front end. `shmfusion up` (or plain `shmfusion`) starts the
 //! pipeline of a configuration, every part its own process, and supervises it.
 
+mod replay;
 mod up;
 
 use std::path::PathBuf;
@@ -24,6 +25,8 @@ enum Command {
     /// Start every process of a configuration and supervise them until Ctrl-C, SIGTERM or
     /// --duration.
     Up(UpArgs),
+    /// Run the configured estimators over a recorded file (no IPC) and write their outputs as CSV.
+    Replay(replay::ReplayArgs),
 }
 
 #[derive(Debug, Default, clap::Args)]
@@ -50,5 +53,6 @@ fn main() -> ExitCode {
     };
     match cli.command.unwrap_or(Command::Up(UpArgs::default())) {
         Command::Up(args) => up::run(args),
+        Command::Replay(args) => replay::run(args),
     }
 }

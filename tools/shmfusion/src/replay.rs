@@ -1,0 +1,224 @@
+//! `shmfusion replay`: runs a configuration's estimators over a recorded file, with no IPC and
+//! no clock, through the same engine as the fusion daemon, and writes one CSV row per
+//! estimator output. The same file and configuration always give the same rows.
+//!
+//! Samples are handed to the engine in file time order; before the first sample of a newer time
+//! the engine is advanced to the time before it, so every tick sees exactly the samples up to
+//! its time (the daemon's rule).
+//!
+//! # Angles
+//! The output's angles are shmfusion's (body FLU to ENU, Z-Y-X), except for x-io input, whose
+//! angles follow imufusion's default convention so the two compare directly: the same body
+//! axes (x-io's sensor frame is FLU), an NWU earth frame, so roll and pitch are identical and
+//! yaw is measured from north, `yaw_NWU = yaw_ENU − 90°`.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use shmfusion_config::Config;
+use shmfusion_estimators::attitude::wrap_pi;
+use shmfusion_estimators::engine::{Engine, Output, Sample};
+use shmfusion_formats::{open, open_time_ordered, DeviceScale, Format, Record};
+use shmfusion_fusion::{samples, setup};
+
+/// The file formats replay reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ReplayFormat {
+    /// x-io Technologies' sensor CSV (the Fusion AHRS library's example data).
+    Xio,
+    /// The dissertation's device lines, with the MPU-6050/HMC5883L datasheet scales.
+    Device,
+    /// A shmfusion MCAP log (`shmfusion up` writes them).
+    Mcap,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct ReplayArgs {
+    /// The recorded file.
+    #[arg(long)]
+    pub input: PathBuf,
+    /// Its format (default: from the extension, `.mcap` or else x-io CSV).
+    #[arg(long, value_enum)]
+    pub format: Option<ReplayFormat>,
+    /// Configuration whose (first) fusion process's estimators run (default: the embedded one).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// The CSV to write: `t_s,estimator,roll_deg,pitch_deg,yaw_deg,vx,vy,vz,px,py,pz`.
+    #[arg(long)]
+    pub output: PathBuf,
+}
+
+/// The output's header line.
+pub const CSV_HEADER: &str = "t_s,estimator,roll_deg,pitch_deg,yaw_deg,vx,vy,vz,px,py,pz";
+
+pub fn run(args: ReplayArgs) -> ExitCode {
+    match replay(&args) {
+        Ok(summary) => {
+            println!("{summary}");
+            ExitCode::SUCCESS
+        }
+        Err(Failure::Config(e)) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Other(e)) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+enum Failure {
+    Config(shmfusion_config::ConfigError),
+    Other(anyhow::Error),
+}
+
+impl<E: Into<anyhow::Error>> From<E> for Failure {
+    fn from(e: E) -> Self {
+        Failure::Other(e.into())
+    }
+}
+
+fn format_of(args: &ReplayArgs) -> ReplayFormat {
+    args.format.unwrap_or_else(|| {
+        match args.input.extension().and_then(|e| e.to_str()) {
+            Some("mcap") => ReplayFormat::Mcap,
+            _ => ReplayFormat::Xio,
+        }
+    })
+}
+
+/// The angles as written: shmfusion's, or imufusion's for x-io input.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Convention {
+    Enu,
+    ImufusionNwu,
+}
+
+fn replay(args: &ReplayArgs) -> Result<serde_json::Value, Failure> {
+    let config = Config::load(args.config.as_deref()).map_err(Failure::Config)?;
+    let Some((fusion_name, fusion)) = setup::fusion_process(&config, None) else {
+        return Err(anyhow::anyhow!(
+            "{}: no process of kind fusion, so no estimator to replay",
+            config.origin
+        )
+        .into());
+    };
+    let mut engine = Engine::new(&setup::engine_settings(&config, fusion))?;
+    let names: Vec<String> = engine.estimators().map(|e| e.name.clone()).collect();
+    let format = format_of(args);
+    let convention = match format {
+        ReplayFormat::Xio => Convention::ImufusionNwu,
+        _ => Convention::Enu,
+    };
+    let records = match format {
+        ReplayFormat::Xio => open(&args.input, &Format::Xio)?,
+        ReplayFormat::Device => open(&args.input, &Format::Device(DeviceScale::default()))?,
+        ReplayFormat::Mcap => Box::new(open_time_ordered(&args.input, &Format::Mcap)?),
+    };
+    let file = std::fs::File::create(&args.output)
+        .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", args.output.display()))?;
+    let mut csv = std::io::BufWriter::new(file);
+    writeln!(csv, "{CSV_HEADER}")?;
+
+    let progress = indicatif::ProgressBar::new_spinner();
+    progress.set_style(
+        indicatif::ProgressStyle::with_template("{spinner} {pos} records {msg} ({elapsed})")
+            .expect("a valid template"),
+    );
+    let mut out: Vec<Output> = Vec::new();
+    let mut rows = 0u64;
+    let mut bad = 0u64;
+    let mut records_read = 0u64;
+    let mut last_t: Option<f64> = None;
+    let mut write_outputs = |out: &mut Vec<Output>, csv: &mut dyn Write| -> std::io::Result<()> {
+        for o in out.drain(..) {
+            write_row(csv, &names[o.estimator], &o, convention)?;
+            rows += 1;
+        }
+        Ok(())
+    };
+    for item in records {
+        let record = match item {
+            Ok(record) => record,
+            Err(e) => {
+                // One bad line is reported and skipped; what was read stays.
+                progress.suspend(|| eprintln!("warning: {e}"));
+                bad += 1;
+                continue;
+            }
+        };
+        let sample = sample_of(&record);
+        let t = sample.t_s();
+        if let Some(last) = last_t.filter(|&last| t > last) {
+            engine.advance_to(last, &mut out);
+            write_outputs(&mut out, &mut csv)?;
+        }
+        last_t = Some(last_t.map_or(t, |l: f64| l.max(t)));
+        engine.push(sample);
+        records_read += 1;
+        if records_read % 4096 == 0 {
+            progress.set_position(records_read);
+            progress.set_message(format!("t = {t:.1} s"));
+        }
+    }
+    if let Some(last) = last_t {
+        engine.advance_to(last, &mut out);
+        write_outputs(&mut out, &mut csv)?;
+    }
+    csv.flush()?;
+    progress.finish_and_clear();
+    let counts = engine.sample_counts();
+    Ok(serde_json::json!({
+        "input": args.input.display().to_string(),
+        "output": args.output.display().to_string(),
+        "fusion": fusion_name,
+        "estimators": names,
+        "records": records_read,
+        "bad_records": bad,
+        "rows": rows,
+        "rejected": counts.iter().map(|c| c.rejected).sum::<u64>(),
+        "filtered": counts.iter().map(|c| c.filtered).sum::<u64>(),
+        "late": counts.iter().map(|c| c.late).sum::<u64>(),
+    }))
+}
+
+fn sample_of(record: &Record) -> Sample {
+    match record {
+        Record::Imu(s) => samples::imu(s),
+        Record::Magnetometer(s) => samples::magnetometer(s),
+        Record::Climate(s) => samples::climate(s),
+        Record::Ultrasonic(s) => samples::range(s),
+        Record::Gnss(s) => samples::gnss(s),
+    }
+}
+
+/// One CSV row; states the estimator does not estimate are empty fields.
+fn write_row(
+    csv: &mut dyn Write,
+    name: &str,
+    output: &Output,
+    convention: Convention,
+) -> std::io::Result<()> {
+    let e = &output.estimate;
+    let yaw = match convention {
+        Convention::Enu => e.euler.yaw,
+        Convention::ImufusionNwu => wrap_pi(e.euler.yaw - std::f64::consts::FRAC_PI_2),
+    };
+    let vector = |v: Option<nalgebra::Vector3<f64>>| match v {
+        Some(v) => format!("{:.6},{:.6},{:.6}", v.x, v.y, v.z),
+        None => ",,".to_string(),
+    };
+    writeln!(
+        csv,
+        "{:.6},{name},{:.6},{:.6},{:.6},{},{}",
+        e.t_s,
+        e.euler.roll.to_degrees(),
+        e.euler.pitch.to_degrees(),
+        yaw.to_degrees(),
+        vector(e.velocity),
+        vector(e.position),
+    )
+}
+
