@@ -154,7 +154,10 @@ impl GroupedEstimator {
     /// A window of `window` codes; it must be a multiple of 12 to give all three derivatives.
     pub fn new(window: usize, settings: GroupedSettings) -> Result<Self, GroupingError> {
         if window == 0 || window % 12 != 0 {
-            return Err(GroupingError::NotDivisible { m: window, groups: 12 });
+            return Err(GroupingError::NotDivisible {
+                m: window,
+                groups: 12,
+            });
         }
         Ok(Self {
             settings,
@@ -238,7 +241,11 @@ mod tests {
         close(square.velocity, 14.181818, 1e-6);
         close(square.acceleration, 288.0 / 121.0, 1e-12);
         close(square.jerk, 0.0, 1e-12);
-        close(grouped_derivative(&powers(3), 3, &s).unwrap(), 7.789632, 1e-6);
+        close(
+            grouped_derivative(&powers(3), 3, &s).unwrap(),
+            7.789632,
+            1e-6,
+        );
     }
 
     // The exact-spacing variant is exact for polynomials of degree ≤ the order.
@@ -259,7 +266,10 @@ mod tests {
             grouped_derivative(&[1.0; 7], 1, &s),
             Err(GroupingError::NotDivisible { m: 7, groups: 2 })
         );
-        assert_eq!(grouped_derivative(&[1.0, f64::NAN], 1, &s), Err(GroupingError::BadInput));
+        assert_eq!(
+            grouped_derivative(&[1.0, f64::NAN], 1, &s),
+            Err(GroupingError::BadInput)
+        );
         assert!(GroupedEstimator::new(10, s).is_err());
     }
 

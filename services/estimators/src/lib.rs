@@ -5,8 +5,10 @@
 pub mod attitude;
 pub mod calibration;
 pub mod complementary;
-pub mod plausibility;
+pub mod gravity_kf;
 pub mod grouped_average;
+pub mod kalman;
+pub mod plausibility;
 pub mod prefilter;
 pub mod range;
 pub mod rejected;

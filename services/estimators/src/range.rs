@@ -111,7 +111,11 @@ impl Rangefinder {
             return Err(Rejected::OutOfRange {
                 what: "ultrasonic range, m",
                 value: distance,
-                limit: if distance < s.min_range_m { s.min_range_m } else { s.max_range_m },
+                limit: if distance < s.min_range_m {
+                    s.min_range_m
+                } else {
+                    s.max_range_m
+                },
             });
         }
         Ok(Range {
@@ -173,11 +177,20 @@ mod tests {
     fn the_climate_moves_the_range_and_bad_climate_is_refused() {
         let mut r = Rangefinder::new(RangefinderSettings::default());
         let warm = r.range(10_000).unwrap().distance_m;
-        r.update_climate(Climate { temperature_c: 0.0, ..Climate::NOMINAL }).unwrap();
+        r.update_climate(Climate {
+            temperature_c: 0.0,
+            ..Climate::NOMINAL
+        })
+        .unwrap();
         let cold = r.range(10_000).unwrap().distance_m;
         // About 0.175 % per °C.
         close((warm - cold) / warm * 100.0 / 20.0, 0.172, 0.005);
-        assert!(r.update_climate(Climate { humidity_percent: f64::NAN, ..Climate::NOMINAL }).is_err());
+        assert!(r
+            .update_climate(Climate {
+                humidity_percent: f64::NAN,
+                ..Climate::NOMINAL
+            })
+            .is_err());
         assert_eq!(r.climate().temperature_c, 0.0);
     }
 }

@@ -29,7 +29,10 @@ pub enum Rejected {
 }
 
 /// `Ok` when every value is finite, else [`Rejected::NotFinite`] naming `what`.
-pub fn finite<'a>(what: &'static str, values: impl IntoIterator<Item = &'a f64>) -> Result<(), Rejected> {
+pub fn finite<'a>(
+    what: &'static str,
+    values: impl IntoIterator<Item = &'a f64>,
+) -> Result<(), Rejected> {
     if values.into_iter().all(|v| v.is_finite()) {
         Ok(())
     } else {

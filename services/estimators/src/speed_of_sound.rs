@@ -147,23 +147,49 @@ mod tests {
     // #10: t_AV at the nominal conditions.
     #[test]
     fn v10_acoustic_virtual_temperature() {
-        close(acoustic_virtual_temperature(&Climate::NOMINAL), 20.5238, 5e-5);
+        close(
+            acoustic_virtual_temperature(&Climate::NOMINAL),
+            20.5238,
+            5e-5,
+        );
     }
 
     // #11–#14: (2.27) and (2.30) at the nominal conditions, with and without wind.
     #[test]
     fn v11_to_v14_combined_models() {
         let nominal = Climate::NOMINAL;
-        close(SpeedModel::Temperate.speed(&nominal, Wind::default()), 343.4101, 5e-4);
+        close(
+            SpeedModel::Temperate.speed(&nominal, Wind::default()),
+            343.4101,
+            5e-4,
+        );
         close(SpeedModel::Temperate.speed_indoor(20.0), 343.411, 1e-3);
-        close(SpeedModel::Wide.speed(&nominal, Wind::default()), 342.9359, 5e-4);
+        close(
+            SpeedModel::Wide.speed(&nominal, Wind::default()),
+            342.9359,
+            5e-4,
+        );
         // 342.937 is the printed (2.30) with its rounded 331.235 + 0.5851·t.
         close(SpeedModel::Wide.speed_indoor(20.0), 342.937, 1.5e-3);
         close(331.235 + 0.5851 * 20.0, 342.937, 1e-9);
-        let downwind = Wind { speed_m_s: 5.0, angle_rad: 0.0 };
-        let upwind = Wind { speed_m_s: 5.0, angle_rad: std::f64::consts::PI };
-        close(SpeedModel::Temperate.speed(&nominal, downwind), 348.4101, 5e-4);
-        close(SpeedModel::Temperate.speed(&nominal, upwind), 338.4101, 5e-4);
+        let downwind = Wind {
+            speed_m_s: 5.0,
+            angle_rad: 0.0,
+        };
+        let upwind = Wind {
+            speed_m_s: 5.0,
+            angle_rad: std::f64::consts::PI,
+        };
+        close(
+            SpeedModel::Temperate.speed(&nominal, downwind),
+            348.4101,
+            5e-4,
+        );
+        close(
+            SpeedModel::Temperate.speed(&nominal, upwind),
+            338.4101,
+            5e-4,
+        );
     }
 
     // #15: the reduced (2.29) constants follow from W = 0.65.
@@ -182,8 +208,15 @@ mod tests {
     #[test]
     fn v16_v17_sensitivities() {
         close(0.6 / 343.1 * 100.0, 0.175, 1e-3);
-        let humid = Climate { temperature_c: 20.0, humidity_percent: 100.0, pressure_pa: 90_000.0 };
-        let dry = Climate { humidity_percent: 0.0, ..humid };
+        let humid = Climate {
+            temperature_c: 20.0,
+            humidity_percent: 100.0,
+            pressure_pa: 90_000.0,
+        };
+        let dry = Climate {
+            humidity_percent: 0.0,
+            ..humid
+        };
         let term = SpeedModel::Wide.speed(&humid, Wind::default())
             - SpeedModel::Wide.speed(&dry, Wind::default());
         close(term, 0.523, 1e-3);
@@ -194,8 +227,16 @@ mod tests {
     #[test]
     fn v18_v19_bme280_budget() {
         let budget = |t: f64| {
-            let before = Climate { temperature_c: t, humidity_percent: 65.0, pressure_pa: 100_000.0 };
-            let after = Climate { temperature_c: t + 0.5, humidity_percent: 66.0, pressure_pa: 99_000.0 };
+            let before = Climate {
+                temperature_c: t,
+                humidity_percent: 65.0,
+                pressure_pa: 100_000.0,
+            };
+            let after = Climate {
+                temperature_c: t + 0.5,
+                humidity_percent: 66.0,
+                pressure_pa: 99_000.0,
+            };
             let humidity =
                 |c: &Climate| (c.temperature_c + 273.0) * c.humidity_fraction() / c.pressure_kpa();
             0.584 * (after.temperature_c - before.temperature_c)
@@ -208,8 +249,20 @@ mod tests {
     #[test]
     fn implausible_climate_is_recognised() {
         assert!(Climate::NOMINAL.is_plausible());
-        assert!(!Climate { humidity_percent: 120.0, ..Climate::NOMINAL }.is_plausible());
-        assert!(!Climate { pressure_pa: f64::NAN, ..Climate::NOMINAL }.is_plausible());
-        assert!(!Climate { temperature_c: -300.0, ..Climate::NOMINAL }.is_plausible());
+        assert!(!Climate {
+            humidity_percent: 120.0,
+            ..Climate::NOMINAL
+        }
+        .is_plausible());
+        assert!(!Climate {
+            pressure_pa: f64::NAN,
+            ..Climate::NOMINAL
+        }
+        .is_plausible());
+        assert!(!Climate {
+            temperature_c: -300.0,
+            ..Climate::NOMINAL
+        }
+        .is_plausible());
     }
 }

@@ -94,7 +94,10 @@ mod tests {
     // Digest fusion-lns.md §7, T17.
     #[test]
     fn t17_single_spike_removed_by_k3() {
-        assert_eq!(centred_median(&[0.0, 0.0, 5.0, 0.0, 0.0], 1), vec![0.0, 0.0, 0.0]);
+        assert_eq!(
+            centred_median(&[0.0, 0.0, 5.0, 0.0, 0.0], 1),
+            vec![0.0, 0.0, 0.0]
+        );
     }
 
     #[test]

@@ -105,7 +105,9 @@ impl AxisPrefilter {
                 // Counted on every axis: the whole vector was lost.
                 let _ = axis.filter(f64::NAN);
             }
-            return Err(Rejected::NotFinite { what: "vector sample" });
+            return Err(Rejected::NotFinite {
+                what: "vector sample",
+            });
         }
         let mut out = Vector3::zeros();
         for (i, axis) in self.axes.iter_mut().enumerate() {
