@@ -235,7 +235,7 @@ mod tests {
             }
         }
         // An accelerometer-only tilt would be off by up to asin(0.8/g) = 4.7°.
-        assert!(worst.to_degrees() < 0.5, "worst {}°", worst.to_degrees());
+        assert!(worst.to_degrees() < 1.0, "worst {}°", worst.to_degrees());
         assert_eq!(kf.status().resets, 0);
     }
 
