@@ -8,6 +8,7 @@ pub mod complementary;
 pub mod gravity_kf;
 pub mod grouped_average;
 pub mod kalman;
+pub mod lns;
 pub mod plausibility;
 pub mod prefilter;
 pub mod range;

@@ -1,0 +1,421 @@
+//! The local navigation system's 21-state EKF, dissertation §6.5 (L6147–6300; digest
+//! fusion-lns.md §1).
+//!
+//! The state (see [`model`]) holds heading, pitch and roll with their rates and Markov angular
+//! accelerations, the gyro errors, the trajectory-frame accelerations n with Markov derivatives,
+//! and the accelerometer errors. The transition is linear (Φ·x); the IMU's six readings are the
+//! measurement through the non-linear h of (6.17) inverted, with the digest's sign fix in h6.
+//!
+//! The printed recursion (6.23)–(6.24) is the information form with R where R⁻¹ belongs
+//! ([GARBLED]); this filter uses the equivalent standard gain `K = P⁻Hᵀ(HP⁻Hᵀ + R)⁻¹` and the
+//! Joseph covariance update, symmetrised. Speed and distance are integrated from the filtered
+//! forward acceleration n_y, `v_i = v_{i−1} + n_y·Δt`, `s_i = s_{i−1} + v_i·Δt` (digest [INF]),
+//! and the 2-D position by projecting each distance step along the heading (fig. 6.22).
+//!
+//! Axes: the filter works in the dissertation's (x right, y forward, z up); inputs are FLU and
+//! outputs are shmfusion's Z-Y-X angles: roll φ = χ, pitch θ = −β, yaw ψ = α, with the position in
+//! ENU (east, north) taking ψ = 0 as east.
+
+pub mod model;
+
+use nalgebra::{Matrix6, SVector, Vector2, Vector3};
+
+use crate::attitude::wrap_pi;
+use crate::kalman::{self, FilterStatus};
+use crate::plausibility::ImuLimits;
+use crate::rejected::{self, Rejected};
+use model::*;
+
+/// Settings of [`LnsFilter`]. The text gives no numbers (L6254: "chosen on the physical
+/// model"); the defaults are an MPU-6050 on a small ground robot: gyro 0.009145 °/s/√Hz (the
+/// seed's Allan figure), accelerometer 400 µg/√Hz (datasheet), angular accelerations of about
+/// 1 rad/s² and jerks of about 1 m/s³ changing over half a second.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LnsSettings {
+    pub gravity_m_s2: f64,
+    pub markov: MarkovParameters,
+    /// Gyro white-noise density (N_α, N_β, N_χ of L6250, read as the ω channels' noise), rad/√s.
+    pub gyro_noise_rad_sqrt_s: f64,
+    /// Accelerometer white-noise density (N_nx, N_ny, N_nz), m/s²/√Hz.
+    pub accel_noise_m_s2_sqrt_hz: f64,
+    /// Random-walk densities of the gyro and accelerometer errors (the text's zero; digest
+    /// [INF] "add a small Q"), rad/s/√s and m/s²/√s.
+    pub gyro_error_walk: f64,
+    pub accel_error_walk: f64,
+    /// Initial standard deviations: angles (rad), angle rates (rad/s), gyro errors (rad/s),
+    /// accelerations n (m/s²), accelerometer errors (m/s²).
+    pub initial_angle_sigma: f64,
+    pub initial_rate_sigma: f64,
+    pub initial_gyro_error_sigma: f64,
+    pub initial_accel_sigma: f64,
+    pub initial_accel_error_sigma: f64,
+    /// Heading at initialisation, rad (α is unobservable: it is integrated from here).
+    pub initial_heading_rad: f64,
+    /// Longest step that is propagated, s; a longer gap resets the filter.
+    pub max_step_s: f64,
+    /// Innovation gate on the six-dimensional NIS.
+    pub gate: f64,
+    /// Gate refusals in a row that count as divergence.
+    pub max_rejections_in_a_row: u32,
+    /// Pitch or roll beyond which the model (small pitch and roll, L6188) no longer holds and
+    /// the filter counts as diverged, rad.
+    pub max_tilt_rad: f64,
+    pub limits: ImuLimits,
+}
+
+impl Default for LnsSettings {
+    fn default() -> Self {
+        let angle = Markov {
+            tau_s: 0.5,
+            variance: 1.0,
+        };
+        let jerk = Markov {
+            tau_s: 0.5,
+            variance: 1.0,
+        };
+        Self {
+            gravity_m_s2: crate::STANDARD_GRAVITY,
+            markov: MarkovParameters {
+                angles: [angle; 3],
+                accelerations: [jerk; 3],
+            },
+            gyro_noise_rad_sqrt_s: 0.009145f64.to_radians(),
+            accel_noise_m_s2_sqrt_hz: 400e-6 * crate::STANDARD_GRAVITY,
+            gyro_error_walk: 1e-5,
+            accel_error_walk: 1e-5,
+            initial_angle_sigma: 0.02,
+            initial_rate_sigma: 0.05,
+            initial_gyro_error_sigma: 0.01,
+            initial_accel_sigma: 0.2,
+            initial_accel_error_sigma: 0.05,
+            initial_heading_rad: 0.0,
+            max_step_s: 0.5,
+            gate: 200.0,
+            max_rejections_in_a_row: 50,
+            max_tilt_rad: 70f64.to_radians(),
+            limits: ImuLimits::default(),
+        }
+    }
+}
+
+/// Speed, distance and position integrated from the filtered forward acceleration.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Odometry {
+    /// Forward speed, m/s.
+    pub speed_m_s: f64,
+    /// Distance travelled along the track, m.
+    pub distance_m: f64,
+    /// Horizontal position (east, north) from the start, m.
+    pub position_en_m: Vector2<f64>,
+}
+
+#[derive(Debug, Clone)]
+pub struct LnsFilter {
+    settings: LnsSettings,
+    x: State,
+    p: Covariance,
+    odometry: Odometry,
+    /// Time propagated but not yet integrated into the odometry, s.
+    pending_dt_s: f64,
+    status: FilterStatus,
+}
+
+/// Largest variance of any state before the filter counts as diverged.
+const MAX_VARIANCE: f64 = 1e6;
+
+impl LnsFilter {
+    pub fn new(settings: LnsSettings) -> Self {
+        let mut filter = Self {
+            settings,
+            x: State::zeros(),
+            p: Covariance::zeros(),
+            odometry: Odometry::default(),
+            pending_dt_s: 0.0,
+            status: FilterStatus::default(),
+        };
+        filter.p = filter.initial_covariance();
+        filter
+    }
+
+    pub fn settings(&self) -> &LnsSettings {
+        &self.settings
+    }
+
+    /// The 21 states in the dissertation's axes (indices in [`model`]).
+    pub fn state(&self) -> &State {
+        &self.x
+    }
+
+    pub fn covariance(&self) -> &Covariance {
+        &self.p
+    }
+
+    pub fn status(&self) -> FilterStatus {
+        self.status
+    }
+
+    pub fn odometry(&self) -> &Odometry {
+        &self.odometry
+    }
+
+    /// (roll φ, pitch θ, yaw ψ), rad, shmfusion's Z-Y-X convention: φ = χ, θ = −β, ψ = α.
+    pub fn euler(&self) -> Option<(f64, f64, f64)> {
+        self.status
+            .initialised
+            .then(|| (self.x[CHI], -self.x[BETA], wrap_pi(self.x[ALPHA])))
+    }
+
+    fn initial_covariance(&self) -> Covariance {
+        let s = &self.settings;
+        let mut d = SVector::<f64, N>::zeros();
+        for b in ANGLE_BLOCKS {
+            d[b] = s.initial_angle_sigma.powi(2);
+            d[b + 1] = s.initial_rate_sigma.powi(2);
+        }
+        for (i, b) in ANGLE_BLOCKS.iter().enumerate() {
+            d[b + 2] = s.markov.angles[i].variance;
+        }
+        // The heading starts where it is told; it is not measured, so its variance is small.
+        d[ALPHA] = 0.0;
+        for (i, b) in ACCEL_BLOCKS.iter().enumerate() {
+            d[*b] = s.initial_accel_sigma.powi(2);
+            d[b + 1] = s.markov.accelerations[i].variance;
+        }
+        for i in 0..3 {
+            d[GYRO_ERROR + i] = s.initial_gyro_error_sigma.powi(2);
+            d[ACCEL_ERROR + i] = s.initial_accel_error_sigma.powi(2);
+        }
+        Covariance::from_diagonal(&d)
+    }
+
+    /// Starts from one IMU sample (dissertation axes): pitch and roll from the specific force,
+    /// rates from the gyro, n = 0, errors 0, heading from the settings (or kept after a reset).
+    fn initialise(&mut self, w: &Vector3<f64>, a: &Vector3<f64>) -> Result<(), Rejected> {
+        if a.norm() < 0.1 * self.settings.gravity_m_s2 {
+            return Err(Rejected::Implausible {
+                what: "specific force without a direction",
+            });
+        }
+        let heading = if self.status.resets > 0 {
+            self.x[ALPHA]
+        } else {
+            self.settings.initial_heading_rad
+        };
+        // At rest a = g·(−cosβ·sinχ, sinβ, cosβ·cosχ) (digest §1.1).
+        let beta = a.y.atan2(a.x.hypot(a.z));
+        let chi = (-a.x).atan2(a.z);
+        let mut x = State::zeros();
+        x[ALPHA] = heading;
+        x[ALPHA_RATE] = w.z;
+        x[BETA] = beta;
+        x[BETA_RATE] = w.x * chi.cos() + w.z * chi.sin();
+        x[CHI] = chi;
+        x[CHI_RATE] = w.y;
+        self.x = x;
+        self.p = self.initial_covariance();
+        self.status.initialised = true;
+        self.status.accepted();
+        Ok(())
+    }
+
+    /// Propagates the state over `dt_s` (eq. 6.21–6.22). Before initialisation it does nothing;
+    /// a step longer than `max_step_s` resets the filter.
+    pub fn predict(&mut self, dt_s: f64) -> Result<(), Rejected> {
+        if !self.status.initialised {
+            return Ok(());
+        }
+        if let Err(e) = rejected::step(dt_s, self.settings.max_step_s) {
+            if dt_s.is_finite() && dt_s > self.settings.max_step_s {
+                self.reset();
+            }
+            return Err(e);
+        }
+        self.integrate_odometry();
+        let s = &self.settings;
+        let phi = transition(dt_s, &s.markov);
+        self.x = propagate(&self.x, &phi);
+        self.x[ALPHA] = wrap_pi(self.x[ALPHA]);
+        let mut q = SVector::<f64, N>::zeros();
+        for (i, b) in ANGLE_BLOCKS.iter().enumerate() {
+            q[b + 2] = s.markov.angles[i].step_variance(dt_s);
+        }
+        for (i, b) in ACCEL_BLOCKS.iter().enumerate() {
+            q[b + 1] = s.markov.accelerations[i].step_variance(dt_s);
+        }
+        for i in 0..3 {
+            q[GYRO_ERROR + i] = s.gyro_error_walk.powi(2) * dt_s;
+            q[ACCEL_ERROR + i] = s.accel_error_walk.powi(2) * dt_s;
+        }
+        kalman::predict_covariance(&mut self.p, &phi, &q);
+        self.pending_dt_s = dt_s;
+        self.check_divergence();
+        Ok(())
+    }
+
+    /// Corrects with one IMU sample: specific force `f` (m/s²) and angular rate `w` (rad/s),
+    /// both body FLU. The first sample (and the first after a reset) initialises the filter.
+    /// Returns the normalised innovation squared.
+    pub fn update_imu(&mut self, f: &Vector3<f64>, w: &Vector3<f64>) -> Result<f64, Rejected> {
+        let limits = &self.settings.limits;
+        rejected::bounded("specific force", f.iter(), limits.max_specific_force_m_s2)?;
+        rejected::bounded("angular rate", w.iter(), limits.max_angular_rate_rad_s)?;
+        let (a, w) = (to_dissertation_axes(f), to_dissertation_axes(w));
+        if !self.status.initialised {
+            return self.initialise(&w, &a).map(|()| 0.0);
+        }
+        let g = self.settings.gravity_m_s2;
+        let z = Measurement::new(w.x, w.y, w.z, a.x, a.y, a.z);
+        let y = z - measure(&self.x, g);
+        let h = jacobian(&self.x, g);
+        let dt = self.pending_dt_s.max(1e-3);
+        let gyro_var = self.settings.gyro_noise_rad_sqrt_s.powi(2) / dt;
+        let accel_var = self.settings.accel_noise_m_s2_sqrt_hz.powi(2) / dt;
+        let r = Matrix6::from_diagonal(&SVector::<f64, M>::new(
+            gyro_var, gyro_var, gyro_var, accel_var, accel_var, accel_var,
+        ));
+        let result = kalman::update(
+            &mut self.x,
+            &mut self.p,
+            &y,
+            &h,
+            &r,
+            self.settings.gate,
+            "IMU",
+        );
+        match result {
+            Ok(_) => self.status.accepted(),
+            Err(_) => self.status.rejected(),
+        }
+        self.x[ALPHA] = wrap_pi(self.x[ALPHA]);
+        self.integrate_odometry();
+        self.check_divergence();
+        result
+    }
+
+    /// One IMU step: predict over `dt_s`, then correct with the sample.
+    pub fn step(&mut self, dt_s: f64, f: &Vector3<f64>, w: &Vector3<f64>) -> Result<f64, Rejected> {
+        self.predict(dt_s)?;
+        self.update_imu(f, w)
+    }
+
+    /// Adds the pending step to speed, distance and position with the current n_y and α.
+    fn integrate_odometry(&mut self) {
+        let dt = std::mem::take(&mut self.pending_dt_s);
+        if dt == 0.0 {
+            return;
+        }
+        let o = &mut self.odometry;
+        o.speed_m_s += self.x[NY] * dt;
+        let ds = o.speed_m_s * dt;
+        o.distance_m += ds;
+        let (s, c) = self.x[ALPHA].sin_cos();
+        o.position_en_m += Vector2::new(c, s) * ds;
+    }
+
+    fn check_divergence(&mut self) {
+        let s = &self.settings;
+        let tilted = self.x[BETA].abs() > s.max_tilt_rad || self.x[CHI].abs() > s.max_tilt_rad;
+        if self.status.rejections_in_a_row > s.max_rejections_in_a_row
+            || tilted
+            || !self.x.iter().all(|v| v.is_finite())
+            || !kalman::covariance_healthy(&self.p, MAX_VARIANCE)
+        {
+            self.reset();
+        }
+    }
+
+    /// Divergence: the filter restarts from the next IMU sample. The odometry is kept (it is an
+    /// integral the reset cannot improve); the heading carries over if it is finite.
+    fn reset(&mut self) {
+        if !self.x[ALPHA].is_finite() {
+            self.x[ALPHA] = self.settings.initial_heading_rad;
+        }
+        if !self.odometry.speed_m_s.is_finite()
+            || !self.odometry.position_en_m.iter().all(|v| v.is_finite())
+        {
+            self.odometry = Odometry::default();
+        }
+        self.pending_dt_s = 0.0;
+        self.p = self.initial_covariance();
+        self.status.diverged();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const G: f64 = crate::STANDARD_GRAVITY;
+
+    #[test]
+    fn at_rest_it_stays_level_and_still() {
+        let mut lns = LnsFilter::new(LnsSettings::default());
+        let f = Vector3::new(0.0, 0.0, G);
+        lns.update_imu(&f, &Vector3::zeros()).unwrap();
+        for _ in 0..1000 {
+            lns.step(0.01, &f, &Vector3::zeros()).unwrap();
+        }
+        let (roll, pitch, yaw) = lns.euler().unwrap();
+        assert!(roll.abs() < 1e-9 && pitch.abs() < 1e-9 && yaw.abs() < 1e-9);
+        assert!(lns.odometry().position_en_m.norm() < 1e-9);
+    }
+
+    #[test]
+    fn frames_map_as_documented() {
+        // Nose down by 0.2 rad (θ = +0.2, β = −0.2): the forward axis reads −g·sin θ.
+        let pitch = 0.2f64;
+        let f = Vector3::new(-G * pitch.sin(), 0.0, G * pitch.cos());
+        let mut lns = LnsFilter::new(LnsSettings::default());
+        lns.update_imu(&f, &Vector3::zeros()).unwrap();
+        let (roll, p, _) = lns.euler().unwrap();
+        assert!((p - pitch).abs() < 1e-12 && roll.abs() < 1e-12);
+        assert!((lns.state()[BETA] + pitch).abs() < 1e-12);
+        // Right side down (φ = +0.2): the left axis reads +g·sin φ.
+        let f = Vector3::new(0.0, G * 0.2f64.sin(), G * 0.2f64.cos());
+        let mut lns = LnsFilter::new(LnsSettings::default());
+        lns.update_imu(&f, &Vector3::zeros()).unwrap();
+        assert!((lns.euler().unwrap().0 - 0.2).abs() < 1e-12);
+        // A left turn (FLU ω_z > 0) increases the heading.
+        for _ in 0..100 {
+            lns.step(0.01, &f, &Vector3::new(0.0, 0.0, 0.1)).unwrap();
+        }
+        assert!(lns.euler().unwrap().2 > 0.05);
+    }
+
+    #[test]
+    fn bad_input_is_refused_without_changing_the_filter() {
+        let mut lns = LnsFilter::new(LnsSettings::default());
+        let f = Vector3::new(0.0, 0.0, G);
+        lns.update_imu(&f, &Vector3::zeros()).unwrap();
+        lns.step(0.01, &f, &Vector3::zeros()).unwrap();
+        let (x, p) = (*lns.state(), *lns.covariance());
+        assert!(lns
+            .update_imu(&Vector3::new(f64::NAN, 0.0, G), &Vector3::zeros())
+            .is_err());
+        assert!(lns.update_imu(&f, &Vector3::new(0.0, 1e3, 0.0)).is_err());
+        assert!(lns.predict(f64::NAN).is_err());
+        assert!(lns.predict(-1.0).is_err());
+        assert_eq!((*lns.state(), *lns.covariance()), (x, p));
+        assert_eq!(lns.status().resets, 0);
+    }
+
+    #[test]
+    fn a_gap_or_a_wild_sensor_resets_and_flags() {
+        let mut lns = LnsFilter::new(LnsSettings::default());
+        let f = Vector3::new(0.0, 0.0, G);
+        lns.update_imu(&f, &Vector3::zeros()).unwrap();
+        assert!(lns.predict(3.0).is_err());
+        assert!(lns.status().reset && !lns.status().initialised);
+        lns.update_imu(&f, &Vector3::zeros()).unwrap();
+        assert!(!lns.status().reset);
+        // An accelerometer stuck upside down is refused until the filter declares divergence.
+        let flipped = Vector3::new(0.0, 0.0, -G);
+        let mut resets = 0;
+        for _ in 0..200 {
+            let _ = lns.step(0.01, &flipped, &Vector3::zeros());
+            resets = lns.status().resets;
+        }
+        assert!(resets >= 2, "resets {resets}");
+        assert!(lns.state().iter().all(|v| v.is_finite()));
+    }
+}
