@@ -5,6 +5,7 @@
 pub mod attitude;
 pub mod calibration;
 pub mod complementary;
+pub mod error_state;
 pub mod plausibility;
 
 /// Standard gravity, m/s². (The dissertation's calibration uses Kyiv's local 9.8106.)

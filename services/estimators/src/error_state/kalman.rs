@@ -1,0 +1,116 @@
+//! One Kalman measurement update of the error state, shared by every aiding sensor: innovation
+//! covariance, chi-square gate on the normalised innovation squared (NIS), gain, and the
+//! Joseph-form covariance update.
+
+use nalgebra::{Cholesky, SMatrix, SVector};
+
+use super::covariance::{ErrorCovariance, ErrorVector, N};
+
+/// A linearised measurement: `residual = z − h(x̂) ≈ H·δx + noise`, noise covariance `noise`.
+pub struct Measurement<const M: usize> {
+    pub jacobian: SMatrix<f64, M, N>,
+    pub residual: SVector<f64, M>,
+    pub noise: SMatrix<f64, M, M>,
+}
+
+/// The outcome of an accepted update.
+pub struct Correction {
+    /// The estimated error, to be injected into the nominal state.
+    pub error: ErrorVector,
+    /// The updated covariance (before the injection reset).
+    pub covariance: ErrorCovariance,
+    /// Normalised innovation squared, `yᵀS⁻¹y`.
+    pub nis: f64,
+}
+
+/// Why an update was not applied.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum UpdateFault {
+    /// `S = H·P·Hᵀ + R` has no Cholesky factor.
+    InnovationNotPositiveDefinite,
+    /// The NIS exceeds the gate (or is not a number).
+    Gated { nis: f64, threshold: f64 },
+}
+
+/// The update of `p` by `measurement`, refused when its NIS exceeds `gate`.
+///
+/// The covariance uses the Joseph form `(I − KH)·P·(I − KH)ᵀ + K·R·Kᵀ`, which stays symmetric
+/// positive semi-definite under rounding and for any gain, where the short form `(I − KH)·P`
+/// can lose both.
+pub fn update<const M: usize>(
+    p: &ErrorCovariance,
+    measurement: &Measurement<M>,
+    gate: f64,
+) -> Result<Correction, UpdateFault> {
+    let h = &measurement.jacobian;
+    let p_ht = p * h.transpose();
+    let s = h * p_ht + measurement.noise;
+    let s = (s + s.transpose()) * 0.5;
+    let chol = Cholesky::new(s).ok_or(UpdateFault::InnovationNotPositiveDefinite)?;
+    let nis = measurement.residual.dot(&chol.solve(&measurement.residual));
+    // Written so that a NaN NIS is gated too.
+    if !(nis <= gate) {
+        return Err(UpdateFault::Gated {
+            nis,
+            threshold: gate,
+        });
+    }
+    let gain = p_ht * chol.inverse();
+    let a = ErrorCovariance::identity() - gain * h;
+    let covariance = a * p * a.transpose() + gain * measurement.noise * gain.transpose();
+    Ok(Correction {
+        error: gain * measurement.residual,
+        covariance,
+        nis,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Matrix1, RowSVector, Vector1};
+
+    fn scalar_measurement(index: usize, residual: f64, variance: f64) -> Measurement<1> {
+        let mut jacobian = RowSVector::<f64, N>::zeros();
+        jacobian[index] = 1.0;
+        Measurement {
+            jacobian,
+            residual: Vector1::new(residual),
+            noise: Matrix1::new(variance),
+        }
+    }
+
+    #[test]
+    fn a_scalar_update_matches_the_textbook_formulas() {
+        let mut p = ErrorCovariance::identity() * 4.0;
+        p[(6, 7)] = 1.0;
+        p[(7, 6)] = 1.0;
+        let c = update(&p, &scalar_measurement(6, 2.0, 1.0), 100.0).unwrap();
+        // K = P h / (P66 + R) = 4/5 on state 6, 1/5 on its correlated neighbour 7.
+        assert!((c.error[6] - 1.6).abs() < 1e-12);
+        assert!((c.error[7] - 0.4).abs() < 1e-12);
+        assert!((c.covariance[(6, 6)] - 0.8).abs() < 1e-12);
+        assert!((c.covariance[(7, 7)] - (4.0 - 1.0 / 5.0)).abs() < 1e-12);
+        assert!((c.nis - 0.8).abs() < 1e-12);
+        assert_eq!(c.covariance[(0, 0)], 4.0);
+    }
+
+    #[test]
+    fn outliers_and_nan_innovations_are_gated() {
+        let p = ErrorCovariance::identity();
+        match update(&p, &scalar_measurement(3, 10.0, 1.0), 10.83) {
+            Err(UpdateFault::Gated { nis, threshold }) => {
+                assert!((nis - 50.0).abs() < 1e-9 && threshold == 10.83)
+            }
+            _ => panic!("a 7-sigma residual passed the gate"),
+        }
+        assert!(matches!(
+            update(&p, &scalar_measurement(3, f64::NAN, 1.0), 10.83),
+            Err(UpdateFault::Gated { .. })
+        ));
+        assert!(matches!(
+            update(&ErrorCovariance::zeros(), &scalar_measurement(3, 0.0, 0.0), 10.83),
+            Err(UpdateFault::InnovationNotPositiveDefinite)
+        ));
+    }
+}

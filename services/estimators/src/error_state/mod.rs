@@ -1,0 +1,372 @@
+//! Quaternion error-state extended Kalman filter (ESKF), beyond the dissertation.
+//!
+//! The filter carries a nominal state (`nominal.rs`: attitude quaternion, ENU velocity and
+//! position, gyro and accelerometer biases) driven by the IMU, and the covariance of a
+//! 15-element error state (`covariance.rs`) whose attitude part is the **local** (body-frame,
+//! right-multiplied) rotation error `q_true = q ⊗ Exp(δθ)`. Aiding measurements
+//! (`gnss.rs`, `magnetometer.rs`, `zero_velocity.rs`, `gravity.rs`) estimate the error through
+//! one shared Kalman update (`kalman.rs`: NIS gate, Joseph form); the error is injected into
+//! the nominal state and the covariance is reset for the new linearisation point (the G
+//! matrix, `covariance::reset_after_injection`).
+//!
+//! Robustness: every input is checked before it reaches the filter (non-finite, out of range or
+//! a bad step is refused and leaves the state unchanged); after every step the state and
+//! covariance are checked, and a failure resets the filter (see [`ResetCause`]) and counts in
+//! [`Status::resets`]. An aid whose innovations are gated many times in a row resets the states
+//! it measures to the measurement.
+
+mod covariance;
+mod gnss;
+mod gravity;
+mod kalman;
+mod magnetometer;
+mod nominal;
+mod rejection;
+mod settings;
+mod stationarity;
+mod zero_velocity;
+
+pub use covariance::{
+    CovarianceFault, ErrorCovariance, ErrorVector, ACCEL_BIAS, ATTITUDE, GYRO_BIAS, N, POSITION,
+    VELOCITY,
+};
+pub use nominal::NominalState;
+pub use rejection::{Aid, Rejected, ResetCause, Status};
+pub use settings::{
+    AidingNoise, DivergenceLimits, ErrorStateSettings, GateProbability, ImuNoise, InitialSigma,
+    StationaritySettings,
+};
+
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+
+use crate::attitude::{euler_rates, quaternion_from_euler, tilt_from_specific_force};
+use crate::complementary::Euler;
+use covariance::{Transition, ATTITUDE as ATT};
+use kalman::{Measurement, UpdateFault};
+use rejection::check_vector;
+use stationarity::StationarityDetector;
+
+/// An accepted aiding update.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Update {
+    /// Normalised innovation squared of the measurement.
+    pub nis: f64,
+    /// The measurement was adopted as the state instead of filtered: it initialised the state
+    /// it measures, or ended a run of gated innovations (then it counts as a reset).
+    pub adopted: bool,
+}
+
+/// The error-state filter. See the module documentation.
+#[derive(Debug, Clone)]
+pub struct ErrorStateEkf {
+    settings: ErrorStateSettings,
+    nominal: NominalState,
+    covariance: ErrorCovariance,
+    detector: StationarityDetector,
+    /// The latest accepted raw specific force, for the gravity update.
+    last_accel: Option<Vector3<f64>>,
+    gated_in_a_row: [u32; Aid::ALL.len()],
+    status: Status,
+}
+
+impl ErrorStateEkf {
+    /// A filter at the reference point, at rest, level and facing east, with the initial
+    /// uncertainty of `settings`. Call [`align`](Self::align) (or let the first gravity,
+    /// magnetometer and GNSS updates initialise their states) before trusting it.
+    pub fn new(settings: ErrorStateSettings) -> Self {
+        Self {
+            nominal: NominalState::default(),
+            covariance: covariance::initial_covariance(&settings.initial_sigma),
+            detector: StationarityDetector::new(settings.stationarity),
+            last_accel: None,
+            gated_in_a_row: [0; Aid::ALL.len()],
+            status: Status::default(),
+            settings,
+        }
+    }
+
+    pub fn settings(&self) -> &ErrorStateSettings {
+        &self.settings
+    }
+
+    /// Sets roll and pitch from the specific force `accel` of a body at rest (body FLU, m/s²)
+    /// and, when given, the heading from the magnetic field (body, µT).
+    pub fn align(
+        &mut self,
+        accel: &Vector3<f64>,
+        magnetic_field_ut: Option<&Vector3<f64>>,
+    ) -> Result<(), Rejected> {
+        let limits = self.settings.imu_limits;
+        self.refuse_bad(check_vector(
+            "specific force",
+            accel,
+            limits.max_specific_force_m_s2,
+        ))?;
+        let (roll, pitch) = tilt_from_specific_force(&(accel - self.nominal.accel_bias))
+            .ok_or(Rejected::OutOfRange {
+                input: "specific force norm",
+                value: accel.norm(),
+                limit: 0.0,
+            })?;
+        let yaw = match magnetic_field_ut {
+            Some(m) => Some(self.magnetic_yaw(m, roll, pitch)?),
+            None => None,
+        };
+        let sigma = self.settings.initial_sigma;
+        let keep_yaw = self.euler().yaw;
+        self.nominal.attitude = quaternion_from_euler(roll, pitch, yaw.unwrap_or(keep_yaw));
+        self.reset_block(
+            ATT,
+            [
+                sigma.tilt_rad.powi(2),
+                sigma.tilt_rad.powi(2),
+                sigma.yaw_rad.powi(2),
+            ],
+        );
+        self.status.tilt_aligned = true;
+        self.status.heading_aligned |= yaw.is_some();
+        Ok(())
+    }
+
+    /// Advances the filter by one IMU sample held over `dt_s`: `gyro` in rad/s and `accel` (the
+    /// specific force) in m/s², both body FLU and uncorrected for bias.
+    pub fn predict(
+        &mut self,
+        dt_s: f64,
+        gyro: &Vector3<f64>,
+        accel: &Vector3<f64>,
+    ) -> Result<(), Rejected> {
+        let limits = self.settings.imu_limits;
+        let max_s = self.settings.max_step_s;
+        // Written so that a NaN step is refused too.
+        if !(dt_s > 0.0 && dt_s <= max_s) {
+            return self.refuse_bad(Err(Rejected::TimeStep { dt_s, max_s }));
+        }
+        self.refuse_bad(check_vector(
+            "angular rate",
+            gyro,
+            limits.max_angular_rate_rad_s,
+        ))?;
+        self.refuse_bad(check_vector(
+            "specific force",
+            accel,
+            limits.max_specific_force_m_s2,
+        ))?;
+
+        let previous = self.nominal;
+        let imu = self.nominal.correct(gyro, accel);
+        let transition = Transition::new(dt_s, &self.nominal.attitude, &imu);
+        self.nominal
+            .propagate(dt_s, &imu, self.settings.gravity_m_s2);
+        self.covariance = transition.propagate(&self.covariance);
+        covariance::add_process_noise(&mut self.covariance, &self.settings.imu_noise, dt_s);
+        covariance::symmetrise(&mut self.covariance);
+        self.detector
+            .observe(dt_s, &imu, self.settings.gravity_m_s2);
+        self.status.stationary = self.detector.is_stationary();
+        self.last_accel = Some(*accel);
+        self.check_health(previous);
+        Ok(())
+    }
+
+    /// Body-to-ENU attitude.
+    pub fn attitude(&self) -> UnitQuaternion<f64> {
+        self.nominal.attitude
+    }
+
+    /// Z-Y-X Euler angles of the attitude, rad.
+    pub fn euler(&self) -> Euler {
+        let (roll, pitch, yaw) = self.nominal.attitude.euler_angles();
+        Euler { roll, pitch, yaw }
+    }
+
+    /// Velocity in ENU, m/s.
+    pub fn velocity(&self) -> Vector3<f64> {
+        self.nominal.velocity
+    }
+
+    /// Position in ENU from the reference point, m.
+    pub fn position(&self) -> Vector3<f64> {
+        self.nominal.position
+    }
+
+    /// Estimated gyro bias, rad/s.
+    pub fn gyro_bias(&self) -> Vector3<f64> {
+        self.nominal.gyro_bias
+    }
+
+    /// Estimated accelerometer bias, m/s².
+    pub fn accel_bias(&self) -> Vector3<f64> {
+        self.nominal.accel_bias
+    }
+
+    /// The whole nominal state.
+    pub fn nominal(&self) -> &NominalState {
+        &self.nominal
+    }
+
+    /// The error-state covariance, in the order of the `covariance` module's table.
+    pub fn covariance(&self) -> &ErrorCovariance {
+        &self.covariance
+    }
+
+    /// Variances in the order of `shm_types::COVARIANCE_STATES`: roll, pitch, yaw (rad², mapped
+    /// from the local attitude error through the Euler-rate matrix, first order), velocity,
+    /// position, gyro bias, accelerometer bias.
+    pub fn covariance_diagonal(&self) -> [f64; N] {
+        let e = self.euler();
+        let euler_of = |v: Vector3<f64>| euler_rates(e.roll, e.pitch, &v);
+        let jacobian = Matrix3::from_columns(&[
+            euler_of(Vector3::x()),
+            euler_of(Vector3::y()),
+            euler_of(Vector3::z()),
+        ]);
+        let attitude =
+            jacobian * self.covariance.fixed_view::<3, 3>(ATT, ATT) * jacobian.transpose();
+        let mut out: [f64; N] = self.covariance.diagonal().into();
+        for (i, slot) in out.iter_mut().take(3).enumerate() {
+            *slot = attitude[(i, i)];
+        }
+        out
+    }
+
+    pub fn status(&self) -> Status {
+        self.status
+    }
+
+    pub fn is_stationary(&self) -> bool {
+        self.status.stationary
+    }
+
+    /// Counts a refused input; passes `result` through.
+    fn refuse_bad<T>(&mut self, result: Result<T, Rejected>) -> Result<T, Rejected> {
+        if result.is_err() {
+            self.status.rejected_inputs += 1;
+        }
+        result
+    }
+
+    /// Applies `measurement` of `aid`. A gated measurement is refused, unless it is the
+    /// `max_consecutive_gated`-th in a row: then `adopt` sets the measured states to it and the
+    /// filter counts a reset.
+    fn correct<const M: usize>(
+        &mut self,
+        aid: Aid,
+        measurement: &Measurement<M>,
+        adopt: impl FnOnce(&mut Self),
+    ) -> Result<Update, Rejected> {
+        let gate = self.settings.gate_probability.threshold(M);
+        match kalman::update(&self.covariance, measurement, gate) {
+            Ok(correction) => {
+                self.gated_in_a_row[aid.index()] = 0;
+                let previous = self.nominal;
+                self.nominal.inject(&correction.error);
+                self.covariance = correction.covariance;
+                let dtheta = correction.error.fixed_rows::<3>(ATT).into_owned();
+                covariance::reset_after_injection(&mut self.covariance, &dtheta);
+                covariance::symmetrise(&mut self.covariance);
+                self.check_health(previous);
+                Ok(Update {
+                    nis: correction.nis,
+                    adopted: false,
+                })
+            }
+            Err(UpdateFault::Gated { nis, threshold }) => {
+                self.status.gated_updates += 1;
+                let in_a_row = &mut self.gated_in_a_row[aid.index()];
+                *in_a_row += 1;
+                if *in_a_row < self.settings.divergence.max_consecutive_gated {
+                    return Err(Rejected::Gated {
+                        aid,
+                        nis,
+                        threshold,
+                    });
+                }
+                *in_a_row = 0;
+                adopt(self);
+                self.count_reset(ResetCause::Innovations(aid));
+                Ok(Update { nis, adopted: true })
+            }
+            Err(UpdateFault::InnovationNotPositiveDefinite) => {
+                Err(Rejected::InnovationNotPositiveDefinite { aid })
+            }
+        }
+    }
+
+    /// Clears the covariance rows and columns of the 3-state block at `start` and sets its
+    /// variances: the block's states were just set from a measurement, so their old
+    /// correlations no longer hold.
+    fn reset_block(&mut self, start: usize, variances: [f64; 3]) {
+        self.covariance.fixed_rows_mut::<3>(start).fill(0.0);
+        self.covariance.fixed_columns_mut::<3>(start).fill(0.0);
+        for (i, v) in variances.into_iter().enumerate() {
+            self.covariance[(start + i, start + i)] = v;
+        }
+    }
+
+    /// Checks the state and covariance after a step; on a failure resets the filter to
+    /// `previous` (the state before the step) and the initial covariance.
+    fn check_health(&mut self, previous: NominalState) {
+        let limits = self.settings.divergence;
+        let position_sigma_m = (0..3)
+            .map(|i| self.covariance[(POSITION + i, POSITION + i)])
+            .fold(0.0, f64::max)
+            .sqrt();
+        let beyond = |v: &Vector3<f64>, limit: f64| v.iter().any(|x| x.abs() > limit);
+        let cause = if !self.nominal.is_finite() {
+            ResetCause::NonFiniteState
+        } else if let Err(fault) = covariance::check(&self.covariance) {
+            ResetCause::Covariance(fault)
+        } else if position_sigma_m > limits.max_position_sigma_m {
+            ResetCause::CovarianceBlowUp { position_sigma_m }
+        } else if self.nominal.velocity.norm() > limits.max_speed_m_s {
+            ResetCause::Speed {
+                speed_m_s: self.nominal.velocity.norm(),
+            }
+        } else if beyond(&self.nominal.gyro_bias, limits.max_gyro_bias_rad_s) {
+            ResetCause::GyroBias
+        } else if beyond(&self.nominal.accel_bias, limits.max_accel_bias_m_s2) {
+            ResetCause::AccelBias
+        } else {
+            return;
+        };
+        self.nominal = if previous.is_finite() {
+            previous
+        } else {
+            self.status.tilt_aligned = false;
+            self.status.heading_aligned = false;
+            self.status.position_aligned = false;
+            NominalState::default()
+        };
+        if self.nominal.velocity.norm() > limits.max_speed_m_s {
+            self.nominal.velocity = Vector3::zeros();
+        }
+        if beyond(&self.nominal.gyro_bias, limits.max_gyro_bias_rad_s) {
+            self.nominal.gyro_bias = Vector3::zeros();
+        }
+        if beyond(&self.nominal.accel_bias, limits.max_accel_bias_m_s2) {
+            self.nominal.accel_bias = Vector3::zeros();
+        }
+        self.covariance = covariance::initial_covariance(&self.settings.initial_sigma);
+        self.count_reset(cause);
+    }
+
+    fn count_reset(&mut self, cause: ResetCause) {
+        self.status.resets += 1;
+        self.status.last_reset = Some(cause);
+    }
+
+    /// A measurement Jacobian that picks the 3-state blocks `blocks` (one per 3 rows).
+    fn select<const M: usize>(blocks: &[usize]) -> nalgebra::SMatrix<f64, M, N> {
+        let mut h = nalgebra::SMatrix::<f64, M, N>::zeros();
+        for (row, &start) in blocks.iter().enumerate() {
+            for i in 0..3 {
+                h[(3 * row + i, start + i)] = 1.0;
+            }
+        }
+        h
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,214 @@
+//! Settings of the error-state filter, with defaults for an MPU-6050-grade IMU.
+//!
+//! Noise densities are continuous-time (per √Hz); the filter scales them by the step. Where a
+//! figure comes from the dissertation's measurements the source is named (`errors-allan.md`).
+
+use crate::plausibility::ImuLimits;
+
+/// Gyro angle random walk, rad/s/√Hz: the MPU-6050's Allan figure N ≈ 0.0095 °/s/√Hz (§6.3.5,
+/// about twice the datasheet's 0.005), rounded up to 0.01 °/s/√Hz.
+const GYRO_ARW: f64 = 0.01 * std::f64::consts::PI / 180.0;
+/// Gyro bias instability B ≈ 0.0024 °/s (§6.3.5), as a first-order Markov process with a
+/// correlation time of 100 s. Over times short against τ_C it is a random walk with density
+/// `B·√(2/τ_C)`, which is how the filter carries it.
+const GYRO_BIAS_WALK: f64 = 0.0024 * std::f64::consts::PI / 180.0 * 0.141_421_356_237_309_5;
+/// Accelerometer velocity random walk, m/s²/√Hz: the MPU-6050 datasheet's 400 µg/√Hz.
+const ACCEL_VRW: f64 = 400e-6 * 9.80665;
+/// Accelerometer bias instability ≈ 0.1 mg with τ_C = 100 s, carried like the gyro's.
+const ACCEL_BIAS_WALK: f64 = 1e-3 * 0.141_421_356_237_309_5;
+
+/// Continuous-time noise densities of the IMU.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImuNoise {
+    /// Gyro white noise (angle random walk), rad/s/√Hz.
+    pub gyro_noise_density: f64,
+    /// Gyro bias random walk, rad/s²/√Hz.
+    pub gyro_bias_walk: f64,
+    /// Accelerometer white noise (velocity random walk), m/s²/√Hz.
+    pub accel_noise_density: f64,
+    /// Accelerometer bias random walk, m/s³/√Hz.
+    pub accel_bias_walk: f64,
+}
+
+impl Default for ImuNoise {
+    fn default() -> Self {
+        Self {
+            gyro_noise_density: GYRO_ARW,
+            gyro_bias_walk: GYRO_BIAS_WALK,
+            accel_noise_density: ACCEL_VRW,
+            accel_bias_walk: ACCEL_BIAS_WALK,
+        }
+    }
+}
+
+/// One-sigma uncertainty of the state when the filter starts or is reset.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InitialSigma {
+    /// Roll and pitch error, rad (levelled from the accelerometer: its bias limits it).
+    pub tilt_rad: f64,
+    /// Heading error, rad.
+    pub yaw_rad: f64,
+    pub velocity_m_s: f64,
+    pub position_m: f64,
+    /// Residual gyro bias after the driver's start-up calibration, rad/s.
+    pub gyro_bias_rad_s: f64,
+    /// Residual accelerometer bias after the §6.3 calibration, m/s².
+    pub accel_bias_m_s2: f64,
+}
+
+impl Default for InitialSigma {
+    fn default() -> Self {
+        Self {
+            tilt_rad: 2f64.to_radians(),
+            yaw_rad: 10f64.to_radians(),
+            velocity_m_s: 1.0,
+            position_m: 10.0,
+            gyro_bias_rad_s: 0.5f64.to_radians(),
+            accel_bias_m_s2: 0.05,
+        }
+    }
+}
+
+/// Measurement noise of the aiding sensors, one sigma.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AidingNoise {
+    /// GNSS position per ENU axis, m: the dissertation's pseudorange budget, Table 2.1 (6.3 m).
+    pub gnss_position_m: f64,
+    /// GNSS velocity per ENU axis, m/s: Table 2.1 (0.09 m/s).
+    pub gnss_velocity_m_s: f64,
+    /// Heading from the tilt-compensated magnetometer, rad.
+    pub magnetic_yaw_rad: f64,
+    /// Velocity at rest during a zero-velocity update, m/s (vibration, creep).
+    pub zero_velocity_m_s: f64,
+    /// Specific force per axis during a gravity update, m/s²: the accelerometer's noise plus the
+    /// small accelerations the stationarity detector lets through.
+    pub gravity_m_s2: f64,
+}
+
+impl Default for AidingNoise {
+    fn default() -> Self {
+        Self {
+            gnss_position_m: 6.3,
+            gnss_velocity_m_s: 0.09,
+            magnetic_yaw_rad: 3f64.to_radians(),
+            zero_velocity_m_s: 0.01,
+            gravity_m_s2: 0.1,
+        }
+    }
+}
+
+/// Thresholds of the stationarity detector (see `stationarity.rs`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StationaritySettings {
+    /// Largest |‖f − b_a‖ − g| of a still sample, m/s². The MPU-6050's noise at 100 Hz is about
+    /// 0.04 m/s² per axis; 0.15 leaves room for vibration.
+    pub max_specific_force_deviation_m_s2: f64,
+    /// Largest ‖ω − b_g‖ of a still sample, rad/s (3 °/s: far above the gyro noise, well below
+    /// any deliberate turn).
+    pub max_angular_rate_rad_s: f64,
+    /// How long every sample must have been still before the body counts as stationary, s.
+    pub min_still_time_s: f64,
+}
+
+impl Default for StationaritySettings {
+    fn default() -> Self {
+        Self {
+            max_specific_force_deviation_m_s2: 0.15,
+            max_angular_rate_rad_s: 3f64.to_radians(),
+            min_still_time_s: 0.25,
+        }
+    }
+}
+
+/// Limits beyond which the filter is taken to have diverged.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DivergenceLimits {
+    /// Consecutive gated updates of one kind after which the filter, not the sensor, is taken
+    /// to be wrong and the state is reset to the measurement.
+    pub max_consecutive_gated: u32,
+    /// Fastest plausible speed, m/s.
+    pub max_speed_m_s: f64,
+    /// Largest plausible estimated gyro bias per axis, rad/s.
+    pub max_gyro_bias_rad_s: f64,
+    /// Largest plausible estimated accelerometer bias per axis, m/s².
+    pub max_accel_bias_m_s2: f64,
+    /// Largest position standard deviation before the covariance counts as blown up, m.
+    pub max_position_sigma_m: f64,
+}
+
+impl Default for DivergenceLimits {
+    fn default() -> Self {
+        Self {
+            max_consecutive_gated: 10,
+            max_speed_m_s: 100.0,
+            // MPU-6050 zero-rate offset is ±20 °/s before calibration; twice that is a fault.
+            max_gyro_bias_rad_s: 40f64.to_radians(),
+            // MPU-6050 zero-g offset is about ±0.08 g before calibration.
+            max_accel_bias_m_s2: 1.5,
+            max_position_sigma_m: 1e5,
+        }
+    }
+}
+
+/// Everything [`ErrorStateEkf`](super::ErrorStateEkf) needs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ErrorStateSettings {
+    pub imu_noise: ImuNoise,
+    pub initial_sigma: InitialSigma,
+    pub aiding_noise: AidingNoise,
+    pub stationarity: StationaritySettings,
+    pub divergence: DivergenceLimits,
+    /// Plausible IMU input; anything beyond is rejected before it reaches the filter.
+    pub imu_limits: ImuLimits,
+    /// Longest IMU step the filter integrates, s. A longer gap is rejected: the caller should
+    /// realign rather than integrate a rate over it.
+    pub max_step_s: f64,
+    /// Local gravity, m/s².
+    pub gravity_m_s2: f64,
+    /// Magnetic declination (east of true north positive), rad, added to magnetic headings.
+    pub magnetic_declination_rad: f64,
+    /// Gate of the normalised innovation squared: the chi-square quantile at this probability
+    /// (0.999 → a good measurement is refused once in a thousand).
+    pub gate_probability: GateProbability,
+}
+
+impl Default for ErrorStateSettings {
+    fn default() -> Self {
+        Self {
+            imu_noise: ImuNoise::default(),
+            initial_sigma: InitialSigma::default(),
+            aiding_noise: AidingNoise::default(),
+            stationarity: StationaritySettings::default(),
+            divergence: DivergenceLimits::default(),
+            imu_limits: ImuLimits::default(),
+            max_step_s: 0.1,
+            gravity_m_s2: crate::STANDARD_GRAVITY,
+            magnetic_declination_rad: 0.0,
+            gate_probability: GateProbability::P999,
+        }
+    }
+}
+
+/// The probabilities for which the chi-square gate is tabulated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GateProbability {
+    P99,
+    P999,
+    /// No gating (every finite innovation is accepted).
+    Off,
+}
+
+impl GateProbability {
+    /// The chi-square quantile for `dof` (1–6) degrees of freedom. Tabulated rather than
+    /// computed: the filter needs six numbers, not a statistics library.
+    pub fn threshold(self, dof: usize) -> f64 {
+        const P99: [f64; 6] = [6.635, 9.210, 11.345, 13.277, 15.086, 16.812];
+        const P999: [f64; 6] = [10.828, 13.816, 16.266, 18.467, 20.515, 22.458];
+        let i = dof.clamp(1, 6) - 1;
+        match self {
+            GateProbability::P99 => P99[i],
+            GateProbability::P999 => P999[i],
+            GateProbability::Off => f64::INFINITY,
+        }
+    }
+}
