@@ -56,8 +56,11 @@ pub fn update<const M: usize>(
         });
     }
     let gain = p_ht * chol.inverse();
-    let a = ErrorCovariance::identity() - gain * h;
-    let covariance = a * p * a.transpose() + gain * measurement.noise * gain.transpose();
+    // (I − KH)·P·(I − KH)ᵀ evaluated as X − (X·Hᵀ)·Kᵀ with X = P − K·(H·P): the same product,
+    // without forming the 15×15 matrix I − KH (O(15²·M) instead of O(15³) operations).
+    let x = p - gain * p_ht.transpose();
+    let covariance =
+        x - (x * h.transpose()) * gain.transpose() + gain * measurement.noise * gain.transpose();
     Ok(Correction {
         error: gain * measurement.residual,
         covariance,
@@ -93,6 +96,30 @@ mod tests {
         assert!((c.covariance[(7, 7)] - (4.0 - 1.0 / 5.0)).abs() < 1e-12);
         assert!((c.nis - 0.8).abs() < 1e-12);
         assert_eq!(c.covariance[(0, 0)], 4.0);
+    }
+
+    #[test]
+    fn the_covariance_is_the_joseph_form_for_a_vector_measurement() {
+        let a = ErrorCovariance::from_fn(|i, j| ((i * 5 + j * 3) % 7) as f64 * 0.2 - 0.6);
+        let p = a * a.transpose() + ErrorCovariance::identity();
+        let mut jacobian = SMatrix::<f64, 3, N>::zeros();
+        jacobian[(0, 1)] = 1.0;
+        jacobian[(1, 4)] = 2.0;
+        jacobian[(1, 13)] = 0.5;
+        jacobian[(2, 8)] = -1.0;
+        let noise = SMatrix::<f64, 3, 3>::new(2.0, 0.3, 0.0, 0.3, 1.0, 0.1, 0.0, 0.1, 0.5);
+        let m = Measurement {
+            jacobian,
+            residual: SVector::<f64, 3>::new(0.1, -0.2, 0.3),
+            noise,
+        };
+        let c = update(&p, &m, f64::INFINITY).unwrap();
+        let s = jacobian * p * jacobian.transpose() + noise;
+        let k = p * jacobian.transpose() * s.try_inverse().unwrap();
+        let i_kh = ErrorCovariance::identity() - k * jacobian;
+        let joseph = i_kh * p * i_kh.transpose() + k * noise * k.transpose();
+        assert!((c.covariance - joseph).abs().max() < 1e-12);
+        assert!((c.error - k * m.residual).abs().max() < 1e-12);
     }
 
     #[test]

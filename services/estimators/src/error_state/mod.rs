@@ -161,8 +161,10 @@ impl ErrorStateEkf {
         self.covariance = transition.propagate(&self.covariance);
         covariance::add_process_noise(&mut self.covariance, &self.settings.imu_noise, dt_s);
         covariance::symmetrise(&mut self.covariance);
-        self.detector
-            .observe(dt_s, &imu, self.settings.gravity_m_s2);
+        let gravity = self.settings.gravity_m_s2;
+        let at_rest = self.nominal.attitude.inverse() * Vector3::new(0.0, 0.0, gravity);
+        let known_tilt = self.status.tilt_aligned.then_some(&at_rest);
+        self.detector.observe(dt_s, &imu, known_tilt, gravity);
         self.status.stationary = self.detector.is_stationary();
         self.last_accel = Some(*accel);
         self.check_health(previous);

@@ -103,8 +103,8 @@ pub struct StationaritySettings {
     /// Largest |‖f − b_a‖ − g| of a still sample, m/s². The MPU-6050's noise at 100 Hz is about
     /// 0.04 m/s² per axis; 0.15 leaves room for vibration.
     pub max_specific_force_deviation_m_s2: f64,
-    /// Largest ‖ω − b_g‖ of a still sample, rad/s (3 °/s: far above the gyro noise, well below
-    /// any deliberate turn).
+    /// Largest ‖ω − b_g‖ of a still sample, rad/s. 1 °/s is about ten times the MPU-6050's
+    /// noise at 100 Hz plus a residual bias of 0.5 °/s, and below drive vibration and turns.
     pub max_angular_rate_rad_s: f64,
     /// How long every sample must have been still before the body counts as stationary, s.
     pub min_still_time_s: f64,
@@ -114,7 +114,7 @@ impl Default for StationaritySettings {
     fn default() -> Self {
         Self {
             max_specific_force_deviation_m_s2: 0.15,
-            max_angular_rate_rad_s: 3f64.to_radians(),
+            max_angular_rate_rad_s: 1f64.to_radians(),
             min_still_time_s: 0.25,
         }
     }

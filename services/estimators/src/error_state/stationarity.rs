@@ -1,12 +1,17 @@
 //! Stationarity detector for zero-velocity and gravity updates.
 //!
-//! A sample is *still* when its bias-corrected specific force has the magnitude of gravity
-//! within `max_specific_force_deviation_m_s2` and its bias-corrected rate is below
-//! `max_angular_rate_rad_s`. The body is *stationary* once every sample has been still for
+//! A sample is *still* when its bias-corrected specific force is within
+//! `max_specific_force_deviation_m_s2` of what gravity alone gives at the estimated attitude,
+//! `Rᵀ·(0, 0, g)`, and its bias-corrected rate is below `max_angular_rate_rad_s`. Comparing the
+//! whole vector matters: a horizontal acceleration of 1 m/s² changes the norm of the specific
+//! force by only 0.05 m/s², so a norm test would call a robot pulling away "still". Before the
+//! filter knows its tilt, only the norm is compared. The body is *stationary* once every sample has been still for
 //! `min_still_time_s`; the hold time keeps the single quiet samples of a vibrating or swinging
 //! body from counting. Like any IMU-only detector it cannot tell rest from perfectly steady
 //! straight motion; the thresholds (see `StationaritySettings`) make that unlikely on a robot,
 //! whose drive vibration exceeds them.
+
+use nalgebra::Vector3;
 
 use super::nominal::CorrectedImu;
 use super::settings::StationaritySettings;
@@ -25,10 +30,21 @@ impl StationarityDetector {
         }
     }
 
-    /// Takes one corrected IMU sample that covered `dt_s`.
-    pub fn observe(&mut self, dt_s: f64, imu: &CorrectedImu, gravity_m_s2: f64) {
-        let still = (imu.specific_force.norm() - gravity_m_s2).abs()
-            <= self.settings.max_specific_force_deviation_m_s2
+    /// Takes one corrected IMU sample that covered `dt_s`. `at_rest` is the specific force of a
+    /// body at rest at the estimated attitude, or `None` when the attitude is not known yet
+    /// (then the norm is compared with `gravity_m_s2`).
+    pub fn observe(
+        &mut self,
+        dt_s: f64,
+        imu: &CorrectedImu,
+        at_rest: Option<&Vector3<f64>>,
+        gravity_m_s2: f64,
+    ) {
+        let deviation = match at_rest {
+            Some(expected) => (imu.specific_force - expected).norm(),
+            None => (imu.specific_force.norm() - gravity_m_s2).abs(),
+        };
+        let still = deviation <= self.settings.max_specific_force_deviation_m_s2
             && imu.angular_rate.norm() <= self.settings.max_angular_rate_rad_s;
         self.still_for_s = if still { self.still_for_s + dt_s } else { 0.0 };
     }
@@ -41,7 +57,6 @@ impl StationarityDetector {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::Vector3;
 
     fn sample(f: [f64; 3], w: [f64; 3]) -> CorrectedImu {
         CorrectedImu {
@@ -55,18 +70,28 @@ mod tests {
         let mut d = StationarityDetector::new(StationaritySettings::default());
         let rest = sample([0.03, -0.02, 9.83], [0.001, 0.0, -0.002]);
         for _ in 0..24 {
-            d.observe(0.01, &rest, 9.81);
+            d.observe(0.01, &rest, None, 9.81);
         }
         assert!(!d.is_stationary(), "0.24 s is shorter than the hold time");
-        d.observe(0.01, &rest, 9.81);
-        d.observe(0.01, &rest, 9.81);
+        d.observe(0.01, &rest, None, 9.81);
+        d.observe(0.01, &rest, None, 9.81);
         assert!(d.is_stationary());
-        d.observe(0.01, &sample([0.0, 0.0, 9.81], [0.0, 0.0, 0.1]), 9.81);
-        assert!(!d.is_stationary(), "a turn at 5.7 deg/s is motion");
+        d.observe(0.01, &sample([0.0, 0.0, 9.81], [0.0, 0.0, 0.1]), None, 9.81);
+        assert!(!d.is_stationary(), "a turn at 5.7 °/s is motion");
         for _ in 0..30 {
-            d.observe(0.01, &rest, 9.81);
+            d.observe(0.01, &rest, None, 9.81);
         }
-        d.observe(0.01, &sample([0.0, 0.0, 10.0], [0.0; 3]), 9.81);
+        d.observe(0.01, &sample([0.0, 0.0, 10.0], [0.0; 3]), None, 9.81);
         assert!(!d.is_stationary(), "a 0.19 m/s² vertical jolt is motion");
+        let level = Vector3::new(0.0, 0.0, 9.81);
+        for _ in 0..30 {
+            d.observe(0.01, &rest, Some(&level), 9.81);
+        }
+        assert!(d.is_stationary());
+        let pulling_away = sample([1.0, 0.0, 9.81], [0.0; 3]);
+        d.observe(0.01, &pulling_away, None, 9.81);
+        assert!(d.is_stationary(), "the norm test alone misses a forward pull");
+        d.observe(0.01, &pulling_away, Some(&level), 9.81);
+        assert!(!d.is_stationary(), "the vector test sees it");
     }
 }
