@@ -6,6 +6,7 @@ pub mod attitude;
 pub mod calibration;
 pub mod complementary;
 pub mod engine;
+pub mod error_state;
 pub mod gravity_kf;
 pub mod grouped_average;
 pub mod kalman;
