@@ -35,6 +35,8 @@ struct ProcessTable<'a> {
     /// TOML integers are i64; a larger (hand-built) value saturates instead of failing.
     #[serde(skip_serializing_if = "Option::is_none")]
     chunk_size_bytes: Option<i64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    sim: Option<SimTable>,
 }
 
 /// The `estimator` key, whose type depends on the process kind.
@@ -55,6 +57,16 @@ struct EstimatorTable<'a> {
     complementary: Option<ComplementarySettings>,
 }
 
+/// A `[process.sim]` table.
+#[derive(Serialize)]
+struct SimTable {
+    scenario: String,
+    preset: &'static str,
+    /// TOML integers are i64; a larger (hand-built) seed saturates.
+    seed: i64,
+    device_errors: bool,
+}
+
 impl<'a> ProcessTable<'a> {
     fn new(name: &'a str, role: &'a Role) -> Self {
         let mut table = ProcessTable {
@@ -66,9 +78,20 @@ impl<'a> ProcessTable<'a> {
             stale_after_periods: None,
             compression: None,
             chunk_size_bytes: None,
+            sim: None,
         };
         match role {
-            Role::Sensor(sensor) => table.source = Some(sensor.source),
+            Role::Sensor(sensor) => {
+                table.source = Some(sensor.source);
+                if sensor.source == Source::Sim {
+                    table.sim = Some(SimTable {
+                        scenario: sensor.sim.scenario.name(),
+                        preset: sensor.sim.preset.name(),
+                        seed: i64::try_from(sensor.sim.seed).unwrap_or(i64::MAX),
+                        device_errors: sensor.sim.device_errors,
+                    });
+                }
+            }
             Role::Fusion(fusion) => {
                 let tables = fusion.estimators.iter().map(|e| {
                     let mut table = EstimatorTable {
