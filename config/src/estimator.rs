@@ -4,14 +4,18 @@
 use toml::de::DeValue;
 
 use crate::fields::{with_article, Field, Result, Section};
-use crate::model::{ComplementarySettings, EstimatorMethod, EstimatorSettings};
+use crate::model::{
+    ComplementarySettings, ErrorStateSettings, EstimatorMethod, EstimatorSettings, NoiseSettings,
+};
 use crate::validate::{is_positive, is_valid_name, NAME_RULE, RATE_RULE};
 
 /// Every accepted estimator `kind`, in the order error messages list them.
-pub(crate) const ESTIMATOR_KINDS: [&str; 1] = ["complementary"];
+pub(crate) const ESTIMATOR_KINDS: [&str; 4] = ["complementary", "gravity_kf", "lns", "error_state"];
 
 const COMMON_KEYS: [&str; 3] = ["name", "kind", "rate_hz"];
 const COMPLEMENTARY_KEYS: [&str; 3] = ["tau_s", "accel_vrw", "gyro_arw"];
+const NOISE_KEYS: [&str; 2] = ["gyro_noise", "accel_noise"];
+const ERROR_STATE_KEYS: [&str; 3] = ["gyro_noise", "accel_noise", "magnetic_declination_rad"];
 
 /// Why a complementary table must hold one of the two forms.
 const COMPLEMENTARY_RULE: &str =
@@ -97,6 +101,27 @@ fn decode_one(table: &Section<'_>, name: &str, process_rate_hz: f64) -> Result<E
             table.deny_unknown(&allowed(&COMPLEMENTARY_KEYS), "a complementary estimator")?;
             EstimatorMethod::Complementary(complementary_settings(table)?)
         }
+        "gravity_kf" => {
+            table.deny_unknown(&allowed(&NOISE_KEYS), "a gravity_kf estimator")?;
+            EstimatorMethod::GravityKf(noise_settings(table)?)
+        }
+        "lns" => {
+            table.deny_unknown(&allowed(&NOISE_KEYS), "an lns estimator")?;
+            EstimatorMethod::Lns(noise_settings(table)?)
+        }
+        "error_state" => {
+            table.deny_unknown(&allowed(&ERROR_STATE_KEYS), "an error_state estimator")?;
+            let declination = match table.number("magnetic_declination_rad")? {
+                Some((field, d)) if !(d.is_finite() && d.abs() <= std::f64::consts::PI) => {
+                    return Err(field.error(&table.doc, "declination must be within ±π rad"))
+                }
+                found => found.map(|(_, d)| d),
+            };
+            EstimatorMethod::ErrorState(ErrorStateSettings {
+                magnetic_declination_rad: declination,
+                noise: noise_settings(table)?,
+            })
+        }
         _ => {
             return Err(kind_field.error(
                 &table.doc,
@@ -129,6 +154,14 @@ pub(crate) fn optional_positive(
         Some((field, x)) if !is_positive(x) => Err(field.error(&section.doc, rule)),
         found => Ok(found.map(|(_, x)| x)),
     }
+}
+
+fn noise_settings(table: &Section<'_>) -> Result<NoiseSettings> {
+    let rule = "noise figure must be a positive number";
+    Ok(NoiseSettings {
+        gyro_noise: optional_positive(table, "gyro_noise", rule)?,
+        accel_noise: optional_positive(table, "accel_noise", rule)?,
+    })
 }
 
 fn complementary_settings(table: &Section<'_>) -> Result<ComplementarySettings> {

@@ -27,11 +27,11 @@ mod write;
 pub use error::{ConfigError, MISSING};
 pub use model::sensor_channel;
 pub use model::{
-    ComplementarySettings, Compression, Config, ControllerSettings, EstimatorMethod,
-    EstimatorSettings, FusionSettings, HealthSettings, LoggerSettings, Process, Role, SensorKind,
-    SensorSettings, SimScenario, SimSettings, Source, DEFAULT_CHUNK_SIZE_BYTES,
-    DEFAULT_SIM_SCENARIO, DEFAULT_SIM_SEED, DEFAULT_STALE_AFTER_PERIODS, DEFAULT_TAU_S,
-    MIN_CHUNK_SIZE_BYTES,
+    ComplementarySettings, Compression, Config, ControllerSettings, ErrorStateSettings,
+    EstimatorMethod, EstimatorSettings, FusionSettings, HealthSettings, LoggerSettings,
+    NoiseSettings, Process, Role, SensorKind, SensorSettings, SimScenario, SimSettings, Source,
+    DEFAULT_CHUNK_SIZE_BYTES, DEFAULT_SIM_SCENARIO, DEFAULT_SIM_SEED, DEFAULT_STALE_AFTER_PERIODS,
+    DEFAULT_TAU_S, MIN_CHUNK_SIZE_BYTES,
 };
 pub use script::{load_script, parse_script};
 

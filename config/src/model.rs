@@ -253,6 +253,12 @@ pub struct EstimatorSettings {
 pub enum EstimatorMethod {
     /// The complementary filter, dissertation §5.3.
     Complementary(ComplementarySettings),
+    /// The gravity-vector Kalman attitude filter, §5.4.4.
+    GravityKf(NoiseSettings),
+    /// The LNS 21-state EKF, §6.5.
+    Lns(NoiseSettings),
+    /// The quaternion error-state EKF (beyond the dissertation).
+    ErrorState(ErrorStateSettings),
 }
 
 impl EstimatorMethod {
@@ -260,8 +266,34 @@ impl EstimatorMethod {
     pub fn kind_name(&self) -> &'static str {
         match self {
             EstimatorMethod::Complementary(_) => "complementary",
+            EstimatorMethod::GravityKf(_) => "gravity_kf",
+            EstimatorMethod::Lns(_) => "lns",
+            EstimatorMethod::ErrorState(_) => "error_state",
         }
     }
+}
+
+/// The sensor noise a Kalman estimator is tuned with; an absent figure keeps the estimator's
+/// default (an MPU-6050's).
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct NoiseSettings {
+    /// Gyro angle random walk (white rate noise density), rad/sqrt(s).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gyro_noise: Option<f64>,
+    /// Accelerometer noise, m/s² (gravity_kf: per-sample sigma including motion acceleration;
+    /// lns: white-noise density, m/s²/sqrt(Hz)).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub accel_noise: Option<f64>,
+}
+
+/// Settings of the error-state EKF; absent ones keep the estimator's defaults.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct ErrorStateSettings {
+    /// Magnetic declination, east of true north positive, rad.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub magnetic_declination_rad: Option<f64>,
+    #[serde(flatten)]
+    pub noise: NoiseSettings,
 }
 
 /// The complementary filter's time constant, given directly or through the sensor noise figures

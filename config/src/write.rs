@@ -6,7 +6,10 @@
 
 use serde::Serialize;
 
-use crate::model::{ComplementarySettings, Compression, Config, EstimatorMethod, Role, Source};
+use crate::model::{
+    ComplementarySettings, Compression, Config, ErrorStateSettings, EstimatorMethod, NoiseSettings,
+    Role, Source,
+};
 
 /// The file's top level, in the order people expect to read it.
 #[derive(Serialize)]
@@ -55,6 +58,10 @@ struct EstimatorTable<'a> {
     rate_hz: f64,
     #[serde(flatten)]
     complementary: Option<ComplementarySettings>,
+    #[serde(flatten)]
+    noise: Option<&'a NoiseSettings>,
+    #[serde(flatten)]
+    error_state: Option<&'a ErrorStateSettings>,
 }
 
 /// A `[process.sim]` table.
@@ -99,6 +106,8 @@ impl<'a> ProcessTable<'a> {
                         kind: e.method.kind_name(),
                         rate_hz: e.rate_hz,
                         complementary: None,
+                        noise: None,
+                        error_state: None,
                     };
                     match &e.method {
                         EstimatorMethod::Complementary(c) => {
@@ -109,6 +118,10 @@ impl<'a> ProcessTable<'a> {
                             table.complementary =
                                 Some(if empty { Default::default() } else { c.clone() });
                         }
+                        EstimatorMethod::GravityKf(n) | EstimatorMethod::Lns(n) => {
+                            table.noise = Some(n)
+                        }
+                        EstimatorMethod::ErrorState(e) => table.error_state = Some(e),
                     }
                     table
                 });

@@ -86,7 +86,9 @@ fn default_time_constant_is_the_noise_optimum() {
     let (process, estimator) = config.estimator("complementary").unwrap();
     assert_eq!(process.name, "fusion");
     assert_eq!(estimator.rate_hz, 200.0);
-    let EstimatorMethod::Complementary(c) = &estimator.method;
+    let EstimatorMethod::Complementary(c) = &estimator.method else {
+        panic!("complementary is complementary");
+    };
     assert_eq!(c.tau_s, None);
     assert_eq!(c.accel_vrw, Some(9.81e-4));
     assert_eq!(c.gyro_arw, Some(1.5961e-4));

@@ -314,8 +314,8 @@ fn rate_that_is_zero_negative_nan_or_infinite() {
 fn rate_of_every_timed_kind_is_checked() {
     for (from, to, key) in [
         (
-            "rate_hz = 100.0",
-            "rate_hz = -1",
+            "kind = \"controller\"\nrate_hz = 100.0",
+            "kind = \"controller\"\nrate_hz = -1",
             "process[6] (controller).rate_hz",
         ),
         (
@@ -483,7 +483,10 @@ fn estimator_naming_no_estimator() {
             Some(line_of(&text, &format!("estimator = {shown}"))),
             "process[6] (controller).estimator",
             shown,
-            &format!("`{bad}` is not an estimator of any fusion process (they are: complementary)"),
+            &format!(
+                "`{bad}` is not an estimator of any fusion process \
+                 (they are: complementary, gravity_kf, lns, error_state)"
+            ),
         );
     }
 }
@@ -546,7 +549,7 @@ fn estimator_errors_name_the_estimator() {
             "kind = \"kalman",
             key("kind"),
             "\"kalman\"",
-            "unknown estimator kind `kalman` (expected one of complementary)",
+            "unknown estimator kind `kalman` (expected one of complementary, gravity_kf, lns, error_state)",
         ),
         (
             table("kind = \"complementary\"\nrate_hz = 0\n"),
@@ -704,7 +707,9 @@ fn complementary_explicit_time_constant_wins() {
     );
     let config = Config::parse(&text, ORIGIN).unwrap();
     let (_, estimator) = config.estimator("complementary").unwrap();
-    let shmfusion_config::EstimatorMethod::Complementary(c) = &estimator.method;
+    let shmfusion_config::EstimatorMethod::Complementary(c) = &estimator.method else {
+        panic!("complementary is complementary");
+    };
     assert_eq!(c.tau_s(9.80665), 0.25);
 }
 
@@ -820,4 +825,55 @@ fn errors_inside_inline_tables_carry_lines() {
     let text = "prefix = \"p\"\nlog_dir = \"l\"\nprocess = [\n  { name = \"a\", kind = \"imu\", rate_hz = 0, source = \"sim\" },\n]\n";
     let err = rejected(text);
     check(&err, Some(4), "process[0] (a).rate_hz", "0", "rate must be");
+}
+
+#[test]
+fn kalman_estimator_settings_are_checked() {
+    let table = |kind: &str, body: &str| {
+        with_estimators(&format!(
+            "[[process.estimator]]\nname = \"k\"\nkind = \"{kind}\"\n{body}"
+        ))
+    };
+    let key = |k: &str| format!("process[5] (fusion).estimator[0] (k).{k}");
+    for kind in ["gravity_kf", "lns", "error_state"] {
+        let text = table(kind, "gyro_noise = -1\n");
+        check(
+            &rejected(&text),
+            Some(line_of(&text, "gyro_noise = -1")),
+            &key("gyro_noise"),
+            "-1",
+            "noise figure must be a positive number",
+        );
+        let text = table(kind, "tau_s = 1\n");
+        check(
+            &rejected(&text),
+            Some(line_of(&text, "tau_s = 1")),
+            &key("tau_s"),
+            "1",
+            "unknown key in a",
+        );
+    }
+    let text = table("error_state", "magnetic_declination_rad = 4\n");
+    check(
+        &rejected(&text),
+        Some(line_of(&text, "magnetic_declination_rad = 4")),
+        &key("magnetic_declination_rad"),
+        "4",
+        "declination must be within ±π rad",
+    );
+    let text = table("lns", "gyro_noise = 2e-4\naccel_noise = 4e-3\n");
+    let config = Config::parse(
+        &text.replace("estimator = \"complementary\"", "estimator = \"k\""),
+        ORIGIN,
+    )
+    .unwrap();
+    let (_, k) = config.estimator("k").unwrap();
+    assert_eq!(
+        k.method,
+        shmfusion_config::EstimatorMethod::Lns(shmfusion_config::NoiseSettings {
+            gyro_noise: Some(2e-4),
+            accel_noise: Some(4e-3),
+        })
+    );
+    assert_eq!(Config::parse(&config.to_toml(), ORIGIN).unwrap(), config);
 }

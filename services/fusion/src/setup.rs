@@ -6,6 +6,9 @@ use shmfusion_estimators::complementary::filtered_sigma;
 use shmfusion_estimators::engine::{
     stale_after_s, ComplementaryConfig, EngineSettings, EstimatorSpec, Method, Sensor,
 };
+use shmfusion_estimators::error_state::ErrorStateSettings;
+use shmfusion_estimators::gravity_kf::GravityKfSettings;
+use shmfusion_estimators::lns::LnsSettings;
 use shmfusion_estimators::STANDARD_GRAVITY;
 
 /// The engine settings of fusion process `fusion` of `config`.
@@ -48,8 +51,34 @@ pub fn fusion_process<'c>(
     })
 }
 
+/// Overrides a default with a configured value, if there is one.
+fn set(slot: &mut f64, configured: Option<f64>) {
+    if let Some(value) = configured {
+        *slot = value;
+    }
+}
+
 fn estimator_spec(configured: &shmfusion_config::EstimatorSettings) -> EstimatorSpec {
     let method = match &configured.method {
+        EstimatorMethod::GravityKf(noise) => {
+            let mut s = GravityKfSettings::default();
+            set(&mut s.gyro_arw_rad_sqrt_s, noise.gyro_noise);
+            set(&mut s.accel_noise_m_s2, noise.accel_noise);
+            Method::GravityKf(s)
+        }
+        EstimatorMethod::Lns(noise) => {
+            let mut s = LnsSettings::default();
+            set(&mut s.gyro_noise_rad_sqrt_s, noise.gyro_noise);
+            set(&mut s.accel_noise_m_s2_sqrt_hz, noise.accel_noise);
+            Method::Lns(s)
+        }
+        EstimatorMethod::ErrorState(e) => {
+            let mut s = ErrorStateSettings::default();
+            set(&mut s.magnetic_declination_rad, e.magnetic_declination_rad);
+            set(&mut s.imu_noise.gyro_noise_density, e.noise.gyro_noise);
+            set(&mut s.imu_noise.accel_noise_density, e.noise.accel_noise);
+            Method::ErrorState(s)
+        }
         EstimatorMethod::Complementary(c) => {
             let tau_s = c.tau_s(STANDARD_GRAVITY);
             Method::Complementary(ComplementaryConfig {

@@ -46,6 +46,9 @@ pub struct ComplementaryConfig {
 #[derive(Debug, Clone)]
 pub enum Method {
     Complementary(ComplementaryConfig),
+    GravityKf(crate::gravity_kf::GravityKfSettings),
+    Lns(crate::lns::LnsSettings),
+    ErrorState(crate::error_state::ErrorStateSettings),
     /// An estimator made by a function, for the engine's own tests.
     #[cfg(test)]
     Test(fn() -> Box<dyn Estimator>),
@@ -56,6 +59,9 @@ impl Method {
     pub fn build(&self) -> Box<dyn Estimator> {
         match self {
             Method::Complementary(c) => Box::new(adapters::complementary::Complementary::new(c)),
+            Method::GravityKf(s) => Box::new(adapters::gravity_kf::GravityKfAdapter::new(s)),
+            Method::Lns(s) => Box::new(adapters::lns::LnsAdapter::new(s)),
+            Method::ErrorState(s) => Box::new(adapters::error_state::ErrorStateAdapter::new(s)),
             #[cfg(test)]
             Method::Test(make) => make(),
         }

@@ -136,7 +136,11 @@ mod tests {
             Err(UpdateFault::Gated { .. })
         ));
         assert!(matches!(
-            update(&ErrorCovariance::zeros(), &scalar_measurement(3, 0.0, 0.0), 10.83),
+            update(
+                &ErrorCovariance::zeros(),
+                &scalar_measurement(3, 0.0, 0.0),
+                10.83
+            ),
             Err(UpdateFault::InnovationNotPositiveDefinite)
         ));
     }

@@ -102,12 +102,13 @@ impl ErrorStateEkf {
             accel,
             limits.max_specific_force_m_s2,
         ))?;
-        let (roll, pitch) = tilt_from_specific_force(&(accel - self.nominal.accel_bias))
-            .ok_or(Rejected::OutOfRange {
+        let (roll, pitch) = tilt_from_specific_force(&(accel - self.nominal.accel_bias)).ok_or(
+            Rejected::OutOfRange {
                 input: "specific force norm",
                 value: accel.norm(),
                 limit: 0.0,
-            })?;
+            },
+        )?;
         let yaw = match magnetic_field_ut {
             Some(m) => Some(self.magnetic_yaw(m, roll, pitch)?),
             None => None,

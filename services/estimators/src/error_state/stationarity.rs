@@ -90,7 +90,10 @@ mod tests {
         assert!(d.is_stationary());
         let pulling_away = sample([1.0, 0.0, 9.81], [0.0; 3]);
         d.observe(0.01, &pulling_away, None, 9.81);
-        assert!(d.is_stationary(), "the norm test alone misses a forward pull");
+        assert!(
+            d.is_stationary(),
+            "the norm test alone misses a forward pull"
+        );
         d.observe(0.01, &pulling_away, Some(&level), 9.81);
         assert!(!d.is_stationary(), "the vector test sees it");
     }

@@ -2,3 +2,7 @@
 //! and its filter's state into an [`super::Estimate`].
 
 pub mod complementary;
+pub mod error_state;
+pub mod gravity_kf;
+mod imu_steps;
+pub mod lns;

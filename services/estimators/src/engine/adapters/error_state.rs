@@ -1,0 +1,147 @@
+//! The quaternion error-state EKF behind the engine's interface: aligned from the first IMU
+//! sample (with the magnetometer's heading if a field has arrived), then every IMU sample is a
+//! prediction, followed by zero-velocity and gravity updates while the body is at rest; each
+//! magnetometer sample updates the heading and each GNSS fix position and velocity, in ENU
+//! metres from the first fix.
+
+use nalgebra::Vector3;
+
+use super::imu_steps::ImuSteps;
+use crate::engine::estimate::Estimate;
+use crate::engine::estimator::{Estimator, Handled};
+use crate::engine::sample::{GnssSample, MagSample, Sample};
+use crate::error_state::{ErrorStateEkf, ErrorStateSettings};
+
+/// A magnetometer field older than this is not used to align the heading, s.
+const MAG_MAX_AGE_S: f64 = 0.1;
+
+/// WGS-84 semi-major axis, m, and first eccentricity squared.
+const WGS84_A: f64 = 6_378_137.0;
+const WGS84_E2: f64 = 6.694_379_990_14e-3;
+
+pub struct ErrorStateAdapter {
+    filter: ErrorStateEkf,
+    steps: ImuSteps,
+    newest_mag: Option<MagSample>,
+    /// The first fix: the origin of the ENU frame.
+    reference: Option<GnssSample>,
+    resets_seen: u32,
+}
+
+impl ErrorStateAdapter {
+    pub fn new(settings: &ErrorStateSettings) -> Self {
+        Self {
+            filter: ErrorStateEkf::new(*settings),
+            steps: ImuSteps::default(),
+            newest_mag: None,
+            reference: None,
+            resets_seen: 0,
+        }
+    }
+
+    fn imu(&mut self, imu: &crate::engine::sample::ImuSample) -> Handled {
+        let previous = self.steps.newest().copied();
+        let dt = self.steps.step(imu);
+        let Some(dt) = dt else {
+            let mag = self
+                .newest_mag
+                .filter(|m| (imu.t_s - m.t_s).abs() <= MAG_MAX_AGE_S)
+                .map(|m| m.field_ut);
+            return match self.filter.align(&imu.specific_force, mag.as_ref()) {
+                Ok(()) => Handled::Used,
+                Err(_) => {
+                    // Not aligned: the next sample tries again.
+                    self.steps = ImuSteps::default();
+                    Handled::Refused
+                }
+            };
+        };
+        // The sample held over the step is the one at its start.
+        let held = previous.unwrap_or(*imu);
+        if self
+            .filter
+            .predict(dt, &held.angular_rate, &held.specific_force)
+            .is_err()
+        {
+            return Handled::Refused;
+        }
+        if self.filter.is_stationary() {
+            // A gated rest update is the gate's decision; the prediction stands.
+            let _ = self.filter.update_zero_velocity();
+            let _ = self.filter.update_gravity();
+        }
+        Handled::Used
+    }
+
+    fn gnss(&mut self, fix: &GnssSample) -> Handled {
+        if !fix.has_fix {
+            return Handled::Ignored;
+        }
+        let reference = *self.reference.get_or_insert(*fix);
+        let position = enu_from(&reference, fix);
+        let v = fix.velocity_ned_m_s;
+        let velocity = Vector3::new(v.y, v.x, -v.z);
+        match self.filter.update_gnss(&position, Some(&velocity)) {
+            Ok(_) => Handled::Used,
+            Err(_) => Handled::Refused,
+        }
+    }
+}
+
+/// `fix` in ENU metres from `reference`, on the tangent plane (the meridian and prime-vertical
+/// radii of curvature at the reference latitude): good to centimetres over kilometres.
+pub fn enu_from(reference: &GnssSample, fix: &GnssSample) -> Vector3<f64> {
+    let (sin_lat, cos_lat) = reference.latitude_rad.sin_cos();
+    let w = (1.0 - WGS84_E2 * sin_lat * sin_lat).sqrt();
+    let prime_vertical = WGS84_A / w;
+    let meridian = WGS84_A * (1.0 - WGS84_E2) / (w * w * w);
+    Vector3::new(
+        (fix.longitude_rad - reference.longitude_rad)
+            * (prime_vertical + reference.height_m)
+            * cos_lat,
+        (fix.latitude_rad - reference.latitude_rad) * (meridian + reference.height_m),
+        fix.height_m - reference.height_m,
+    )
+}
+
+impl Estimator for ErrorStateAdapter {
+    fn kind(&self) -> &'static str {
+        "error_state"
+    }
+
+    fn handle(&mut self, sample: &Sample) -> Handled {
+        match sample {
+            Sample::Imu(imu) => self.imu(imu),
+            Sample::Magnetometer(m) => {
+                self.newest_mag = Some(*m);
+                if self.steps.newest().is_none() {
+                    return Handled::Ignored;
+                }
+                match self.filter.update_magnetometer(&m.field_ut) {
+                    Ok(_) => Handled::Used,
+                    Err(_) => Handled::Refused,
+                }
+            }
+            Sample::Gnss(fix) => self.gnss(fix),
+            Sample::Climate(_) | Sample::Range(_) => Handled::Ignored,
+        }
+    }
+
+    fn estimate(&mut self, t_s: f64) -> Option<Estimate> {
+        let imu = *self.steps.newest()?;
+        let nominal = *self.filter.nominal();
+        let euler = self.filter.euler();
+        let mut estimate =
+            Estimate::attitude_only(t_s, euler, imu.angular_rate - nominal.gyro_bias);
+        estimate.attitude = nominal.attitude;
+        estimate.acceleration = nominal.attitude * (imu.specific_force - nominal.accel_bias)
+            - Vector3::new(0.0, 0.0, self.filter.settings().gravity_m_s2);
+        estimate.velocity = Some(nominal.velocity);
+        estimate.position = Some(nominal.position);
+        estimate.covariance_diagonal = self.filter.covariance_diagonal();
+        let resets = self.filter.status().resets;
+        estimate.diverged_reset = resets != self.resets_seen;
+        self.resets_seen = resets;
+        Some(estimate)
+    }
+}
