@@ -56,6 +56,9 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
         ("/ultrasonic/ultrasonic", 10.0),
         ("/gnss/gnss", 5.0),
         ("/fused/complementary", 200.0),
+        ("/fused/gravity_kf", 100.0),
+        ("/fused/lns", 100.0),
+        ("/fused/error_state", 100.0),
         ("/command/controller", 100.0),
         ("/health/health", 1.0),
     ];
@@ -98,6 +101,36 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
             );
             assert_eq!(b.json["header"]["seq"].as_u64(), Some(b.sequence as u64));
             assert_eq!(b.json["header"]["sample_ns"].as_u64(), Some(b.log_time));
+        }
+    }
+
+    // Every estimator's states are finite throughout, and name their estimator.
+    for estimator in ["complementary", "gravity_kf", "lns", "error_state"] {
+        for m in &log.topics[&format!("/fused/{estimator}")] {
+            assert_eq!(m.json["estimator"], estimator);
+            let numbers = [
+                "attitude_wxyz",
+                "angular_rate_rad_s",
+                "acceleration_m_s2",
+                "velocity_m_s",
+                "position_m",
+                "covariance_diagonal",
+            ]
+            .iter()
+            .flat_map(|k| m.json[k].as_array().unwrap().clone())
+            .chain(
+                ["roll_rad", "pitch_rad", "yaw_rad"]
+                    .iter()
+                    .map(|k| m.json[k].clone()),
+            );
+            for x in numbers {
+                // serde_json writes a non-finite float as null.
+                assert!(
+                    x.as_f64().is_some_and(f64::is_finite),
+                    "{estimator}: {}",
+                    m.json
+                );
+            }
         }
     }
 

@@ -1,0 +1,154 @@
+//! `shmfusion replay` over x-io's example recording agrees with imufusion (x-io's Fusion AHRS
+//! from PyPI, run by tests/scripts/imufusion_compare.py): roll and pitch of the AHRS-equivalent
+//! estimator (a complementary filter with imufusion's time constant) within 1° RMS. The RMS of
+//! every configured estimator is printed. Replay is deterministic: two runs write the same
+//! bytes.
+//!
+//! The recording lives outside the repository (`SHMFUSION_DATA`, default `/work/shared/data`);
+//! CI must have it and the `imufusion` package (`.ci/run` installs it); elsewhere the test is
+//! skipped, loudly, when either is missing.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use shmfusion_tests::run;
+
+/// The estimator held to imufusion's roll and pitch.
+const AHRS_EQUIVALENT: &str = "ahrs";
+const MAX_RMS_DEG: f64 = 1.0;
+
+fn recording() -> PathBuf {
+    let data = std::env::var_os("SHMFUSION_DATA").unwrap_or("/work/shared/data".into());
+    Path::new(&data).join("xio-fusion/sensor_data.csv")
+}
+
+/// Whether a prerequisite is there; outside CI a missing one skips the test.
+fn available(what: &str, present: bool) -> bool {
+    if !present {
+        assert!(std::env::var_os("CI").is_none(), "CI must have {what}");
+        eprintln!("SKIPPED the imufusion comparison: {what} is missing");
+    }
+    present
+}
+
+/// Rows of a CSV with a header: the header's columns and each row's fields.
+fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    (header, rows)
+}
+
+fn number(field: &str) -> f64 {
+    field
+        .parse()
+        .unwrap_or_else(|_| panic!("not a number: {field:?}"))
+}
+
+#[test]
+fn replay_roll_and_pitch_agree_with_imufusion() {
+    let input = recording();
+    let has_imufusion = std::process::Command::new("python3")
+        .args(["-c", "import imufusion"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !available(&input.display().to_string(), input.is_file())
+        || !available("the imufusion Python package", has_imufusion)
+    {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let config = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/xio_replay.toml");
+    let replay = |name: &str| {
+        let output = dir.path().join(name);
+        let out = run(
+            "shmfusion",
+            &[
+                "replay",
+                "--input",
+                input.to_str().unwrap(),
+                "--format",
+                "xio",
+                "--config",
+                config,
+                "--output",
+                output.to_str().unwrap(),
+            ],
+        );
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        output
+    };
+    let ours = replay("ours.csv");
+    let again = replay("again.csv");
+    assert_eq!(
+        std::fs::read(&ours).unwrap(),
+        std::fs::read(&again).unwrap(),
+        "replay is not deterministic"
+    );
+
+    let reference = dir.path().join("imufusion.csv");
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/imufusion_compare.py");
+    let out = std::process::Command::new("python3")
+        .args([script, input.to_str().unwrap(), reference.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+
+    let (header, rows) = read_csv(&ours);
+    assert_eq!(
+        header.join(","),
+        "t_s,estimator,roll_deg,pitch_deg,yaw_deg,vx,vy,vz,px,py,pz"
+    );
+    // Each estimator's outputs, in time order: (t, roll, pitch).
+    let mut estimates: BTreeMap<String, Vec<(f64, f64, f64)>> = BTreeMap::new();
+    for row in &rows {
+        let values: Vec<f64> = [0, 2, 3, 4].iter().map(|&i| number(&row[i])).collect();
+        assert!(values.iter().all(|v| v.is_finite()), "{row:?}");
+        estimates
+            .entry(row[1].clone())
+            .or_default()
+            .push((values[0], values[1], values[2]));
+    }
+    let (_, truth) = read_csv(&reference);
+    let truth: Vec<(f64, f64, f64)> = truth
+        .iter()
+        .map(|r| (number(&r[0]), number(&r[1]), number(&r[2])))
+        .collect();
+    let mut report = String::new();
+    let mut ahrs = None;
+    for (name, outputs) in &estimates {
+        // Each reference sample against the first output at or after its time (the estimate
+        // that has taken that sample).
+        let (mut roll_sq, mut pitch_sq) = (0.0, 0.0);
+        for &(t, roll, pitch) in &truth {
+            let at = outputs
+                .partition_point(|o| o.0 < t - 1e-9)
+                .min(outputs.len() - 1);
+            roll_sq += (outputs[at].1 - roll).powi(2);
+            pitch_sq += (outputs[at].2 - pitch).powi(2);
+        }
+        let n = truth.len() as f64;
+        let rms = ((roll_sq / n).sqrt(), (pitch_sq / n).sqrt());
+        report += &format!("{name}: roll {:.3}° pitch {:.3}° RMS; ", rms.0, rms.1);
+        if name == AHRS_EQUIVALENT {
+            ahrs = Some(rms);
+        }
+    }
+    eprintln!("against imufusion over {} samples: {report}", truth.len());
+    let (roll, pitch) = ahrs.expect("the AHRS-equivalent estimator produced no output");
+    assert!(
+        roll < MAX_RMS_DEG && pitch < MAX_RMS_DEG,
+        "{AHRS_EQUIVALENT} differs from imufusion: {report}"
+    );
+}
