@@ -266,3 +266,74 @@ fn a_pre_filter_removes_a_spike_before_the_estimators() {
         .iter()
         .any(|o| o.status.sensor(Sensor::Imu).rejected));
 }
+
+#[test]
+fn every_method_runs_side_by_side_and_finds_the_tilt() {
+    use crate::{error_state, gravity_kf, lns};
+    let spec = |name: &str, method| EstimatorSpec {
+        name: name.into(),
+        rate_hz: 50.0,
+        method,
+    };
+    let mut engine = Engine::new(&settings(vec![
+        complementary("complementary", 50.0),
+        spec("gravity_kf", Method::GravityKf(gravity_kf::GravityKfSettings::default())),
+        spec("lns", Method::Lns(lns::LnsSettings::default())),
+        spec(
+            "error_state",
+            Method::ErrorState(error_state::ErrorStateSettings::default()),
+        ),
+    ]))
+    .unwrap();
+    // At rest, rolled 0.1 rad, with the magnetometer: every method settles on the roll.
+    let out = run(&mut engine, |i| {
+        let t = i as f64 * 0.005;
+        let mut v = vec![Sample::Imu(ImuSample {
+            t_s: t,
+            specific_force: Vector3::new(0.0, 9.80665 * 0.1f64.sin(), 9.80665 * 0.1f64.cos()),
+            angular_rate: Vector3::zeros(),
+            temperature_c: 25.0,
+        })];
+        if i % 4 == 0 {
+            v.push(mag(t));
+        }
+        v
+    });
+    for index in 0..4 {
+        let mine: Vec<_> = out.iter().filter(|o| o.estimator == index).collect();
+        assert!(mine.len() >= 95, "estimator {index}: {} outputs", mine.len());
+        assert!(mine.iter().all(|o| o.estimate.is_finite()));
+        let last = mine.last().unwrap();
+        assert!(
+            (last.estimate.euler.roll - 0.1).abs() < 0.01 && last.estimate.euler.pitch.abs() < 0.01,
+            "estimator {index}: {:?}",
+            last.estimate.euler
+        );
+        assert!(!last.status.diverged_reset);
+    }
+    // The error-state filter estimates velocity and position; the complementary filter does not.
+    assert!(out.iter().any(|o| o.estimator == 3 && o.estimate.velocity.is_some()));
+    assert!(out.iter().all(|o| o.estimator != 0 || o.estimate.position.is_none()));
+}
+
+#[test]
+fn gnss_fixes_map_onto_the_tangent_plane() {
+    use super::adapters::error_state::enu_from;
+    let fix = |lat_deg: f64, lon_deg: f64, h: f64| GnssSample {
+        t_s: 0.0,
+        latitude_rad: lat_deg.to_radians(),
+        longitude_rad: lon_deg.to_radians(),
+        height_m: h,
+        velocity_ned_m_s: Vector3::zeros(),
+        horizontal_accuracy_m: 1.0,
+        vertical_accuracy_m: 1.0,
+        speed_accuracy_m_s: 0.1,
+        has_fix: true,
+    };
+    let origin = fix(50.45, 30.52, 180.0);
+    // 0.001° of latitude at 50.45° N is 111.25 m; of longitude, 71.0 m (WGS-84).
+    let p = enu_from(&origin, &fix(50.451, 30.521, 185.0));
+    assert!((p.y - 111.25).abs() < 0.1, "{p}");
+    assert!((p.x - 71.03).abs() < 0.1, "{p}");
+    assert!((p.z - 5.0).abs() < 1e-9);
+}
