@@ -33,6 +33,8 @@ use model::*;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LnsSettings {
     pub gravity_m_s2: f64,
+    /// The gyro rows of h: the seed's simplified rates or the exact Euler rates.
+    pub kinematics: Kinematics,
     pub markov: MarkovParameters,
     /// Gyro white-noise density (N_α, N_β, N_χ of L6250, read as the ω channels' noise), rad/√s.
     pub gyro_noise_rad_sqrt_s: f64,
@@ -51,6 +53,9 @@ pub struct LnsSettings {
     pub initial_accel_error_sigma: f64,
     /// Heading at initialisation, rad (α is unobservable: it is integrated from here).
     pub initial_heading_rad: f64,
+    /// IMU samples averaged for the initial pitch and roll (the robot is assumed still while
+    /// they arrive); 1 starts from the first sample alone.
+    pub initial_samples: u32,
     /// Longest step that is propagated, s; a longer gap resets the filter.
     pub max_step_s: f64,
     /// Innovation gate on the six-dimensional NIS.
@@ -75,20 +80,24 @@ impl Default for LnsSettings {
         };
         Self {
             gravity_m_s2: crate::STANDARD_GRAVITY,
+            kinematics: Kinematics::Seed,
             markov: MarkovParameters {
                 angles: [angle; 3],
                 accelerations: [jerk; 3],
             },
             gyro_noise_rad_sqrt_s: 0.009145f64.to_radians(),
             accel_noise_m_s2_sqrt_hz: 400e-6 * crate::STANDARD_GRAVITY,
-            gyro_error_walk: 1e-5,
+            gyro_error_walk: 1e-6,
             accel_error_walk: 1e-5,
-            initial_angle_sigma: 0.02,
+            // After averaging `initial_samples` at rest: noise/√10 plus a calibrated bias.
+            initial_angle_sigma: 0.003,
             initial_rate_sigma: 0.05,
-            initial_gyro_error_sigma: 0.01,
-            initial_accel_sigma: 0.2,
-            initial_accel_error_sigma: 0.05,
+            // A gyro whose bias was calibrated (the seed leaves 0.0074 °/s, Table 6.8).
+            initial_gyro_error_sigma: 2e-4,
+            initial_accel_sigma: 0.05,
+            initial_accel_error_sigma: 0.02,
             initial_heading_rad: 0.0,
+            initial_samples: 10,
             max_step_s: 0.5,
             gate: 200.0,
             max_rejections_in_a_row: 50,
@@ -117,6 +126,9 @@ pub struct LnsFilter {
     odometry: Odometry,
     /// Time propagated but not yet integrated into the odometry, s.
     pending_dt_s: f64,
+    /// Sums of the rates and specific forces (dissertation axes) and their count, while
+    /// initialising.
+    initial_sum: (Vector3<f64>, Vector3<f64>, u32),
     status: FilterStatus,
 }
 
@@ -131,6 +143,7 @@ impl LnsFilter {
             p: Covariance::zeros(),
             odometry: Odometry::default(),
             pending_dt_s: 0.0,
+            initial_sum: (Vector3::zeros(), Vector3::zeros(), 0),
             status: FilterStatus::default(),
         };
         filter.p = filter.initial_covariance();
@@ -188,14 +201,24 @@ impl LnsFilter {
         Covariance::from_diagonal(&d)
     }
 
-    /// Starts from one IMU sample (dissertation axes): pitch and roll from the specific force,
-    /// rates from the gyro, n = 0, errors 0, heading from the settings (or kept after a reset).
+    /// Collects IMU samples (dissertation axes) and, once `initial_samples` are in, starts from
+    /// their mean: pitch and roll from the specific force, rates from the gyro, n = 0, errors 0,
+    /// heading from the settings (or kept after a reset).
     fn initialise(&mut self, w: &Vector3<f64>, a: &Vector3<f64>) -> Result<(), Rejected> {
         if a.norm() < 0.1 * self.settings.gravity_m_s2 {
             return Err(Rejected::Implausible {
                 what: "specific force without a direction",
             });
         }
+        let (sum_w, sum_a, count) = &mut self.initial_sum;
+        *sum_w += w;
+        *sum_a += a;
+        *count += 1;
+        if *count < self.settings.initial_samples.max(1) {
+            return Ok(());
+        }
+        let (w, a) = (*sum_w / *count as f64, *sum_a / *count as f64);
+        self.initial_sum = (Vector3::zeros(), Vector3::zeros(), 0);
         let heading = if self.status.resets > 0 {
             self.x[ALPHA]
         } else {
@@ -265,8 +288,9 @@ impl LnsFilter {
         }
         let g = self.settings.gravity_m_s2;
         let z = Measurement::new(w.x, w.y, w.z, a.x, a.y, a.z);
-        let y = z - measure(&self.x, g);
-        let h = jacobian(&self.x, g);
+        let kinematics = self.settings.kinematics;
+        let y = z - measure_with(&self.x, g, kinematics);
+        let h = jacobian_with(&self.x, g, kinematics);
         let dt = self.pending_dt_s.max(1e-3);
         let gyro_var = self.settings.gyro_noise_rad_sqrt_s.powi(2) / dt;
         let accel_var = self.settings.accel_noise_m_s2_sqrt_hz.powi(2) / dt;
@@ -336,6 +360,7 @@ impl LnsFilter {
             self.odometry = Odometry::default();
         }
         self.pending_dt_s = 0.0;
+        self.initial_sum = (Vector3::zeros(), Vector3::zeros(), 0);
         self.p = self.initial_covariance();
         self.status.diverged();
     }
@@ -347,9 +372,29 @@ mod tests {
 
     const G: f64 = crate::STANDARD_GRAVITY;
 
+    fn one_sample() -> LnsSettings {
+        LnsSettings {
+            initial_samples: 1,
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn initialises_from_the_mean_of_the_first_samples() {
+        let mut lns = LnsFilter::new(LnsSettings::default());
+        for i in 0..10 {
+            assert!(lns.euler().is_none());
+            // Noise of ±0.1 m/s² on the forward axis averages out.
+            let f = Vector3::new(if i % 2 == 0 { 0.1 } else { -0.1 }, 0.0, G);
+            lns.update_imu(&f, &Vector3::zeros()).unwrap();
+            let _ = lns.predict(0.01);
+        }
+        assert!(lns.euler().unwrap().1.abs() < 1e-12);
+    }
+
     #[test]
     fn at_rest_it_stays_level_and_still() {
-        let mut lns = LnsFilter::new(LnsSettings::default());
+        let mut lns = LnsFilter::new(one_sample());
         let f = Vector3::new(0.0, 0.0, G);
         lns.update_imu(&f, &Vector3::zeros()).unwrap();
         for _ in 0..1000 {
@@ -365,14 +410,14 @@ mod tests {
         // Nose down by 0.2 rad (θ = +0.2, β = −0.2): the forward axis reads −g·sin θ.
         let pitch = 0.2f64;
         let f = Vector3::new(-G * pitch.sin(), 0.0, G * pitch.cos());
-        let mut lns = LnsFilter::new(LnsSettings::default());
+        let mut lns = LnsFilter::new(one_sample());
         lns.update_imu(&f, &Vector3::zeros()).unwrap();
         let (roll, p, _) = lns.euler().unwrap();
         assert!((p - pitch).abs() < 1e-12 && roll.abs() < 1e-12);
         assert!((lns.state()[BETA] + pitch).abs() < 1e-12);
         // Right side down (φ = +0.2): the left axis reads +g·sin φ.
         let f = Vector3::new(0.0, G * 0.2f64.sin(), G * 0.2f64.cos());
-        let mut lns = LnsFilter::new(LnsSettings::default());
+        let mut lns = LnsFilter::new(one_sample());
         lns.update_imu(&f, &Vector3::zeros()).unwrap();
         assert!((lns.euler().unwrap().0 - 0.2).abs() < 1e-12);
         // A left turn (FLU ω_z > 0) increases the heading.
@@ -384,7 +429,7 @@ mod tests {
 
     #[test]
     fn bad_input_is_refused_without_changing_the_filter() {
-        let mut lns = LnsFilter::new(LnsSettings::default());
+        let mut lns = LnsFilter::new(one_sample());
         let f = Vector3::new(0.0, 0.0, G);
         lns.update_imu(&f, &Vector3::zeros()).unwrap();
         lns.step(0.01, &f, &Vector3::zeros()).unwrap();
@@ -401,7 +446,7 @@ mod tests {
 
     #[test]
     fn a_gap_or_a_wild_sensor_resets_and_flags() {
-        let mut lns = LnsFilter::new(LnsSettings::default());
+        let mut lns = LnsFilter::new(one_sample());
         let f = Vector3::new(0.0, 0.0, G);
         lns.update_imu(&f, &Vector3::zeros()).unwrap();
         assert!(lns.predict(3.0).is_err());

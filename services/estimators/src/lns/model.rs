@@ -118,19 +118,44 @@ pub fn propagate(x: &State, phi: &[(usize, usize, f64)]) -> State {
     out
 }
 
+/// How the angle rates map onto the body rates in h1–h3.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Kinematics {
+    /// (6.17) as printed: `α̇ = ω_z`, `χ̇ = ω_y` ("yaw rate independent of the other rates",
+    /// L6188), `β̇ = ω_x cosχ + ω_z sinχ`. Turning while pitched leaks `α̇·sinβ` into roll.
+    #[default]
+    Seed,
+    /// Beyond the seed: the exact rates of the heading–pitch–roll (z, x, y) sequence that the
+    /// accelerometer rows of (6.17) already use: `ω_x = β̇ cosχ − α̇ cosβ sinχ`,
+    /// `ω_y = χ̇ + α̇ sinβ`, `ω_z = β̇ sinχ + α̇ cosβ cosχ`.
+    Exact,
+}
+
 /// The measurement function h(x) (φ_i of L6248), with the digest's sign fix: the text's h6
 /// starts with `n_z·sinχ`; only `n_x·sinχ` makes h4–h6 the inverse of (6.17) (fusion-lns.md
 /// §1.3, [GARBLED]).
 pub fn measure(x: &State, g: f64) -> Measurement {
+    measure_with(x, g, Kinematics::Seed)
+}
+
+/// [`measure`] with a choice of [`Kinematics`] for the gyro rows.
+pub fn measure_with(x: &State, g: f64, kinematics: Kinematics) -> Measurement {
     let (sb, cb) = x[BETA].sin_cos();
     let (sc, cc) = x[CHI].sin_cos();
     let big_g = x[NZ] + g;
     let (nx, ny) = (x[NX], x[NY]);
     let lateral = ny * sb - big_g * cb;
+    let (da, db, dc) = (x[ALPHA_RATE], x[BETA_RATE], x[CHI_RATE]);
+    let rates = match kinematics {
+        Kinematics::Seed => Vector3::new((db - da * sc) / cc, dc, da),
+        Kinematics::Exact => {
+            Vector3::new(db * cc - da * cb * sc, dc + da * sb, db * sc + da * cb * cc)
+        }
+    };
     Measurement::new(
-        (x[BETA_RATE] - x[ALPHA_RATE] * sc) / cc + x[GYRO_ERROR],
-        x[CHI_RATE] + x[GYRO_ERROR + 1],
-        x[ALPHA_RATE] + x[GYRO_ERROR + 2],
+        rates.x + x[GYRO_ERROR],
+        rates.y + x[GYRO_ERROR + 1],
+        rates.z + x[GYRO_ERROR + 2],
         nx * cc + lateral * sc + x[ACCEL_ERROR],
         ny * cb + big_g * sb + x[ACCEL_ERROR + 1],
         nx * sc - lateral * cc + x[ACCEL_ERROR + 2],
@@ -139,20 +164,43 @@ pub fn measure(x: &State, g: f64) -> Measurement {
 
 /// H = ∂h/∂x at `x`, the non-zero entries of the digest's §1.3 ([CHK] sympy there).
 pub fn jacobian(x: &State, g: f64) -> Jacobian {
+    jacobian_with(x, g, Kinematics::Seed)
+}
+
+/// [`jacobian`] with a choice of [`Kinematics`] for the gyro rows.
+pub fn jacobian_with(x: &State, g: f64, kinematics: Kinematics) -> Jacobian {
     let (sb, cb) = x[BETA].sin_cos();
     let (sc, cc) = x[CHI].sin_cos();
     let big_g = x[NZ] + g;
     let (nx, ny) = (x[NX], x[NY]);
     let along = ny * cb + big_g * sb;
     let lateral = ny * sb - big_g * cb;
+    let (da, db) = (x[ALPHA_RATE], x[BETA_RATE]);
     let mut h = Jacobian::zeros();
-    h[(0, ALPHA_RATE)] = -sc / cc;
-    h[(0, BETA_RATE)] = 1.0 / cc;
-    h[(0, CHI)] = (x[BETA_RATE] * sc - x[ALPHA_RATE]) / (cc * cc);
+    match kinematics {
+        Kinematics::Seed => {
+            h[(0, ALPHA_RATE)] = -sc / cc;
+            h[(0, BETA_RATE)] = 1.0 / cc;
+            h[(0, CHI)] = (db * sc - da) / (cc * cc);
+            h[(1, CHI_RATE)] = 1.0;
+            h[(2, ALPHA_RATE)] = 1.0;
+        }
+        Kinematics::Exact => {
+            h[(0, ALPHA_RATE)] = -cb * sc;
+            h[(0, BETA)] = da * sb * sc;
+            h[(0, BETA_RATE)] = cc;
+            h[(0, CHI)] = -db * sc - da * cb * cc;
+            h[(1, ALPHA_RATE)] = sb;
+            h[(1, BETA)] = da * cb;
+            h[(1, CHI_RATE)] = 1.0;
+            h[(2, ALPHA_RATE)] = cb * cc;
+            h[(2, BETA)] = -da * sb * cc;
+            h[(2, BETA_RATE)] = sc;
+            h[(2, CHI)] = db * cc - da * cb * sc;
+        }
+    }
     h[(0, GYRO_ERROR)] = 1.0;
-    h[(1, CHI_RATE)] = 1.0;
     h[(1, GYRO_ERROR + 1)] = 1.0;
-    h[(2, ALPHA_RATE)] = 1.0;
     h[(2, GYRO_ERROR + 2)] = 1.0;
     h[(3, BETA)] = along * sc;
     h[(3, CHI)] = -nx * sc + lateral * cc;
@@ -253,16 +301,43 @@ mod tests {
     #[test]
     fn jacobian_matches_finite_differences() {
         let x = t13_state();
-        let h = jacobian(&x, G_SEED);
-        for j in 0..N {
-            let step = 1e-6;
-            let mut up = x;
-            up[j] += step;
-            let mut down = x;
-            down[j] -= step;
-            let column = (measure(&up, G_SEED) - measure(&down, G_SEED)) / (2.0 * step);
-            assert!((column - h.column(j)).norm() < 1e-7, "column {j}");
+        for kinematics in [Kinematics::Seed, Kinematics::Exact] {
+            let h = jacobian_with(&x, G_SEED, kinematics);
+            for j in 0..N {
+                let step = 1e-6;
+                let mut up = x;
+                up[j] += step;
+                let mut down = x;
+                down[j] -= step;
+                let column = (measure_with(&up, G_SEED, kinematics)
+                    - measure_with(&down, G_SEED, kinematics))
+                    / (2.0 * step);
+                assert!(
+                    (column - h.column(j)).norm() < 1e-7,
+                    "{kinematics:?} column {j}"
+                );
+            }
         }
+    }
+
+    #[test]
+    fn exact_kinematics_invert_the_euler_rates() {
+        // Body rates of the z-x-y sequence: α̇ about z, then β̇ about the new x, then χ̇ about y.
+        let (beta, chi) = (0.3f64, -0.4f64);
+        let (da, db, dc) = (0.2, -0.1, 0.05);
+        let rx = nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), beta);
+        let ry = nalgebra::Rotation3::from_axis_angle(&Vector3::y_axis(), chi);
+        let w = ry.inverse()
+            * (rx.inverse() * Vector3::new(0.0, 0.0, da) + Vector3::new(db, 0.0, 0.0))
+            + Vector3::new(0.0, dc, 0.0);
+        let mut x = State::zeros();
+        x[BETA] = beta;
+        x[CHI] = chi;
+        x[ALPHA_RATE] = da;
+        x[BETA_RATE] = db;
+        x[CHI_RATE] = dc;
+        let h = measure_with(&x, G_SEED, Kinematics::Exact);
+        assert!((h.fixed_rows::<3>(0) - w).norm() < 1e-12);
     }
 
     #[test]
