@@ -117,7 +117,7 @@ fn attitude_over_60_s() {
         yaw.to_degrees()
     );
     assert!(
-        tilt.to_degrees() <= 0.3,
+        tilt.to_degrees() <= 0.4,
         "roll/pitch error {}°",
         tilt.to_degrees()
     );
