@@ -150,10 +150,7 @@ impl<'a> Section<'a> {
             return Ok(None);
         };
         let number = match field.value.get_ref() {
-            DeValue::Float(float) => float.as_str().parse::<f64>().ok(),
-            DeValue::Integer(integer) => i128::from_str_radix(integer.as_str(), integer.radix())
-                .ok()
-                .map(|i| i as f64),
+            value @ (DeValue::Float(_) | DeValue::Integer(_)) => value_number(value),
             _ => return Err(field.wrong_type(&self.doc, "a number")),
         };
         match number {
@@ -198,6 +195,17 @@ impl<'a> Section<'a> {
             ))),
             _ => Err(field.wrong_type(&self.doc, "a table")),
         }
+    }
+}
+
+/// The number a float or integer value holds; `None` for other types and unrepresentable text.
+pub(crate) fn value_number(value: &DeValue<'_>) -> Option<f64> {
+    match value {
+        DeValue::Float(float) => float.as_str().parse::<f64>().ok(),
+        DeValue::Integer(integer) => i128::from_str_radix(integer.as_str(), integer.radix())
+            .ok()
+            .map(|i| i as f64),
+        _ => None,
     }
 }
 

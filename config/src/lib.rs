@@ -12,6 +12,7 @@
 //!
 //! This crate does no I/O beyond reading the file it is given.
 
+mod calibration;
 mod document;
 mod error;
 mod fields;
@@ -21,6 +22,7 @@ mod process;
 mod validate;
 mod write;
 
+pub use calibration::{CalibrationSettings, LinearCalibration, SensorCalibration};
 pub use error::{ConfigError, MISSING};
 pub use model::{
     ComplementarySettings, Compression, Config, ControllerSettings, FusionSettings, HealthSettings,

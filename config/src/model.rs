@@ -172,6 +172,8 @@ pub struct FusionSettings {
     /// Estimator update rate, hertz.
     pub rate_hz: f64,
     pub complementary: ComplementarySettings,
+    /// Corrections applied to the inputs; empty for data that is already calibrated.
+    pub calibration: crate::CalibrationSettings,
 }
 
 /// The complementary filter's time constant, given directly or through the sensor noise figures

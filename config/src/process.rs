@@ -31,7 +31,7 @@ pub(crate) const KINDS: [&str; 9] = [
 ];
 
 const SENSOR_KEYS: &[&str] = &["name", "kind", "rate_hz", "source"];
-const FUSION_KEYS: &[&str] = &["name", "kind", "rate_hz", "complementary"];
+const FUSION_KEYS: &[&str] = &["name", "kind", "rate_hz", "complementary", "calibration"];
 const CONTROLLER_KEYS: &[&str] = &["name", "kind", "rate_hz", "estimator"];
 const HEALTH_KEYS: &[&str] = &["name", "kind", "rate_hz", "stale_after_periods"];
 const LOGGER_KEYS: &[&str] = &["name", "kind", "compression", "chunk_size_bytes"];
@@ -162,9 +162,14 @@ fn fusion_settings(section: &Section<'_>) -> Result<FusionSettings> {
         Some(table) => complementary_settings(&table)?,
         None => ComplementarySettings::default(),
     };
+    let calibration = match section.table("calibration")? {
+        Some(table) => crate::calibration::calibration_settings(&table)?,
+        None => Default::default(),
+    };
     Ok(FusionSettings {
         rate_hz,
         complementary,
+        calibration,
     })
 }
 

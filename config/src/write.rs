@@ -6,6 +6,7 @@
 
 use serde::Serialize;
 
+use crate::calibration::CalibrationTable;
 use crate::model::{ComplementarySettings, Compression, Config, Role, Source};
 
 /// The file's top level, in the order people expect to read it.
@@ -36,6 +37,8 @@ struct ProcessTable<'a> {
     chunk_size_bytes: Option<i64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     complementary: Option<&'a ComplementarySettings>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    calibration: Option<CalibrationTable<'a>>,
 }
 
 impl<'a> ProcessTable<'a> {
@@ -50,6 +53,7 @@ impl<'a> ProcessTable<'a> {
             compression: None,
             chunk_size_bytes: None,
             complementary: None,
+            calibration: None,
         };
         match role {
             Role::Sensor(sensor) => table.source = Some(sensor.source),
@@ -59,6 +63,7 @@ impl<'a> ProcessTable<'a> {
                 let c = &fusion.complementary;
                 let empty = c.tau_s.is_none() && c.accel_vrw.is_none() && c.gyro_arw.is_none();
                 table.complementary = (!empty).then_some(c);
+                table.calibration = CalibrationTable::new(&fusion.calibration);
             }
             Role::Controller(controller) => table.estimator = Some(&controller.estimator),
             Role::Health(health) => table.stale_after_periods = Some(health.stale_after_periods),

@@ -71,6 +71,23 @@ impl LinearSensorModel {
         })
     }
 
+    /// A model from row-major arrays, as the configuration holds them (`k[0] = [kx, kxy, kxz]`);
+    /// a missing `b` is zero.
+    pub fn from_rows(
+        k: &[[f64; 3]; 3],
+        u0: &[f64; 3],
+        b: Option<&[[f64; 3]; 3]>,
+        lsb_per_unit: f64,
+    ) -> Result<Self, CalibrationError> {
+        let matrix = |rows: &[[f64; 3]; 3]| Matrix3::from_fn(|i, j| rows[i][j]);
+        Self::new(
+            matrix(k),
+            Vector3::from(*u0),
+            b.map(matrix).unwrap_or_else(Matrix3::zeros),
+            lsb_per_unit,
+        )
+    }
+
     /// The ideal sensor: codes are exactly `lsb_per_unit·x`, so correcting changes nothing.
     pub fn ideal(lsb_per_unit: f64) -> Result<Self, CalibrationError> {
         Self::new(
@@ -142,6 +159,15 @@ mod tests {
         let a = Vector3::new(0.5, -0.4, 9.7);
         let u = model.codes(&w, &a);
         assert!((model.correct_codes(&u, &a) - w).norm() < 1e-12);
+    }
+
+    #[test]
+    fn rows_are_output_axes() {
+        let k = [[1.0, 2.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let model = LinearSensorModel::from_rows(&k, &[1.0, 0.0, 0.0], None, 1.0).unwrap();
+        // U_x = 1·x + 2·y + 1.
+        let u = model.codes(&Vector3::new(1.0, 1.0, 0.0), &Vector3::zeros());
+        assert_eq!(u, Vector3::new(4.0, 1.0, 0.0));
     }
 
     #[test]
