@@ -83,8 +83,11 @@ pub fn update<const N: usize, const M: usize>(
     // K = P Hᵀ S⁻¹, as (S⁻¹ H P)ᵀ since S and P are symmetric.
     let k = chol.solve(&p_ht.transpose()).transpose();
     *x += k * y;
-    let a = SMatrix::<f64, N, N>::identity() - k * h;
-    let mut joseph = a * *p * a.transpose() + k * r * k.transpose();
+    // (I − KH)·P·(I − KH)ᵀ, associated so that no N×N×N product is formed: with P symmetric,
+    // HP = (PHᵀ)ᵀ, so (I − KH)P = P − K(PHᵀ)ᵀ, and A·(I − KH)ᵀ = A − (A·Hᵀ)·Kᵀ.
+    let a_p = *p - k * p_ht.transpose();
+    let a_p_at = a_p - (a_p * h.transpose()) * k.transpose();
+    let mut joseph = a_p_at + k * r * k.transpose();
     symmetrise(&mut joseph);
     *p = joseph;
     Ok(nis)
@@ -178,6 +181,21 @@ mod tests {
         )
         .is_err());
         assert_eq!((x, p), (x0, p0));
+    }
+
+    #[test]
+    fn joseph_update_equals_the_textbook_product() {
+        let mut x = Vector2::new(0.5, -1.0);
+        let mut p = Matrix2::new(2.0, 0.3, 0.3, 1.0);
+        let p0 = p;
+        let h = SMatrix::<f64, 1, 2>::new(1.0, 2.0);
+        let r = SMatrix::<f64, 1, 1>::new(0.5);
+        update(&mut x, &mut p, &SVector::<f64, 1>::new(0.2), &h, &r, 100.0, "z").unwrap();
+        let s = (h * p0 * h.transpose())[(0, 0)] + 0.5;
+        let k = p0 * h.transpose() / s;
+        let a = Matrix2::identity() - k * h;
+        let expected = a * p0 * a.transpose() + k * r * k.transpose();
+        assert!((p - expected).norm() < 1e-12);
     }
 
     #[test]
