@@ -150,10 +150,7 @@ impl<'a> Section<'a> {
             return Ok(None);
         };
         let number = match field.value.get_ref() {
-            DeValue::Float(float) => float.as_str().parse::<f64>().ok(),
-            DeValue::Integer(integer) => i128::from_str_radix(integer.as_str(), integer.radix())
-                .ok()
-                .map(|i| i as f64),
+            value @ (DeValue::Float(_) | DeValue::Integer(_)) => value_number(value),
             _ => return Err(field.wrong_type(&self.doc, "a number")),
         };
         match number {
@@ -229,7 +226,6 @@ impl<'a> Section<'a> {
     }
 
     /// A sub-table (`[a.b]`, dotted keys or inline), if present.
-    #[allow(dead_code)] // no process kind has a plain sub-table at the moment
     pub fn table(&self, name: &str) -> Result<Option<Section<'a>>> {
         let Some(field) = self.get(name) else {
             return Ok(None);
@@ -243,6 +239,17 @@ impl<'a> Section<'a> {
             ))),
             _ => Err(field.wrong_type(&self.doc, "a table")),
         }
+    }
+}
+
+/// The number a float or integer value holds; `None` for other types and unrepresentable text.
+pub(crate) fn value_number(value: &DeValue<'_>) -> Option<f64> {
+    match value {
+        DeValue::Float(float) => float.as_str().parse::<f64>().ok(),
+        DeValue::Integer(integer) => i128::from_str_radix(integer.as_str(), integer.radix())
+            .ok()
+            .map(|i| i as f64),
+        _ => None,
     }
 }
 

@@ -12,6 +12,7 @@
 //!
 //! This crate does no I/O beyond reading the file it is given.
 
+mod calibration;
 mod document;
 mod error;
 mod estimator;
@@ -24,6 +25,7 @@ mod sim_source;
 mod validate;
 mod write;
 
+pub use calibration::{CalibrationSettings, LinearCalibration, SensorCalibration};
 pub use error::{ConfigError, MISSING};
 pub use model::sensor_channel;
 pub use model::{

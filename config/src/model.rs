@@ -233,6 +233,9 @@ impl Source {
 pub struct FusionSettings {
     /// Rate of the daemon's loop of absolute deadlines, hertz: no estimator runs faster.
     pub rate_hz: f64,
+    /// Corrections applied to the inputs of every estimator; empty for data that is already
+    /// calibrated.
+    pub calibration: crate::CalibrationSettings,
     /// The estimators it runs side by side, in file order; at least one.
     pub estimators: Vec<EstimatorSettings>,
 }

@@ -32,7 +32,7 @@ pub(crate) const KINDS: [&str; 9] = [
 ];
 
 const SENSOR_KEYS: &[&str] = &["name", "kind", "rate_hz", "source", "sim"];
-const FUSION_KEYS: &[&str] = &["name", "kind", "rate_hz", "estimator"];
+const FUSION_KEYS: &[&str] = &["name", "kind", "rate_hz", "estimator", "calibration"];
 const CONTROLLER_KEYS: &[&str] = &["name", "kind", "rate_hz", "estimator"];
 const HEALTH_KEYS: &[&str] = &["name", "kind", "rate_hz", "stale_after_periods"];
 const LOGGER_KEYS: &[&str] = &["name", "kind", "compression", "chunk_size_bytes"];
@@ -168,8 +168,13 @@ fn fusion_settings<'a>(
     section.deny_unknown(FUSION_KEYS, &what("fusion"))?;
     let rate_hz = rate(section, "fusion")?;
     let estimators = decode_estimators(section, rate_hz)?;
+    let calibration = match section.table("calibration")? {
+        Some(table) => crate::calibration::calibration_settings(&table)?,
+        None => Default::default(),
+    };
     let settings = FusionSettings {
         rate_hz,
+        calibration,
         estimators: estimators.iter().map(|e| e.settings.clone()).collect(),
     };
     Ok((settings, estimators))

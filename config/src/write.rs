@@ -6,6 +6,7 @@
 
 use serde::Serialize;
 
+use crate::calibration::CalibrationTable;
 use crate::model::{
     ComplementarySettings, Compression, Config, ErrorStateSettings, EstimatorMethod, NoiseSettings,
     Role, Source,
@@ -40,6 +41,8 @@ struct ProcessTable<'a> {
     chunk_size_bytes: Option<i64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     sim: Option<SimTable>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    calibration: Option<CalibrationTable<'a>>,
 }
 
 /// The `estimator` key, whose type depends on the process kind.
@@ -86,6 +89,7 @@ impl<'a> ProcessTable<'a> {
             compression: None,
             chunk_size_bytes: None,
             sim: None,
+            calibration: None,
         };
         match role {
             Role::Sensor(sensor) => {
@@ -126,6 +130,7 @@ impl<'a> ProcessTable<'a> {
                     table
                 });
                 table.estimator = Some(EstimatorKey::Tables(tables.collect()));
+                table.calibration = CalibrationTable::new(&fusion.calibration);
             }
             Role::Controller(controller) => {
                 table.estimator = Some(EstimatorKey::Name(&controller.estimator))

@@ -37,7 +37,7 @@ fn run(mut context: ProcessContext) -> anyhow::Result<()> {
         anyhow::bail!("process `{}` is not a fusion daemon", context.name());
     };
     let inputs = Inputs::subscribe(&context.bus, &context.config)?;
-    let mut engine = Engine::new(&setup::engine_settings(&context.config, &settings))?;
+    let mut engine = Engine::new(&setup::engine_settings(&context.config, &settings)?)?;
     let mut outputs = settings
         .estimators
         .iter()

@@ -1,20 +1,56 @@
 //! The engine a configuration describes: the estimators of a fusion process, with the
 //! staleness limits of the configured sensors.
 
-use shmfusion_config::{Config, EstimatorMethod, FusionSettings, SensorKind};
+use shmfusion_config::{Config, EstimatorMethod, FusionSettings, SensorCalibration, SensorKind};
+use shmfusion_estimators::calibration::{seed, CalibrationError, LinearSensorModel};
 use shmfusion_estimators::complementary::filtered_sigma;
 use shmfusion_estimators::engine::{
-    stale_after_s, ComplementaryConfig, EngineSettings, EstimatorSpec, Method, Sensor,
+    stale_after_s, Calibration, ComplementaryConfig, EngineSettings, EstimatorSpec, Method, Sensor,
 };
 use shmfusion_estimators::error_state::ErrorStateSettings;
 use shmfusion_estimators::gravity_kf::GravityKfSettings;
 use shmfusion_estimators::lns::LnsSettings;
 use shmfusion_estimators::STANDARD_GRAVITY;
 
+/// A calibration the configuration holds that cannot be used (the config crate refuses
+/// singular and non-finite models, so only a hand-built configuration gets here).
+#[derive(Debug, thiserror::Error)]
+#[error("{origin}: {sensor} calibration: {source}")]
+pub struct SetupError {
+    origin: String,
+    sensor: &'static str,
+    source: CalibrationError,
+}
+
 /// The engine settings of fusion process `fusion` of `config`.
-pub fn engine_settings(config: &Config, fusion: &FusionSettings) -> EngineSettings {
+pub fn engine_settings(
+    config: &Config,
+    fusion: &FusionSettings,
+) -> Result<EngineSettings, SetupError> {
+    let model = |sensor: &'static str,
+                 configured: &Option<SensorCalibration>,
+                 seed: fn() -> LinearSensorModel| {
+        let model = match configured {
+            None => return Ok(None),
+            Some(SensorCalibration::Seed) => Ok(seed()),
+            Some(SensorCalibration::Linear(c)) => {
+                LinearSensorModel::from_rows(&c.k, &c.u0, c.b.as_ref(), c.lsb_per_unit)
+            }
+        };
+        model.map(Some).map_err(|source| SetupError {
+            origin: config.origin.clone(),
+            sensor,
+            source,
+        })
+    };
+    let c = &fusion.calibration;
     let mut settings = EngineSettings {
         estimators: fusion.estimators.iter().map(estimator_spec).collect(),
+        calibration: Calibration {
+            accelerometer: model("accelerometer", &c.accel, seed::accel_mpu6050)?,
+            gyro: model("gyro", &c.gyro, seed::gyro_mpu6050)?,
+            magnetometer: model("magnetometer", &c.mag, seed::mag_hmc5883l)?,
+        },
         ..Default::default()
     };
     for (_, sensor) in config.sensors() {
@@ -24,7 +60,7 @@ pub fn engine_settings(config: &Config, fusion: &FusionSettings) -> EngineSettin
         let slot = &mut settings.stale_after_s[index];
         *slot = Some(slot.map_or(limit, |l: f64| l.max(limit)));
     }
-    settings
+    Ok(settings)
 }
 
 /// The engine's sensor of a configured sensor kind.
@@ -108,7 +144,7 @@ mod tests {
         let config = Config::load(None).unwrap();
         let (name, fusion) = fusion_process(&config, None).unwrap();
         assert_eq!(name, "fusion");
-        let settings = engine_settings(&config, fusion);
+        let settings = engine_settings(&config, fusion).unwrap();
         assert_eq!(settings.estimators.len(), fusion.estimators.len());
         assert_eq!(settings.stale_after_s[Sensor::Imu.index()], Some(0.05));
         assert_eq!(settings.stale_after_s[Sensor::Gnss.index()], Some(0.6));

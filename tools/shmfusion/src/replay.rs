@@ -105,7 +105,7 @@ fn replay(args: &ReplayArgs) -> Result<serde_json::Value, Failure> {
         )
         .into());
     };
-    let mut engine = Engine::new(&setup::engine_settings(&config, fusion))?;
+    let mut engine = Engine::new(&setup::engine_settings(&config, fusion)?)?;
     let names: Vec<String> = engine.estimators().map(|e| e.name.clone()).collect();
     let format = format_of(args);
     let convention = match format {
