@@ -2,7 +2,7 @@
 //! monitor watches.
 
 use shm_types::Channel;
-use shmfusion_config::{Config, Role, SensorKind};
+use shmfusion_config::{Config, Role, SensorKind, Source};
 
 /// One channel published by one process.
 #[derive(Debug, Clone, PartialEq)]
@@ -24,15 +24,13 @@ impl PublishedChannel {
     }
 }
 
-/// The channel a sensor kind publishes.
-pub fn sensor_channel(kind: SensorKind) -> Channel {
-    match kind {
-        SensorKind::Imu => Channel::Imu,
-        SensorKind::Magnetometer => Channel::Magnetometer,
-        SensorKind::Climate => Channel::Climate,
-        SensorKind::Ultrasonic => Channel::Ultrasonic,
-        SensorKind::Gnss => Channel::Gnss,
-    }
+/// The channel a sensor kind publishes (defined with the configuration's kinds).
+pub use shmfusion_config::sensor_channel;
+
+/// Whether a sensor process also publishes the simulated truth: a simulated IMU does, at the
+/// instant of each of its samples.
+pub fn publishes_truth(kind: SensorKind, source: Source) -> bool {
+    kind == SensorKind::Imu && source == Source::Sim
 }
 
 /// Every channel the processes of `config` publish, in configuration order; a fusion process
@@ -47,7 +45,12 @@ pub fn published_channels(config: &Config) -> Vec<PublishedChannel> {
             rate_hz,
         };
         match &process.role {
-            Role::Sensor(s) => channels.push(own(sensor_channel(s.kind), s.rate_hz)),
+            Role::Sensor(s) => {
+                channels.push(own(sensor_channel(s.kind), s.rate_hz));
+                if publishes_truth(s.kind, s.source) {
+                    channels.push(own(Channel::Truth, s.rate_hz));
+                }
+            }
             Role::Fusion(f) => channels.extend(f.estimators.iter().map(|e| PublishedChannel {
                 channel: Channel::Fused,
                 owner: e.name.clone(),
@@ -67,11 +70,12 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_default_pipeline_publishes_eight_channels() {
+    fn the_default_pipeline_publishes_nine_channels() {
         let config = Config::load(None).unwrap();
         let channels = published_channels(&config);
         let topics: Vec<_> = channels.iter().map(|c| c.topic()).collect();
-        assert_eq!(topics.len(), 8, "{topics:?}");
+        assert_eq!(topics.len(), 9, "{topics:?}");
+        assert!(topics.contains(&"/truth/imu".to_string()));
         assert!(topics.contains(&"/imu/imu".to_string()));
         assert!(topics.contains(&"/fused/complementary".to_string()));
         let fused = channels
