@@ -43,8 +43,10 @@ pub fn update<const M: usize>(
     gate: f64,
 ) -> Result<Correction, UpdateFault> {
     let h = &measurement.jacobian;
+    let noise = &measurement.noise;
     let p_ht = p * h.transpose();
-    let s = h * p_ht + measurement.noise;
+    let h_p_ht = h * p_ht;
+    let s = h_p_ht + noise;
     let s = (s + s.transpose()) * 0.5;
     let chol = Cholesky::new(s).ok_or(UpdateFault::InnovationNotPositiveDefinite)?;
     let nis = measurement.residual.dot(&chol.solve(&measurement.residual));
@@ -56,11 +58,12 @@ pub fn update<const M: usize>(
         });
     }
     let gain = p_ht * chol.inverse();
-    // (I − KH)·P·(I − KH)ᵀ evaluated as X − (X·Hᵀ)·Kᵀ with X = P − K·(H·P): the same product,
-    // without forming the 15×15 matrix I − KH (O(15²·M) instead of O(15³) operations).
+    // (I − KH)·P·(I − KH)ᵀ + K·R·Kᵀ, evaluated without forming the 15×15 matrix I − KH:
+    // with X = (I − KH)·P = P − K·(P·Hᵀ)ᵀ and X·Hᵀ = P·Hᵀ − K·(H·P·Hᵀ), it is
+    // X − (X·Hᵀ − K·R)·Kᵀ. Three 15×15×M products instead of two 15×15×15 ones.
     let x = p - gain * p_ht.transpose();
-    let covariance =
-        x - (x * h.transpose()) * gain.transpose() + gain * measurement.noise * gain.transpose();
+    let x_ht = p_ht - gain * h_p_ht;
+    let covariance = x - (x_ht - gain * noise) * gain.transpose();
     Ok(Correction {
         error: gain * measurement.residual,
         covariance,

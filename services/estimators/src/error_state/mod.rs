@@ -163,7 +163,10 @@ impl ErrorStateEkf {
         covariance::symmetrise(&mut self.covariance);
         let gravity = self.settings.gravity_m_s2;
         let at_rest = self.nominal.attitude.inverse() * Vector3::new(0.0, 0.0, gravity);
-        let known_tilt = self.status.tilt_aligned.then_some(&at_rest);
+        let tilt_sigma = self.covariance[(ATT, ATT)]
+            .max(self.covariance[(ATT + 1, ATT + 1)])
+            .sqrt();
+        let known_tilt = self.status.tilt_aligned.then_some((&at_rest, tilt_sigma));
         self.detector.observe(dt_s, &imu, known_tilt, gravity);
         self.status.stationary = self.detector.is_stationary();
         self.last_accel = Some(*accel);

@@ -4,8 +4,10 @@
 //! `max_specific_force_deviation_m_s2` of what gravity alone gives at the estimated attitude,
 //! `Rᵀ·(0, 0, g)`, and its bias-corrected rate is below `max_angular_rate_rad_s`. Comparing the
 //! whole vector matters: a horizontal acceleration of 1 m/s² changes the norm of the specific
-//! force by only 0.05 m/s², so a norm test would call a robot pulling away "still". Before the
-//! filter knows its tilt, only the norm is compared. The body is *stationary* once every sample has been still for
+//! force by only 0.05 m/s², so a norm test would call a robot pulling away "still". The vector
+//! comparison is widened by the filter's own tilt uncertainty (3σ·g), so that a filter that is
+//! unsure of its tilt can still recognise rest and re-level itself; the innovation gate then
+//! guards the updates. Before the filter knows its tilt at all, only the norm is compared. The body is *stationary* once every sample has been still for
 //! `min_still_time_s`; the hold time keeps the single quiet samples of a vibrating or swinging
 //! body from counting. Like any IMU-only detector it cannot tell rest from perfectly steady
 //! straight motion; the thresholds (see `StationaritySettings`) make that unlikely on a robot,
@@ -31,20 +33,25 @@ impl StationarityDetector {
     }
 
     /// Takes one corrected IMU sample that covered `dt_s`. `at_rest` is the specific force of a
-    /// body at rest at the estimated attitude, or `None` when the attitude is not known yet
-    /// (then the norm is compared with `gravity_m_s2`).
+    /// body at rest at the estimated attitude with the tilt's one-sigma uncertainty (rad), or
+    /// `None` when the attitude is not known yet (then the norm is compared with
+    /// `gravity_m_s2`).
     pub fn observe(
         &mut self,
         dt_s: f64,
         imu: &CorrectedImu,
-        at_rest: Option<&Vector3<f64>>,
+        at_rest: Option<(&Vector3<f64>, f64)>,
         gravity_m_s2: f64,
     ) {
-        let deviation = match at_rest {
-            Some(expected) => (imu.specific_force - expected).norm(),
-            None => (imu.specific_force.norm() - gravity_m_s2).abs(),
+        let limit = self.settings.max_specific_force_deviation_m_s2;
+        let still_force = match at_rest {
+            Some((expected, tilt_sigma_rad)) => {
+                (imu.specific_force - expected).norm()
+                    <= limit + 3.0 * tilt_sigma_rad * gravity_m_s2
+            }
+            None => (imu.specific_force.norm() - gravity_m_s2).abs() <= limit,
         };
-        let still = deviation <= self.settings.max_specific_force_deviation_m_s2
+        let still = still_force
             && imu.angular_rate.norm() <= self.settings.max_angular_rate_rad_s;
         self.still_for_s = if still { self.still_for_s + dt_s } else { 0.0 };
     }
@@ -85,13 +92,17 @@ mod tests {
         assert!(!d.is_stationary(), "a 0.19 m/s² vertical jolt is motion");
         let level = Vector3::new(0.0, 0.0, 9.81);
         for _ in 0..30 {
-            d.observe(0.01, &rest, Some(&level), 9.81);
+            d.observe(0.01, &rest, Some((&level, 0.0)), 9.81);
         }
         assert!(d.is_stationary());
         let pulling_away = sample([1.0, 0.0, 9.81], [0.0; 3]);
         d.observe(0.01, &pulling_away, None, 9.81);
         assert!(d.is_stationary(), "the norm test alone misses a forward pull");
-        d.observe(0.01, &pulling_away, Some(&level), 9.81);
+        d.observe(0.01, &pulling_away, Some((&level, 0.0)), 9.81);
         assert!(!d.is_stationary(), "the vector test sees it");
+        for _ in 0..30 {
+            d.observe(0.01, &pulling_away, Some((&level, 3f64.to_radians())), 9.81);
+        }
+        assert!(d.is_stationary(), "a filter unsure of its tilt by 3° cannot tell");
     }
 }
