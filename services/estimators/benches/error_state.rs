@@ -45,7 +45,7 @@ fn bench(c: &mut Criterion) {
     // Updates change the state; each runs on a fresh copy (the copy is not timed).
     let mut update = |name: &str, f: fn(&mut ErrorStateEkf)| {
         c.bench_function(name, |b| {
-            b.iter_batched_ref(|| start.clone(), |filter| f(filter), BatchSize::SmallInput)
+            b.iter_batched_ref(|| start.clone(), f, BatchSize::SmallInput)
         });
     };
     update("error_state/update_gnss_position_velocity", |f| {

@@ -30,11 +30,15 @@ struct Errors {
 impl Errors {
     /// RMS of roll and pitch errors together, degrees.
     fn tilt_rms_deg(&self) -> f64 {
-        (self.tilt_square_sum / (2 * self.attitude_count) as f64).sqrt().to_degrees()
+        (self.tilt_square_sum / (2 * self.attitude_count) as f64)
+            .sqrt()
+            .to_degrees()
     }
 
     fn yaw_rms_deg(&self) -> f64 {
-        (self.yaw_square_sum / self.attitude_count as f64).sqrt().to_degrees()
+        (self.yaw_square_sum / self.attitude_count as f64)
+            .sqrt()
+            .to_degrees()
     }
 
     fn position_rms_m(&self) -> f64 {
@@ -110,7 +114,9 @@ fn run(scenario: &Scenario) -> Errors {
         }
         let (roll, pitch, yaw) = truth.attitude.euler_angles();
         let e = filter.euler();
-        let tilt = wrap_pi(e.roll - roll).abs().max(wrap_pi(e.pitch - pitch).abs());
+        let tilt = wrap_pi(e.roll - roll)
+            .abs()
+            .max(wrap_pi(e.pitch - pitch).abs());
         if tilt.to_degrees() > errors.max_tilt_deg {
             errors.max_tilt_deg = tilt.to_degrees();
             errors.max_tilt_at_s = t;

@@ -137,7 +137,9 @@ fn a_persistent_jump_is_gated_then_answered_with_a_reset() {
     let mut filter = ErrorStateEkf::new(ErrorStateSettings::default());
     let level = Vector3::new(0.0, 0.0, 9.80665);
     filter.align(&level, None).unwrap();
-    filter.update_gnss(&Vector3::zeros(), Some(&Vector3::zeros())).unwrap();
+    filter
+        .update_gnss(&Vector3::zeros(), Some(&Vector3::zeros()))
+        .unwrap();
     let far = Vector3::new(5000.0, 0.0, 0.0);
     let limit = filter.settings().divergence.max_consecutive_gated;
     for i in 1..=limit {
@@ -175,12 +177,18 @@ fn bad_input_is_refused_with_the_state_unchanged() {
         filter
             .predict(0.01, &Vector3::zeros(), &Vector3::new(0.0, 0.0, 1e9))
             .is_err(),
-        filter.update_gnss(&Vector3::new(f64::NAN, 0.0, 0.0), None).is_err(),
+        filter
+            .update_gnss(&Vector3::new(f64::NAN, 0.0, 0.0), None)
+            .is_err(),
         filter
             .update_gnss(&Vector3::zeros(), Some(&Vector3::new(1e4, 0.0, 0.0)))
             .is_err(),
-        filter.update_magnetometer(&Vector3::new(0.0, 0.0, 0.0)).is_err(),
-        filter.update_magnetometer(&Vector3::new(0.0, 1e5, 0.0)).is_err(),
+        filter
+            .update_magnetometer(&Vector3::new(0.0, 0.0, 0.0))
+            .is_err(),
+        filter
+            .update_magnetometer(&Vector3::new(0.0, 1e5, 0.0))
+            .is_err(),
     ];
     assert!(bad.iter().all(|&refused| refused));
     assert_eq!(*filter.nominal(), before);

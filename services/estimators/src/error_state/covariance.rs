@@ -249,10 +249,16 @@ mod tests {
         assert_eq!(check(&good), Ok(()));
         let mut bad = good;
         bad[(4, 4)] = -1.0;
-        assert_eq!(check(&bad), Err(CovarianceFault::NegativeVariance { index: 4 }));
+        assert_eq!(
+            check(&bad),
+            Err(CovarianceFault::NegativeVariance { index: 4 })
+        );
         let mut bad = good;
         bad[(3, 2)] = 1e6;
-        assert_eq!(check(&bad), Err(CovarianceFault::Correlation { row: 3, column: 2 }));
+        assert_eq!(
+            check(&bad),
+            Err(CovarianceFault::Correlation { row: 3, column: 2 })
+        );
         let mut bad = good;
         bad[(0, 14)] = f64::NAN;
         assert_eq!(check(&bad), Err(CovarianceFault::NonFinite));

@@ -26,7 +26,9 @@ impl ErrorStateEkf {
         velocity_m_s: Option<&Vector3<f64>>,
     ) -> Result<Update, Rejected> {
         let checked = check_vector("GNSS position", position_m, MAX_DISTANCE_M).and_then(|()| {
-            velocity_m_s.map_or(Ok(()), |v| check_vector("GNSS velocity", v, MAX_VELOCITY_M_S))
+            velocity_m_s.map_or(Ok(()), |v| {
+                check_vector("GNSS velocity", v, MAX_VELOCITY_M_S)
+            })
         });
         self.refuse_bad(checked)?;
         let noise = self.settings.aiding_noise;

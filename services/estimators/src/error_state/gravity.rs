@@ -31,8 +31,7 @@ impl ErrorStateEkf {
                 tilt_from_specific_force(&(accel - filter.nominal.accel_bias))
             {
                 let yaw = filter.euler().yaw;
-                filter.nominal.attitude =
-                    crate::attitude::quaternion_from_euler(roll, pitch, yaw);
+                filter.nominal.attitude = crate::attitude::quaternion_from_euler(roll, pitch, yaw);
                 let p = filter.covariance;
                 filter.reset_block(
                     ATTITUDE,

@@ -50,8 +50,7 @@ pub fn update<const M: usize>(
     let s = (s + s.transpose()) * 0.5;
     let chol = Cholesky::new(s).ok_or(UpdateFault::InnovationNotPositiveDefinite)?;
     let nis = measurement.residual.dot(&chol.solve(&measurement.residual));
-    // Written so that a NaN NIS is gated too.
-    if !(nis <= gate) {
+    if nis.is_nan() || nis > gate {
         return Err(UpdateFault::Gated {
             nis,
             threshold: gate,
@@ -139,7 +138,11 @@ mod tests {
             Err(UpdateFault::Gated { .. })
         ));
         assert!(matches!(
-            update(&ErrorCovariance::zeros(), &scalar_measurement(3, 0.0, 0.0), 10.83),
+            update(
+                &ErrorCovariance::zeros(),
+                &scalar_measurement(3, 0.0, 0.0),
+                10.83
+            ),
             Err(UpdateFault::InnovationNotPositiveDefinite)
         ));
     }

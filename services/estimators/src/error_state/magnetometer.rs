@@ -75,7 +75,11 @@ impl ErrorStateEkf {
         roll: f64,
         pitch: f64,
     ) -> Result<f64, Rejected> {
-        self.refuse_bad(check_vector("magnetic field", field_ut, MAX_MAGNETIC_FIELD_UT))?;
+        self.refuse_bad(check_vector(
+            "magnetic field",
+            field_ut,
+            MAX_MAGNETIC_FIELD_UT,
+        ))?;
         let norm_ut = field_ut.norm();
         if !(MIN_MAGNETIC_FIELD_UT..=MAX_MAGNETIC_FIELD_UT).contains(&norm_ut) {
             return self.refuse_bad(Err(Rejected::MagneticField {

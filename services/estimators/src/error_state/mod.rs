@@ -46,10 +46,14 @@ use kalman::{Measurement, UpdateFault};
 use rejection::check_vector;
 use stationarity::StationarityDetector;
 
+/// Largest |‖f‖ − g| of a specific force accepted for alignment, m/s² (a 5 % margin).
+const MAX_ALIGN_DEVIATION_M_S2: f64 = 0.5;
+
 /// An accepted aiding update.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Update {
-    /// Normalised innovation squared of the measurement.
+    /// Normalised innovation squared of the measurement (0 when the measurement initialised
+    /// its states, which has no innovation).
     pub nis: f64,
     /// The measurement was adopted as the state instead of filtered: it initialised the state
     /// it measures, or ended a run of gated innovations (then it counts as a reset).
@@ -90,7 +94,8 @@ impl ErrorStateEkf {
     }
 
     /// Sets roll and pitch from the specific force `accel` of a body at rest (body FLU, m/s²)
-    /// and, when given, the heading from the magnetic field (body, µT).
+    /// and, when given, the heading from the magnetic field (body, µT). Refused with
+    /// [`Rejected::NotStationary`] when the specific force is not about g in size.
     pub fn align(
         &mut self,
         accel: &Vector3<f64>,
@@ -102,12 +107,13 @@ impl ErrorStateEkf {
             accel,
             limits.max_specific_force_m_s2,
         ))?;
-        let (roll, pitch) = tilt_from_specific_force(&(accel - self.nominal.accel_bias))
-            .ok_or(Rejected::OutOfRange {
-                input: "specific force norm",
-                value: accel.norm(),
-                limit: 0.0,
-            })?;
+        // At rest the specific force is gravity's reaction; anything far from g in size is a
+        // body in motion, whose tilt the accelerometer cannot give.
+        let force = accel - self.nominal.accel_bias;
+        let tilt = tilt_from_specific_force(&force).filter(|_| {
+            (force.norm() - self.settings.gravity_m_s2).abs() <= MAX_ALIGN_DEVIATION_M_S2
+        });
+        let (roll, pitch) = self.refuse_bad(tilt.ok_or(Rejected::NotStationary))?;
         let yaw = match magnetic_field_ut {
             Some(m) => Some(self.magnetic_yaw(m, roll, pitch)?),
             None => None,

@@ -12,7 +12,12 @@ pub enum Aid {
 }
 
 impl Aid {
-    pub const ALL: [Aid; 4] = [Aid::Gnss, Aid::Magnetometer, Aid::ZeroVelocity, Aid::Gravity];
+    pub const ALL: [Aid; 4] = [
+        Aid::Gnss,
+        Aid::Magnetometer,
+        Aid::ZeroVelocity,
+        Aid::Gravity,
+    ];
 
     pub(crate) fn index(self) -> usize {
         self as usize
@@ -45,11 +50,7 @@ pub enum Rejected {
     #[error("{aid:?} innovation covariance is not positive definite")]
     InnovationNotPositiveDefinite { aid: Aid },
     #[error("{aid:?} innovation gated: NIS {nis} > {threshold}")]
-    Gated {
-        aid: Aid,
-        nis: f64,
-        threshold: f64,
-    },
+    Gated { aid: Aid, nis: f64, threshold: f64 },
 }
 
 /// Why the filter reset itself.
@@ -60,9 +61,13 @@ pub enum ResetCause {
     /// The covariance failed its check.
     Covariance(CovarianceFault),
     /// The position uncertainty grew beyond the limit.
-    CovarianceBlowUp { position_sigma_m: f64 },
+    CovarianceBlowUp {
+        position_sigma_m: f64,
+    },
     /// The speed exceeded the limit.
-    Speed { speed_m_s: f64 },
+    Speed {
+        speed_m_s: f64,
+    },
     /// An estimated bias exceeded its limit.
     GyroBias,
     AccelBias,

@@ -51,8 +51,7 @@ impl StationarityDetector {
             }
             None => (imu.specific_force.norm() - gravity_m_s2).abs() <= limit,
         };
-        let still = still_force
-            && imu.angular_rate.norm() <= self.settings.max_angular_rate_rad_s;
+        let still = still_force && imu.angular_rate.norm() <= self.settings.max_angular_rate_rad_s;
         self.still_for_s = if still { self.still_for_s + dt_s } else { 0.0 };
     }
 
@@ -97,12 +96,18 @@ mod tests {
         assert!(d.is_stationary());
         let pulling_away = sample([1.0, 0.0, 9.81], [0.0; 3]);
         d.observe(0.01, &pulling_away, None, 9.81);
-        assert!(d.is_stationary(), "the norm test alone misses a forward pull");
+        assert!(
+            d.is_stationary(),
+            "the norm test alone misses a forward pull"
+        );
         d.observe(0.01, &pulling_away, Some((&level, 0.0)), 9.81);
         assert!(!d.is_stationary(), "the vector test sees it");
         for _ in 0..30 {
             d.observe(0.01, &pulling_away, Some((&level, 3f64.to_radians())), 9.81);
         }
-        assert!(d.is_stationary(), "a filter unsure of its tilt by 3° cannot tell");
+        assert!(
+            d.is_stationary(),
+            "a filter unsure of its tilt by 3° cannot tell"
+        );
     }
 }

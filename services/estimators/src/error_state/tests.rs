@@ -34,6 +34,13 @@ fn alignment_takes_tilt_from_gravity_and_heading_from_the_field() {
     let e = f.euler();
     assert!((e.roll - 0.1).abs() < 1e-9 && (e.pitch + 0.2).abs() < 1e-9 && e.yaw.abs() < 1e-9);
     assert!(!f.status().heading_aligned);
+    // A body that is being pushed cannot be levelled from its accelerometer.
+    let before = *f.nominal();
+    assert_eq!(
+        f.align(&Vector3::new(4.0, 0.0, G), None),
+        Err(Rejected::NotStationary)
+    );
+    assert_eq!(*f.nominal(), before);
 }
 
 #[test]
@@ -48,7 +55,10 @@ fn at_rest_the_state_holds_and_the_uncertainty_grows() {
     assert!(f.velocity().norm() < 1e-12 && f.position().norm() < 1e-12);
     let after = f.covariance_diagonal();
     for i in 0..N {
-        assert!(after[i] >= before[i], "variance {i} shrank without a measurement");
+        assert!(
+            after[i] >= before[i],
+            "variance {i} shrank without a measurement"
+        );
     }
     // The position variance grows at least by the integrated velocity variance.
     assert!(after[POSITION] > before[POSITION] + 10.0f64.powi(2) * before[VELOCITY] * 0.9);
@@ -129,7 +139,8 @@ fn zero_velocity_updates_need_rest_and_stop_a_drift() {
     }
     assert!(f.velocity().norm() < 1e-3, "{}", f.velocity());
     // A sudden turn ends the rest at once.
-    f.predict(0.01, &Vector3::new(0.0, 0.0, 0.5), &biased).unwrap();
+    f.predict(0.01, &Vector3::new(0.0, 0.0, 0.5), &biased)
+        .unwrap();
     assert_eq!(f.update_zero_velocity(), Err(Rejected::NotStationary));
 }
 
@@ -148,7 +159,10 @@ fn gravity_updates_level_a_misaligned_filter() {
     let e = f.euler();
     // Tilt and a horizontal accelerometer bias are indistinguishable at rest; the prior (2°
     // tilt against 0.05 m/s² bias) puts almost all of it into the tilt.
-    assert!((e.roll - 0.03).abs() < 0.002 && (e.pitch + 0.02).abs() < 0.002, "{e:?}");
+    assert!(
+        (e.roll - 0.03).abs() < 0.002 && (e.pitch + 0.02).abs() < 0.002,
+        "{e:?}"
+    );
 }
 
 #[test]

@@ -95,7 +95,10 @@ impl Trajectory {
         let yaw = (80.0 * w * (2.0 * w * tau).cos()).atan2(60.0 * w * (w * tau).cos());
         let roll = 4f64.to_radians() * (0.9 * tau).sin();
         let pitch = 3f64.to_radians() * (0.6 * tau + 0.5).sin();
-        (UnitQuaternion::from_euler_angles(roll, pitch, yaw), position)
+        (
+            UnitQuaternion::from_euler_angles(roll, pitch, yaw),
+            position,
+        )
     }
 
     pub fn truth(&self, t: f64) -> Truth {
@@ -171,8 +174,10 @@ impl Mpu6050 {
         self.gyro_bias += noise.vector(n.gyro_bias_walk * dt.sqrt());
         self.accel_bias += noise.vector(n.accel_bias_walk * dt.sqrt());
         let (gyro_shake, accel_shake) = vibration(t0, to.velocity.norm());
-        let gyro = rate + gyro_shake + self.gyro_bias + noise.vector(n.gyro_noise_density / dt.sqrt());
-        let accel = force + accel_shake + self.accel_bias + noise.vector(n.accel_noise_density / dt.sqrt());
+        let gyro =
+            rate + gyro_shake + self.gyro_bias + noise.vector(n.gyro_noise_density / dt.sqrt());
+        let accel =
+            force + accel_shake + self.accel_bias + noise.vector(n.accel_noise_density / dt.sqrt());
         (
             quantise(gyro, (1.0 / 131.0f64).to_radians()),
             quantise(accel, GRAVITY / 16384.0),
@@ -187,7 +192,11 @@ fn vibration(t: f64, speed_m_s: f64) -> (Vector3<f64>, Vector3<f64>) {
     let s = (speed_m_s / 3.0).min(1.5);
     let wave = |amplitude: f64, hz: f64| s * amplitude * (std::f64::consts::TAU * hz * t).sin();
     (
-        Vector3::new(wave(1f64.to_radians(), 11.0), wave(0.7f64.to_radians(), 7.0), 0.0),
+        Vector3::new(
+            wave(1f64.to_radians(), 11.0),
+            wave(0.7f64.to_radians(), 7.0),
+            0.0,
+        ),
         Vector3::new(wave(0.2, 5.3), 0.0, wave(0.4, 8.0)),
     )
 }
