@@ -1,4 +1,4 @@
-//! `shmfusion replay`: runs a configuration's estimators over a recorded file, with no IPC and
+//! `shmfusion replay`: runs a configuration's estimators over a recorded (or simulated) file, with no IPC and
 //! no clock, through the same engine as the fusion daemon, and writes one CSV row per
 //! estimator output. The same file and configuration always give the same rows.
 //!
@@ -21,6 +21,8 @@ use shmfusion_estimators::attitude::wrap_pi;
 use shmfusion_estimators::engine::{Engine, Output, Sample};
 use shmfusion_formats::{open, open_time_ordered, DeviceScale, Format, Record};
 use shmfusion_fusion::{samples, setup};
+use shmfusion_sim::csv::SimCsvReader;
+use shmfusion_sim::Measurement;
 
 /// The file formats replay reads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -31,6 +33,8 @@ pub enum ReplayFormat {
     Device,
     /// A shmfusion MCAP log (`shmfusion up` writes them).
     Mcap,
+    /// The simulator's CSV (`shmfusion sim` writes it); the truth columns are not used.
+    Sim,
 }
 
 #[derive(Debug, clap::Args)]
@@ -38,7 +42,7 @@ pub struct ReplayArgs {
     /// The recorded file.
     #[arg(long)]
     pub input: PathBuf,
-    /// Its format (default: from the extension, `.mcap` or else x-io CSV).
+    /// Its format (default: from the extension, `.mcap`, or else x-io CSV).
     #[arg(long, value_enum)]
     pub format: Option<ReplayFormat>,
     /// Configuration whose (first) fusion process's estimators run (default: the embedded one).
@@ -81,12 +85,11 @@ impl<E: Into<anyhow::Error>> From<E> for Failure {
 }
 
 fn format_of(args: &ReplayArgs) -> ReplayFormat {
-    args.format.unwrap_or_else(|| {
-        match args.input.extension().and_then(|e| e.to_str()) {
+    args.format
+        .unwrap_or_else(|| match args.input.extension().and_then(|e| e.to_str()) {
             Some("mcap") => ReplayFormat::Mcap,
             _ => ReplayFormat::Xio,
-        }
-    })
+        })
 }
 
 /// The angles as written: shmfusion's, or imufusion's for x-io input.
@@ -112,11 +115,7 @@ fn replay(args: &ReplayArgs) -> Result<serde_json::Value, Failure> {
         ReplayFormat::Xio => Convention::ImufusionNwu,
         _ => Convention::Enu,
     };
-    let records = match format {
-        ReplayFormat::Xio => open(&args.input, &Format::Xio)?,
-        ReplayFormat::Device => open(&args.input, &Format::Device(DeviceScale::default()))?,
-        ReplayFormat::Mcap => Box::new(open_time_ordered(&args.input, &Format::Mcap)?),
-    };
+    let records = read(&args.input, format)?;
     let file = std::fs::File::create(&args.output)
         .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", args.output.display()))?;
     let mut csv = std::io::BufWriter::new(file);
@@ -140,8 +139,8 @@ fn replay(args: &ReplayArgs) -> Result<serde_json::Value, Failure> {
         Ok(())
     };
     for item in records {
-        let record = match item {
-            Ok(record) => record,
+        let sample = match item {
+            Ok(sample) => sample,
             Err(e) => {
                 // One bad line is reported and skipped; what was read stays.
                 progress.suspend(|| eprintln!("warning: {e}"));
@@ -149,7 +148,6 @@ fn replay(args: &ReplayArgs) -> Result<serde_json::Value, Failure> {
                 continue;
             }
         };
-        let sample = sample_of(&record);
         let t = sample.t_s();
         if let Some(last) = last_t.filter(|&last| t > last) {
             engine.advance_to(last, &mut out);
@@ -184,14 +182,45 @@ fn replay(args: &ReplayArgs) -> Result<serde_json::Value, Failure> {
     }))
 }
 
-fn sample_of(record: &Record) -> Sample {
-    match record {
-        Record::Imu(s) => samples::imu(s),
-        Record::Magnetometer(s) => samples::magnetometer(s),
-        Record::Climate(s) => samples::climate(s),
-        Record::Ultrasonic(s) => samples::range(s),
-        Record::Gnss(s) => samples::gnss(s),
-    }
+/// The file's samples in time order; a bad record is an `Err` naming file and line, and the
+/// reading goes on.
+fn read(
+    path: &std::path::Path,
+    format: ReplayFormat,
+) -> anyhow::Result<Box<dyn Iterator<Item = anyhow::Result<Sample>>>> {
+    let of_record = |item: Result<Record, shmfusion_formats::FormatError>| {
+        item.map(|record| match record {
+            Record::Imu(s) => samples::imu(&s),
+            Record::Magnetometer(s) => samples::magnetometer(&s),
+            Record::Climate(s) => samples::climate(&s),
+            Record::Ultrasonic(s) => samples::range(&s),
+            Record::Gnss(s) => samples::gnss(&s),
+        })
+        .map_err(anyhow::Error::from)
+    };
+    Ok(match format {
+        ReplayFormat::Xio => Box::new(open(path, &Format::Xio)?.map(of_record)),
+        ReplayFormat::Device => {
+            Box::new(open(path, &Format::Device(DeviceScale::default()))?.map(of_record))
+        }
+        ReplayFormat::Mcap => Box::new(open_time_ordered(path, &Format::Mcap)?.map(of_record)),
+        ReplayFormat::Sim => {
+            let origin = path.display().to_string();
+            let file = std::fs::File::open(path)
+                .map_err(|e| anyhow::anyhow!("cannot open {origin}: {e}"))?;
+            let reader = SimCsvReader::new(std::io::BufReader::new(file), &origin)?;
+            Box::new(reader.map(|item| {
+                let record = item?;
+                Ok(match &record.measurement {
+                    Measurement::Imu(s) => samples::imu(s),
+                    Measurement::Magnetometer(s) => samples::magnetometer(s),
+                    Measurement::Climate(s) => samples::climate(s),
+                    Measurement::Ultrasonic(s) => samples::range(s),
+                    Measurement::Gnss(s) => samples::gnss(s),
+                })
+            }))
+        }
+    })
 }
 
 /// One CSV row; states the estimator does not estimate are empty fields.
@@ -221,4 +250,3 @@ fn write_row(
         vector(e.position),
     )
 }
-
