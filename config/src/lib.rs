@@ -19,6 +19,7 @@ mod estimator;
 mod fields;
 mod load;
 mod model;
+mod prefilter;
 mod process;
 mod script;
 mod sim_source;
@@ -35,6 +36,7 @@ pub use model::{
     DEFAULT_CHUNK_SIZE_BYTES, DEFAULT_SIM_SCENARIO, DEFAULT_SIM_SEED, DEFAULT_STALE_AFTER_PERIODS,
     DEFAULT_TAU_S, MIN_CHUNK_SIZE_BYTES,
 };
+pub use prefilter::{ChannelFilter, Extrapolation, PrefilterConfig, PREFILTER_CHANNELS};
 pub use script::{load_script, parse_script};
 
 /// The embedded default configuration: every sensor simulated, so it runs on any machine.

@@ -236,6 +236,8 @@ pub struct FusionSettings {
     /// Corrections applied to the inputs of every estimator; empty for data that is already
     /// calibrated.
     pub calibration: crate::CalibrationSettings,
+    /// The pre-filters in front of every estimator's inputs; empty passes values through.
+    pub prefilter: crate::PrefilterConfig,
     /// The estimators it runs side by side, in file order; at least one.
     pub estimators: Vec<EstimatorSettings>,
 }

@@ -32,7 +32,14 @@ pub(crate) const KINDS: [&str; 9] = [
 ];
 
 const SENSOR_KEYS: &[&str] = &["name", "kind", "rate_hz", "source", "sim"];
-const FUSION_KEYS: &[&str] = &["name", "kind", "rate_hz", "estimator", "calibration"];
+const FUSION_KEYS: &[&str] = &[
+    "name",
+    "kind",
+    "rate_hz",
+    "estimator",
+    "calibration",
+    "prefilter",
+];
 const CONTROLLER_KEYS: &[&str] = &["name", "kind", "rate_hz", "estimator"];
 const HEALTH_KEYS: &[&str] = &["name", "kind", "rate_hz", "stale_after_periods"];
 const LOGGER_KEYS: &[&str] = &["name", "kind", "compression", "chunk_size_bytes"];
@@ -172,9 +179,14 @@ fn fusion_settings<'a>(
         Some(table) => crate::calibration::calibration_settings(&table)?,
         None => Default::default(),
     };
+    let prefilter = match section.table("prefilter")? {
+        Some(table) => crate::prefilter::prefilter_settings(&table)?,
+        None => Default::default(),
+    };
     let settings = FusionSettings {
         rate_hz,
         calibration,
+        prefilter,
         estimators: estimators.iter().map(|e| e.settings.clone()).collect(),
     };
     Ok((settings, estimators))

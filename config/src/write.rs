@@ -43,6 +43,8 @@ struct ProcessTable<'a> {
     sim: Option<SimTable>,
     #[serde(skip_serializing_if = "Option::is_none")]
     calibration: Option<CalibrationTable<'a>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    prefilter: Option<&'a crate::PrefilterConfig>,
 }
 
 /// The `estimator` key, whose type depends on the process kind.
@@ -90,6 +92,7 @@ impl<'a> ProcessTable<'a> {
             chunk_size_bytes: None,
             sim: None,
             calibration: None,
+            prefilter: None,
         };
         match role {
             Role::Sensor(sensor) => {
@@ -131,6 +134,7 @@ impl<'a> ProcessTable<'a> {
                 });
                 table.estimator = Some(EstimatorKey::Tables(tables.collect()));
                 table.calibration = CalibrationTable::new(&fusion.calibration);
+                table.prefilter = (!fusion.prefilter.is_empty()).then_some(&fusion.prefilter);
             }
             Role::Controller(controller) => {
                 table.estimator = Some(EstimatorKey::Name(&controller.estimator))

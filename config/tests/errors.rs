@@ -877,3 +877,89 @@ fn kalman_estimator_settings_are_checked() {
     );
     assert_eq!(Config::parse(&config.to_toml(), ORIGIN).unwrap(), config);
 }
+
+#[test]
+fn prefilter_tables_are_checked() {
+    let with = |body: &str| {
+        edit(
+            "# ---- clients",
+            &format!("[process.prefilter]\n{body}# ---- clients"),
+        )
+    };
+    let key = |k: &str| format!("process[5] (fusion).prefilter.{k}");
+    let cases = [
+        (
+            "speed = { kind = \"median\", faults = 1 }\n",
+            "speed = {",
+            key("speed"),
+            "{ kind = \"median\", faults = 1 }",
+            "unknown key in the prefilter table",
+        ),
+        (
+            "gyro = { kind = \"mean\" }\n",
+            "kind = \"mean\"",
+            key("gyro.kind"),
+            "\"mean\"",
+            "unknown pre-filter kind `mean` (expected one of median, diagnostic, closest_pair)",
+        ),
+        (
+            "gyro = { kind = \"median\", faults = 0 }\n",
+            "faults = 0",
+            key("gyro.faults"),
+            "0",
+            "faults must be 1 to 50",
+        ),
+        (
+            "gyro = { kind = \"median\" }\n",
+            "gyro = { kind = \"median\" }",
+            key("gyro.faults"),
+            MISSING,
+            "required for a median pre-filter",
+        ),
+        (
+            "range = { kind = \"diagnostic\", threshold = -1 }\n",
+            "threshold = -1",
+            key("range.threshold"),
+            "-1",
+            "threshold must be a positive number",
+        ),
+        (
+            "range = { kind = \"diagnostic\", threshold = 1, extrapolation = \"cubic\" }\n",
+            "\"cubic\"",
+            key("range.extrapolation"),
+            "\"cubic\"",
+            "unknown extrapolation `cubic`",
+        ),
+        (
+            "range = \"median\"\n",
+            "range = \"median\"",
+            key("range"),
+            "\"median\"",
+            "expected a table, found a string",
+        ),
+    ];
+    for (body, at, key, value, message) in cases {
+        let text = with(body);
+        check(
+            &rejected(&text),
+            Some(line_of(&text, at)),
+            &key,
+            value,
+            message,
+        );
+    }
+    let text = with("accelerometer = { kind = \"median\", faults = 1 }\nmagnetometer = { kind = \"closest_pair\" }\n");
+    let config = Config::parse(&text, ORIGIN).unwrap();
+    let shmfusion_config::Role::Fusion(fusion) = &config.process("fusion").unwrap().role else {
+        panic!("fusion is fusion");
+    };
+    assert_eq!(
+        fusion.prefilter.accelerometer,
+        Some(shmfusion_config::ChannelFilter::Median { faults: 1 })
+    );
+    assert_eq!(
+        fusion.prefilter.magnetometer,
+        Some(shmfusion_config::ChannelFilter::ClosestPair)
+    );
+    assert_eq!(Config::parse(&config.to_toml(), ORIGIN).unwrap(), config);
+}

@@ -1,15 +1,22 @@
 //! The engine a configuration describes: the estimators of a fusion process, with the
 //! staleness limits of the configured sensors.
 
-use shmfusion_config::{Config, EstimatorMethod, FusionSettings, SensorCalibration, SensorKind};
+use shmfusion_config::{
+    ChannelFilter, Config, EstimatorMethod, Extrapolation, FusionSettings, PrefilterConfig,
+    SensorCalibration, SensorKind,
+};
 use shmfusion_estimators::calibration::{seed, CalibrationError, LinearSensorModel};
 use shmfusion_estimators::complementary::filtered_sigma;
 use shmfusion_estimators::engine::{
-    stale_after_s, Calibration, ComplementaryConfig, EngineSettings, EstimatorSpec, Method, Sensor,
+    stale_after_s, Calibration, ComplementaryConfig, EngineSettings, EstimatorSpec, Method,
+    PrefilterSettings, Sensor,
 };
 use shmfusion_estimators::error_state::ErrorStateSettings;
 use shmfusion_estimators::gravity_kf::GravityKfSettings;
 use shmfusion_estimators::lns::LnsSettings;
+use shmfusion_estimators::prefilter::{
+    DiagnosticSettings, Extrapolation as FilterExtrapolation, PrefilterSettings as Filter,
+};
 use shmfusion_estimators::STANDARD_GRAVITY;
 
 /// A calibration the configuration holds that cannot be used (the config crate refuses
@@ -51,6 +58,7 @@ pub fn engine_settings(
             gyro: model("gyro", &c.gyro, seed::gyro_mpu6050)?,
             magnetometer: model("magnetometer", &c.mag, seed::mag_hmc5883l)?,
         },
+        prefilters: prefilters(&fusion.prefilter),
         ..Default::default()
     };
     for (_, sensor) in config.sensors() {
@@ -85,6 +93,37 @@ pub fn fusion_process<'c>(
         }
         _ => None,
     })
+}
+
+/// The engine's pre-filters of the configured ones.
+fn prefilters(configured: &PrefilterConfig) -> PrefilterSettings {
+    let filter = |c: Option<ChannelFilter>| match c {
+        None => Filter::None,
+        Some(ChannelFilter::Median { faults }) => Filter::Median {
+            faults: faults as usize,
+        },
+        Some(ChannelFilter::Diagnostic {
+            threshold,
+            extrapolation,
+            reacquire_after,
+        }) => Filter::Diagnostic(DiagnosticSettings {
+            threshold,
+            extrapolation: match extrapolation {
+                Extrapolation::ZeroOrder => FilterExtrapolation::ZeroOrder,
+                Extrapolation::FirstOrder => FilterExtrapolation::FirstOrder,
+            },
+            reacquire_after: Some(reacquire_after),
+        }),
+        Some(ChannelFilter::ClosestPair) => Filter::ClosestPair,
+    };
+    PrefilterSettings {
+        accelerometer: filter(configured.accelerometer),
+        gyro: filter(configured.gyro),
+        magnetometer: filter(configured.magnetometer),
+        range: filter(configured.range),
+        air_temperature: filter(configured.air_temperature),
+        air_pressure: filter(configured.air_pressure),
+    }
 }
 
 /// Overrides a default with a configured value, if there is one.
@@ -149,5 +188,32 @@ mod tests {
         assert_eq!(settings.stale_after_s[Sensor::Imu.index()], Some(0.05));
         assert_eq!(settings.stale_after_s[Sensor::Gnss.index()], Some(0.6));
         assert!(shmfusion_estimators::engine::Engine::new(&settings).is_ok());
+    }
+
+    #[test]
+    fn configured_prefilters_reach_the_engine() {
+        let text = shmfusion_config::DEFAULT_TOML.replace(
+            "# ---- clients",
+            "[process.prefilter]\naccelerometer = { kind = \"median\", faults = 2 }\n\
+             range = { kind = \"diagnostic\", threshold = 0.3, extrapolation = \"first_order\" }\n\
+             # ---- clients",
+        );
+        let config = Config::parse(&text, "t.toml").unwrap();
+        let (_, fusion) = fusion_process(&config, None).unwrap();
+        let settings = engine_settings(&config, fusion).unwrap();
+        assert_eq!(
+            settings.prefilters.accelerometer,
+            Filter::Median { faults: 2 }
+        );
+        assert_eq!(
+            settings.prefilters.range,
+            Filter::Diagnostic(DiagnosticSettings {
+                threshold: 0.3,
+                extrapolation: FilterExtrapolation::FirstOrder,
+                reacquire_after: Some(50),
+            })
+        );
+        assert_eq!(settings.prefilters.gyro, Filter::None);
+        assert_eq!(Config::parse(&config.to_toml(), "t.toml").unwrap(), config);
     }
 }
