@@ -14,7 +14,8 @@ pub const STATUS_DIVERGED_RESET: u32 = 1 << 31;
 
 /// Status bits of one sensor kind in [`FusedState::status`]. Each kind has three bits, at
 /// `3 * SensorIndex`: used (it went into this estimate), stale (nothing new within its
-/// deadline) and rejected (its latest input failed the checks).
+/// deadline) and rejected (an input of it failed the checks or a pre-filter since the
+/// estimator's previous state, or was refused on the bus).
 pub mod sensor_status {
     use super::SensorIndex;
 
@@ -35,11 +36,12 @@ pub mod sensor_status {
 )]
 #[type_name("shmfusion/v1/FusedState")]
 pub struct FusedState {
-    /// `sample_ns` is the time the estimate refers to: the time of the newest IMU sample used.
+    /// `sample_ns` is the time the estimate refers to: the estimator's tick (tick k of an
+    /// estimator of rate r at the daemon's start + k/r), with every sample up to it used.
     pub header: Header,
     /// Which estimator produced this state (its name in the configuration).
     pub estimator: FixedName,
-    /// Fusion tick number, counted from 0 on the daemon's absolute-deadline schedule.
+    /// The estimator's tick number, counted from 0 at the daemon's start at its own rate.
     pub tick: u64,
     /// Sensor status bits ([`sensor_status`]) and [`STATUS_DIVERGED_RESET`].
     pub status: u32,
