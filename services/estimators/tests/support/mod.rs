@@ -119,7 +119,7 @@ const ACCEL_LSB: f64 = G / 16384.0;
 impl Mpu6050 {
     pub fn new(seed: u64) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let mut sign = || if rng.gen::<bool>() { 1.0 } else { -1.0 };
+        let mut sign = || if rng.random::<bool>() { 1.0 } else { -1.0 };
         let gyro_bias = Vector3::new(sign(), sign(), sign()) * 0.01f64.to_radians();
         let accel_bias = Vector3::new(sign(), sign(), sign()) * 0.005;
         Self {
