@@ -190,7 +190,16 @@ mod tests {
         let p0 = p;
         let h = SMatrix::<f64, 1, 2>::new(1.0, 2.0);
         let r = SMatrix::<f64, 1, 1>::new(0.5);
-        update(&mut x, &mut p, &SVector::<f64, 1>::new(0.2), &h, &r, 100.0, "z").unwrap();
+        update(
+            &mut x,
+            &mut p,
+            &SVector::<f64, 1>::new(0.2),
+            &h,
+            &r,
+            100.0,
+            "z",
+        )
+        .unwrap();
         let s = (h * p0 * h.transpose())[(0, 0)] + 0.5;
         let k = p0 * h.transpose() / s;
         let a = Matrix2::identity() - k * h;

@@ -105,8 +105,8 @@ fn manoeuvring_10_s_within_2_2_m() {
 }
 
 /// The 60 s attitude figures are roll/pitch 0.3° and yaw 3°. With the exact kinematics
-/// the worst of the four seeds reaches 0.35° roll/pitch (0.25° for seeds 1–2), so the bound
-/// held here is 0.4°: the LNS does not quite meet 0.3°. The seed's simplified rates
+/// the worst of the four seeds reaches 0.302° roll/pitch, so the bound held here is 0.4°:
+/// the LNS meets 0.3° only just, not with margin. The seed's simplified rates
 /// (α̇ = ω_z, χ̇ = ω_y) leak α̇·sinβ into roll while turning on a tilted floor and are far off.
 #[test]
 fn attitude_over_60_s() {

@@ -89,7 +89,7 @@ impl Default for LnsSettings {
             accel_noise_m_s2_sqrt_hz: 400e-6 * crate::STANDARD_GRAVITY,
             gyro_error_walk: 1e-6,
             accel_error_walk: 1e-5,
-            // After averaging `initial_samples` at rest: noise/√10 plus a calibrated bias.
+            // After averaging `initial_samples` at rest: noise/√100 plus a calibrated bias.
             initial_angle_sigma: 0.003,
             initial_rate_sigma: 0.05,
             // A gyro whose bias was calibrated (the seed leaves 0.0074 °/s, Table 6.8).
@@ -97,9 +97,11 @@ impl Default for LnsSettings {
             initial_accel_sigma: 0.05,
             initial_accel_error_sigma: 0.02,
             initial_heading_rad: 0.0,
-            initial_samples: 10,
+            initial_samples: 100,
             max_step_s: 0.5,
-            gate: 200.0,
+            // Loose: a step in acceleration (a robot starting or braking) is outside the Markov
+            // prior and gives a NIS of ~650 per m/s²; faults (tens of m/s²) are still refused.
+            gate: 1e4,
             max_rejections_in_a_row: 50,
             max_tilt_rad: 70f64.to_radians(),
             limits: ImuLimits::default(),

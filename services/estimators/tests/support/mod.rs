@@ -39,7 +39,7 @@ fn smoothstep(x: f64) -> f64 {
 }
 
 /// Time the robot stands still before it moves, s (the filters initialise while it does).
-pub const REST_S: f64 = 0.5;
+pub const REST_S: f64 = 1.5;
 
 /// Time since the robot started moving.
 fn moving(t: f64) -> f64 {
