@@ -42,6 +42,8 @@ pub enum Preset {
 
 /// The settings of any simulated sensor.
 #[derive(Debug, Clone, PartialEq)]
+// One value per sensor process, never in bulk: boxing the large variant would buy nothing.
+#[allow(clippy::large_enum_variant)]
 pub enum SensorSettings {
     Imu(ImuSettings),
     Magnetometer(TriaxialSettings),
@@ -262,6 +264,31 @@ pub fn gnss_l1() -> GnssSettings {
             period_s: 300.0,
             duration_s: 10.0,
         }),
+    }
+}
+
+/// Each sensor's settings default to the dissertation's device of that kind.
+impl Default for ImuSettings {
+    fn default() -> Self {
+        mpu6050()
+    }
+}
+
+impl Default for ClimateSettings {
+    fn default() -> Self {
+        bme280()
+    }
+}
+
+impl Default for RangerSettings {
+    fn default() -> Self {
+        ma40b8()
+    }
+}
+
+impl Default for GnssSettings {
+    fn default() -> Self {
+        gnss_l1()
     }
 }
 
