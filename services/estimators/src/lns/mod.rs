@@ -65,6 +65,9 @@ pub struct LnsSettings {
     /// Pitch or roll beyond which the model (small pitch and roll, L6188) no longer holds and
     /// the filter counts as diverged, rad.
     pub max_tilt_rad: f64,
+    /// Trajectory acceleration |n| beyond which the filter counts as diverged, m/s² (a ground
+    /// robot at low speed, L6188; an upside-down accelerometer otherwise reads as −2 g of n_z).
+    pub max_acceleration_m_s2: f64,
     pub limits: ImuLimits,
 }
 
@@ -104,6 +107,7 @@ impl Default for LnsSettings {
             gate: 1e4,
             max_rejections_in_a_row: 50,
             max_tilt_rad: 70f64.to_radians(),
+            max_acceleration_m_s2: 1.5 * crate::STANDARD_GRAVITY,
             limits: ImuLimits::default(),
         }
     }
@@ -341,8 +345,12 @@ impl LnsFilter {
     fn check_divergence(&mut self) {
         let s = &self.settings;
         let tilted = self.x[BETA].abs() > s.max_tilt_rad || self.x[CHI].abs() > s.max_tilt_rad;
+        let n = Vector3::new(self.x[NX], self.x[NY], self.x[NZ]);
+        // Written so that a NaN acceleration counts as too large.
+        let too_fast = !(n.norm() <= s.max_acceleration_m_s2);
         if self.status.rejections_in_a_row > s.max_rejections_in_a_row
             || tilted
+            || too_fast
             || !self.x.iter().all(|v| v.is_finite())
             || !kalman::covariance_healthy(&self.p, MAX_VARIANCE)
         {
@@ -383,7 +391,10 @@ mod tests {
 
     #[test]
     fn initialises_from_the_mean_of_the_first_samples() {
-        let mut lns = LnsFilter::new(LnsSettings::default());
+        let mut lns = LnsFilter::new(LnsSettings {
+            initial_samples: 10,
+            ..Default::default()
+        });
         for i in 0..10 {
             assert!(lns.euler().is_none());
             // Noise of ±0.1 m/s² on the forward axis averages out.
