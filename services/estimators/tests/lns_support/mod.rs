@@ -39,7 +39,7 @@ fn smoothstep(x: f64) -> f64 {
 }
 
 /// Time the robot stands still before it moves, s (the filters initialise while it does).
-pub const REST_S: f64 = 0.5;
+pub const REST_S: f64 = 1.5;
 
 /// Time since the robot started moving.
 fn moving(t: f64) -> f64 {
@@ -119,7 +119,7 @@ const ACCEL_LSB: f64 = G / 16384.0;
 impl Mpu6050 {
     pub fn new(seed: u64) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let mut sign = || if rng.gen::<bool>() { 1.0 } else { -1.0 };
+        let mut sign = || if rng.random::<bool>() { 1.0 } else { -1.0 };
         let gyro_bias = Vector3::new(sign(), sign(), sign()) * 0.01f64.to_radians();
         let accel_bias = Vector3::new(sign(), sign(), sign()) * 0.005;
         Self {
