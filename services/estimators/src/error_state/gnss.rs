@@ -57,7 +57,7 @@ impl ErrorStateEkf {
                     residual: position_residual,
                     noise: SMatrix::<f64, 3, 3>::identity() * noise.gnss_position_m.powi(2),
                 };
-                self.correct(Aid::Gnss, &measurement, adopt)
+                self.correct(Aid::Gnss, &measurement, Some(adopt))
             }
             Some(v) => {
                 let dv = v - self.nominal.velocity;
@@ -72,7 +72,7 @@ impl ErrorStateEkf {
                     residual,
                     noise: SMatrix::<f64, 6, 6>::from_diagonal(&variances),
                 };
-                self.correct(Aid::Gnss, &measurement, adopt)
+                self.correct(Aid::Gnss, &measurement, Some(adopt))
             }
         }
     }

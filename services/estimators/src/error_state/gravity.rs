@@ -65,6 +65,6 @@ impl ErrorStateEkf {
             residual: accel - (expected_body + self.nominal.accel_bias),
             noise: Matrix3::identity() * sigma * sigma,
         };
-        self.correct(Aid::Gravity, &measurement, adopt)
+        self.correct(Aid::Gravity, &measurement, None::<fn(&mut Self)>)
     }
 }

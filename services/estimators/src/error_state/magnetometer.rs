@@ -64,7 +64,7 @@ impl ErrorStateEkf {
             residual: Vector1::new(wrap_pi(measured - e.yaw)),
             noise: Matrix1::new(sigma * sigma),
         };
-        self.correct(Aid::Magnetometer, &measurement, adopt)
+        self.correct(Aid::Magnetometer, &measurement, Some(adopt))
     }
 
     /// Heading (rad, ENU, declination applied) of the field `field_ut` for a body at `roll` and

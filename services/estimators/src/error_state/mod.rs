@@ -12,8 +12,8 @@
 //! Robustness: every input is checked before it reaches the filter (non-finite, out of range or
 //! a bad step is refused and leaves the state unchanged); after every step the state and
 //! covariance are checked, and a failure resets the filter (see [`ResetCause`]) and counts in
-//! [`Status::resets`]. An aid whose innovations are gated many times in a row resets the states
-//! it measures to the measurement.
+//! [`Status::resets`]. A GNSS receiver or magnetometer whose innovations are gated many times in a
+//! row resets the states it measures to its measurement.
 
 mod covariance;
 mod gnss;
@@ -258,13 +258,16 @@ impl ErrorStateEkf {
     }
 
     /// Applies `measurement` of `aid`. A gated measurement is refused, unless it is the
-    /// `max_consecutive_gated`-th in a row: then `adopt` sets the measured states to it and the
-    /// filter counts a reset.
-    fn correct<const M: usize>(
+    /// `max_consecutive_gated`-th in a row and `on_divergence` is given: then it sets the
+    /// measured states to the measurement and the filter counts a reset. Zero-velocity and
+    /// gravity updates give none: they are inferences of the stationarity detector, and when
+    /// they keep failing the gate it is the detector that is wrong (a perfectly smooth cruise
+    /// looks like rest to an IMU), not the filter.
+    fn correct<const M: usize, F: FnOnce(&mut Self)>(
         &mut self,
         aid: Aid,
         measurement: &Measurement<M>,
-        adopt: impl FnOnce(&mut Self),
+        on_divergence: Option<F>,
     ) -> Result<Update, Rejected> {
         let gate = self.settings.gate_probability.threshold(M);
         match kalman::update(&self.covariance, measurement, gate) {
@@ -286,17 +289,20 @@ impl ErrorStateEkf {
                 self.status.gated_updates += 1;
                 let in_a_row = &mut self.gated_in_a_row[aid.index()];
                 *in_a_row += 1;
-                if *in_a_row < self.settings.divergence.max_consecutive_gated {
-                    return Err(Rejected::Gated {
+                let diverged = *in_a_row >= self.settings.divergence.max_consecutive_gated;
+                match on_divergence {
+                    Some(adopt) if diverged => {
+                        *in_a_row = 0;
+                        adopt(self);
+                        self.count_reset(ResetCause::Innovations(aid));
+                        Ok(Update { nis, adopted: true })
+                    }
+                    _ => Err(Rejected::Gated {
                         aid,
                         nis,
                         threshold,
-                    });
+                    }),
                 }
-                *in_a_row = 0;
-                adopt(self);
-                self.count_reset(ResetCause::Innovations(aid));
-                Ok(Update { nis, adopted: true })
             }
             Err(UpdateFault::InnovationNotPositiveDefinite) => {
                 Err(Rejected::InnovationNotPositiveDefinite { aid })

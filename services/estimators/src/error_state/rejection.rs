@@ -71,8 +71,8 @@ pub enum ResetCause {
     /// An estimated bias exceeded its limit.
     GyroBias,
     AccelBias,
-    /// So many consecutive innovations of this aid were gated that the filter, not the sensor,
-    /// is taken to be wrong; the state was reset to the measurement.
+    /// So many consecutive innovations of this aid (GNSS or magnetometer) were gated that the
+    /// filter, not the sensor, is taken to be wrong; the state was reset to the measurement.
     Innovations(Aid),
 }
 

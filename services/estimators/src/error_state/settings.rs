@@ -123,8 +123,8 @@ impl Default for StationaritySettings {
 /// Limits beyond which the filter is taken to have diverged.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DivergenceLimits {
-    /// Consecutive gated updates of one kind after which the filter, not the sensor, is taken
-    /// to be wrong and the state is reset to the measurement.
+    /// Consecutive gated GNSS (or magnetometer) updates after which the filter, not the sensor,
+    /// is taken to be wrong and the states they measure are reset to the measurement.
     pub max_consecutive_gated: u32,
     /// Fastest plausible speed, m/s.
     pub max_speed_m_s: f64,

@@ -225,3 +225,34 @@ fn gate_thresholds_are_the_chi_square_quantiles() {
     assert_eq!(GateProbability::P99.threshold(3), 11.345);
     assert!(GateProbability::Off.threshold(3).is_infinite());
 }
+
+#[test]
+fn a_smooth_cruise_that_looks_like_rest_is_gated_not_reset() {
+    // Driving straight at 2 m/s with no vibration: the IMU reads exactly what it reads at rest.
+    let mut f = filter();
+    let level = Vector3::new(0.0, 0.0, G);
+    f.align(&level, None).unwrap();
+    f.update_gnss(&Vector3::zeros(), Some(&Vector3::new(2.0, 0.0, 0.0)))
+        .unwrap();
+    let mut gated = 0;
+    for k in 1..=300 {
+        f.predict(0.01, &Vector3::zeros(), &level).unwrap();
+        if k % 20 == 0 {
+            let x = 2.0 * k as f64 * 0.01;
+            f.update_gnss(
+                &Vector3::new(x, 0.0, 0.0),
+                Some(&Vector3::new(2.0, 0.0, 0.0)),
+            )
+            .unwrap();
+        }
+        if f.is_stationary() {
+            match f.update_zero_velocity() {
+                Err(Rejected::Gated { .. }) => gated += 1,
+                other => panic!("a 2 m/s cruise passed as rest: {other:?}"),
+            }
+        }
+    }
+    assert!(gated > 200);
+    assert_eq!(f.status().resets, 0);
+    assert!((f.velocity().x - 2.0).abs() < 0.1, "{}", f.velocity());
+}

@@ -1,7 +1,7 @@
 //! Zero-velocity update (ZUPT): while the stationarity detector says the body is at rest, its
 //! velocity is measured as zero with the settings' `zero_velocity_m_s` noise.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Matrix3;
 
 use super::covariance::VELOCITY;
 use super::kalman::Measurement;
@@ -21,9 +21,6 @@ impl ErrorStateEkf {
             residual: -self.nominal.velocity,
             noise: Matrix3::identity() * sigma * sigma,
         };
-        self.correct(Aid::ZeroVelocity, &measurement, move |filter| {
-            filter.nominal.velocity = Vector3::zeros();
-            filter.reset_block(VELOCITY, [sigma * sigma; 3]);
-        })
+        self.correct(Aid::ZeroVelocity, &measurement, None::<fn(&mut Self)>)
     }
 }
