@@ -172,7 +172,7 @@ pub fn check(p: &ErrorCovariance) -> Result<(), CovarianceFault> {
     Ok(())
 }
 
-/// Why [`check`] refused a covariance.
+/// Why the covariance check after a step refused a covariance.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum CovarianceFault {
     NonFinite,

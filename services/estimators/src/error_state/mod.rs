@@ -14,6 +14,14 @@
 //! covariance are checked, and a failure resets the filter (see [`ResetCause`]) and counts in
 //! [`Status::resets`]. A GNSS receiver or magnetometer whose innovations are gated many times in a
 //! row resets the states it measures to its measurement.
+//!
+//! Use: [`ErrorStateEkf::new`]; [`align`](ErrorStateEkf::align) once at rest (or let the
+//! first gravity, magnetometer and GNSS updates initialise their states); then
+//! [`predict`](ErrorStateEkf::predict) with every IMU sample, the updates whenever their
+//! sensor has a sample, and [`update_zero_velocity`](ErrorStateEkf::update_zero_velocity) /
+//! [`update_gravity`](ErrorStateEkf::update_gravity) after any predict (they refuse with
+//! [`Rejected::NotStationary`] while the body moves). GNSS fixes go in as ENU metres from the
+//! caller's reference point. Read the result through the accessors and [`Status`].
 
 mod covariance;
 mod gnss;
