@@ -12,12 +12,15 @@
 //!
 //! This crate does no I/O beyond reading the file it is given.
 
+mod calibration;
 pub mod device_source;
 mod document;
 mod error;
+mod estimator;
 mod fields;
 mod load;
 mod model;
+mod prefilter;
 mod process;
 mod script;
 mod sim_source;
@@ -28,14 +31,17 @@ pub use device_source::{
     DeviceSource, I2cDevice, I2cSettings, ReplayFormat, ReplaySettings, ReplayTiming, SerialFormat,
     SerialSettings,
 };
+pub use calibration::{CalibrationSettings, LinearCalibration, SensorCalibration};
 pub use error::{ConfigError, MISSING};
 pub use model::sensor_channel;
 pub use model::{
-    ComplementarySettings, Compression, Config, ControllerSettings, FusionSettings, HealthSettings,
-    LoggerSettings, Process, Role, SensorKind, SensorSettings, SimScenario, SimSettings, Source,
+    ComplementarySettings, Compression, Config, ControllerSettings, ErrorStateSettings,
+    EstimatorMethod, EstimatorSettings, FusionSettings, HealthSettings, LoggerSettings,
+    NoiseSettings, Process, Role, SensorKind, SensorSettings, SimScenario, SimSettings, Source,
     DEFAULT_CHUNK_SIZE_BYTES, DEFAULT_SIM_SCENARIO, DEFAULT_SIM_SEED, DEFAULT_STALE_AFTER_PERIODS,
     DEFAULT_TAU_S, MIN_CHUNK_SIZE_BYTES,
 };
+pub use prefilter::{ChannelFilter, Extrapolation, PrefilterConfig, PREFILTER_CHANNELS};
 pub use script::{load_script, parse_script};
 
 /// The embedded default configuration: every sensor simulated, so it runs on any machine.

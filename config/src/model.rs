@@ -10,7 +10,7 @@ use serde::Serialize;
 use shm_types::Channel;
 use shmfusion_sim::{Preset, Scenario, Trajectory};
 
-/// Time constant of the complementary filter when the `[process.complementary]` table is absent.
+/// Time constant of the complementary filter when neither `tau_s` nor the noise figures are given.
 pub const DEFAULT_TAU_S: f64 = 0.5;
 
 /// How many nominal periods a publisher may stay silent before the health monitor calls it stale.
@@ -241,9 +241,74 @@ impl Source {
 /// Settings of the fusion daemon.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FusionSettings {
-    /// Estimator update rate, hertz.
+    /// Rate of the daemon's loop of absolute deadlines, hertz: no estimator runs faster.
     pub rate_hz: f64,
-    pub complementary: ComplementarySettings,
+    /// Corrections applied to the inputs of every estimator; empty for data that is already
+    /// calibrated.
+    pub calibration: crate::CalibrationSettings,
+    /// The pre-filters in front of every estimator's inputs; empty passes values through.
+    pub prefilter: crate::PrefilterConfig,
+    /// The estimators it runs side by side, in file order; at least one.
+    pub estimators: Vec<EstimatorSettings>,
+}
+
+/// One `[[process.estimator]]` table: an estimator the fusion daemon runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EstimatorSettings {
+    /// Unique within the configuration: it names the estimator's fused-state service and is
+    /// what a controller's `estimator` refers to.
+    pub name: String,
+    /// Output rate, hertz; at most the fusion process's rate (its default).
+    pub rate_hz: f64,
+    pub method: EstimatorMethod,
+}
+
+/// An estimator's method (`kind`) with the method's own settings.
+#[derive(Debug, Clone, PartialEq)]
+pub enum EstimatorMethod {
+    /// The complementary filter, dissertation §5.3.
+    Complementary(ComplementarySettings),
+    /// The gravity-vector Kalman attitude filter, §5.4.4.
+    GravityKf(NoiseSettings),
+    /// The LNS 21-state EKF, §6.5.
+    Lns(NoiseSettings),
+    /// The quaternion error-state EKF (beyond the dissertation).
+    ErrorState(ErrorStateSettings),
+}
+
+impl EstimatorMethod {
+    /// The `kind` as written in the file.
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            EstimatorMethod::Complementary(_) => "complementary",
+            EstimatorMethod::GravityKf(_) => "gravity_kf",
+            EstimatorMethod::Lns(_) => "lns",
+            EstimatorMethod::ErrorState(_) => "error_state",
+        }
+    }
+}
+
+/// The sensor noise a Kalman estimator is tuned with; an absent figure keeps the estimator's
+/// default (an MPU-6050's).
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct NoiseSettings {
+    /// Gyro angle random walk (white rate noise density), rad/sqrt(s).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gyro_noise: Option<f64>,
+    /// Accelerometer noise, m/s² (gravity_kf: per-sample sigma including motion acceleration;
+    /// lns: white-noise density, m/s²/sqrt(Hz)).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub accel_noise: Option<f64>,
+}
+
+/// Settings of the error-state EKF; absent ones keep the estimator's defaults.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct ErrorStateSettings {
+    /// Magnetic declination, east of true north positive, rad.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub magnetic_declination_rad: Option<f64>,
+    #[serde(flatten)]
+    pub noise: NoiseSettings,
 }
 
 /// The complementary filter's time constant, given directly or through the sensor noise figures
@@ -280,7 +345,7 @@ impl ComplementarySettings {
 }
 
 impl Default for ComplementarySettings {
-    /// What a fusion process without a `[process.complementary]` table gets.
+    /// The plain default time constant.
     fn default() -> Self {
         ComplementarySettings {
             tau_s: Some(DEFAULT_TAU_S),
@@ -295,7 +360,8 @@ impl Default for ComplementarySettings {
 pub struct ControllerSettings {
     /// Control loop rate, hertz.
     pub rate_hz: f64,
-    /// Name of the fusion process whose state estimate the controller acts on.
+    /// Name of the estimator (a `[[process.estimator]]` of a fusion process) whose state the
+    /// controller acts on.
     pub estimator: String,
 }
 
@@ -359,6 +425,31 @@ impl Config {
     /// The process called `name`.
     pub fn process(&self, name: &str) -> Option<&Process> {
         self.processes.iter().find(|process| process.name == name)
+    }
+
+    /// Every estimator of every fusion process, with its process, in file order.
+    pub fn estimators(
+        &self,
+    ) -> impl Iterator<Item = (&Process, &FusionSettings, &EstimatorSettings)> {
+        self.processes
+            .iter()
+            .filter_map(|process| match &process.role {
+                Role::Fusion(fusion) => Some((process, fusion)),
+                _ => None,
+            })
+            .flat_map(|(process, fusion)| {
+                fusion
+                    .estimators
+                    .iter()
+                    .map(move |estimator| (process, fusion, estimator))
+            })
+    }
+
+    /// The estimator called `name`, with its fusion process.
+    pub fn estimator(&self, name: &str) -> Option<(&Process, &EstimatorSettings)> {
+        self.estimators()
+            .find(|(_, _, e)| e.name == name)
+            .map(|(p, _, e)| (p, e))
     }
 
     /// Every sensor driver process with its settings, in file order.

@@ -6,8 +6,12 @@
 
 use serde::Serialize;
 
+use crate::calibration::CalibrationTable;
 use crate::device_source::{DeviceSource, SourceTable};
-use crate::model::{ComplementarySettings, Compression, Config, Role, Source};
+use crate::model::{
+    ComplementarySettings, Compression, Config, ErrorStateSettings, EstimatorMethod, NoiseSettings,
+    Role, Source,
+};
 
 /// The file's top level, in the order people expect to read it.
 #[derive(Serialize)]
@@ -26,8 +30,9 @@ struct ProcessTable<'a> {
     rate_hz: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     source: Option<Source>,
+    /// A controller's estimator name, or a fusion process's estimator tables.
     #[serde(skip_serializing_if = "Option::is_none")]
-    estimator: Option<&'a str>,
+    estimator: Option<EstimatorKey<'a>>,
     #[serde(skip_serializing_if = "Option::is_none")]
     stale_after_periods: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -36,8 +41,6 @@ struct ProcessTable<'a> {
     #[serde(skip_serializing_if = "Option::is_none")]
     chunk_size_bytes: Option<i64>,
     #[serde(skip_serializing_if = "Option::is_none")]
-    complementary: Option<&'a ComplementarySettings>,
-    #[serde(skip_serializing_if = "Option::is_none")]
     replay: Option<SourceTable>,
     #[serde(skip_serializing_if = "Option::is_none")]
     serial: Option<SourceTable>,
@@ -45,6 +48,32 @@ struct ProcessTable<'a> {
     i2c: Option<SourceTable>,
     #[serde(skip_serializing_if = "Option::is_none")]
     sim: Option<SimTable>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    calibration: Option<CalibrationTable<'a>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    prefilter: Option<&'a crate::PrefilterConfig>,
+}
+
+/// The `estimator` key, whose type depends on the process kind.
+#[derive(Serialize)]
+#[serde(untagged)]
+enum EstimatorKey<'a> {
+    Name(&'a str),
+    Tables(Vec<EstimatorTable<'a>>),
+}
+
+/// One `[[process.estimator]]` table.
+#[derive(Serialize)]
+struct EstimatorTable<'a> {
+    name: &'a str,
+    kind: &'static str,
+    rate_hz: f64,
+    #[serde(flatten)]
+    complementary: Option<ComplementarySettings>,
+    #[serde(flatten)]
+    noise: Option<&'a NoiseSettings>,
+    #[serde(flatten)]
+    error_state: Option<&'a ErrorStateSettings>,
 }
 
 /// A `[process.sim]` table.
@@ -68,11 +97,12 @@ impl<'a> ProcessTable<'a> {
             stale_after_periods: None,
             compression: None,
             chunk_size_bytes: None,
-            complementary: None,
             replay: None,
             serial: None,
             i2c: None,
             sim: None,
+            calibration: None,
+            prefilter: None,
         };
         match role {
             Role::Sensor(sensor) => {
@@ -94,13 +124,38 @@ impl<'a> ProcessTable<'a> {
                 }
             }
             Role::Fusion(fusion) => {
-                // A hand-built table with neither form means the default; writing it empty
-                // would not parse back.
-                let c = &fusion.complementary;
-                let empty = c.tau_s.is_none() && c.accel_vrw.is_none() && c.gyro_arw.is_none();
-                table.complementary = (!empty).then_some(c);
+                let tables = fusion.estimators.iter().map(|e| {
+                    let mut table = EstimatorTable {
+                        name: &e.name,
+                        kind: e.method.kind_name(),
+                        rate_hz: e.rate_hz,
+                        complementary: None,
+                        noise: None,
+                        error_state: None,
+                    };
+                    match &e.method {
+                        EstimatorMethod::Complementary(c) => {
+                            // A hand-built table with neither form means the default; written
+                            // empty it would not parse back.
+                            let empty =
+                                c.tau_s.is_none() && c.accel_vrw.is_none() && c.gyro_arw.is_none();
+                            table.complementary =
+                                Some(if empty { Default::default() } else { c.clone() });
+                        }
+                        EstimatorMethod::GravityKf(n) | EstimatorMethod::Lns(n) => {
+                            table.noise = Some(n)
+                        }
+                        EstimatorMethod::ErrorState(e) => table.error_state = Some(e),
+                    }
+                    table
+                });
+                table.estimator = Some(EstimatorKey::Tables(tables.collect()));
+                table.calibration = CalibrationTable::new(&fusion.calibration);
+                table.prefilter = (!fusion.prefilter.is_empty()).then_some(&fusion.prefilter);
             }
-            Role::Controller(controller) => table.estimator = Some(&controller.estimator),
+            Role::Controller(controller) => {
+                table.estimator = Some(EstimatorKey::Name(&controller.estimator))
+            }
             Role::Health(health) => table.stale_after_periods = Some(health.stale_after_periods),
             Role::Logger(logger) => {
                 table.compression = Some(logger.compression);

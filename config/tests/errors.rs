@@ -9,6 +9,9 @@ use shmfusion_config::{Config, ConfigError, DEFAULT_TOML, MISSING};
 
 const ORIGIN: &str = "config/bad.toml";
 
+/// Key path of the default's first estimator.
+const C: &str = "process[5] (fusion).estimator[0] (complementary).";
+
 /// The default with `from` (which must occur exactly once) replaced by `to`.
 fn edit(from: &str, to: &str) -> String {
     assert_eq!(
@@ -33,6 +36,18 @@ fn last_line_of(text: &str, needle: &str) -> usize {
         .rfind(needle)
         .unwrap_or_else(|| panic!("`{needle}` not in text"));
     text[..at].matches('\n').count() + 1
+}
+
+/// The default with the fusion process's estimator tables replaced by `tables` (TOML text that
+/// ends the fusion table).
+fn with_estimators(tables: &str) -> String {
+    let start = DEFAULT_TOML.find("[[process.estimator]]").unwrap();
+    let end = DEFAULT_TOML.find("# ---- clients").unwrap();
+    format!(
+        "{}{tables}\n{}",
+        &DEFAULT_TOML[..start],
+        &DEFAULT_TOML[end..]
+    )
 }
 
 fn rejected(text: &str) -> ConfigError {
@@ -195,9 +210,9 @@ fn unknown_key_in_the_complementary_table() {
     check(
         &err,
         Some(line_of(&text, "alpha")),
-        "process[5] (fusion).complementary.alpha",
+        "process[5] (fusion).estimator[0] (complementary).alpha",
         "0.98",
-        "tau_s, accel_vrw, gyro_arw",
+        "name, kind, rate_hz, tau_s, accel_vrw, gyro_arw",
     );
 }
 
@@ -236,25 +251,27 @@ fn wrong_type_of_other_keys() {
         "expected a string",
     );
 
-    let text = edit("estimator = \"fusion\"", "estimator = [\"fusion\"]");
+    let text = edit(
+        "estimator = \"complementary\"",
+        "estimator = [\"complementary\"]",
+    );
     let err = rejected(&text);
     check(
         &err,
-        Some(line_of(&text, "estimator")),
+        Some(line_of(&text, "estimator = [")),
         "process[6] (controller).estimator",
-        "[\"fusion\"]",
+        "[\"complementary\"]",
         "expected a string, found an array",
     );
 
-    let block = "[process.complementary]\naccel_vrw = 9.81e-4";
-    let text = edit(block, "complementary = 0.5\n").replace("gyro_arw = 1.5961e-4", "");
+    let text = with_estimators("estimator = 0.5\n");
     let err = rejected(&text);
     check(
         &err,
-        Some(line_of(&text, "complementary = 0.5")),
-        "process[5] (fusion).complementary",
+        Some(line_of(&text, "estimator = 0.5")),
+        "process[5] (fusion).estimator",
         "0.5",
-        "expected a table, found a float",
+        "expected an array of tables ([[process.estimator]]), found a float",
     );
 }
 
@@ -297,8 +314,8 @@ fn rate_that_is_zero_negative_nan_or_infinite() {
 fn rate_of_every_timed_kind_is_checked() {
     for (from, to, key) in [
         (
-            "rate_hz = 100.0",
-            "rate_hz = -1",
+            "kind = \"controller\"\nrate_hz = 100.0",
+            "kind = \"controller\"\nrate_hz = -1",
             "process[6] (controller).rate_hz",
         ),
         (
@@ -367,7 +384,7 @@ fn missing_required_keys() {
         "required",
     );
 
-    let text = edit("estimator = \"fusion\"", "");
+    let text = edit("estimator = \"complementary\"", "");
     let header = line_of(&text, "[[process]]\nname = \"controller\"");
     check(
         &rejected(&text),
@@ -450,29 +467,28 @@ fn unknown_source() {
 }
 
 #[test]
-fn estimator_naming_a_missing_process() {
-    let text = edit("estimator = \"fusion\"", "estimator = \"fuson\"");
-    let err = rejected(&text);
-    check(
-        &err,
-        Some(line_of(&text, "\"fuson\"")),
-        "process[6] (controller).estimator",
-        "\"fuson\"",
-        "`fuson` names no process",
-    );
-}
-
-#[test]
-fn estimator_naming_a_process_of_another_kind() {
-    let text = edit("estimator = \"fusion\"", "estimator = \"imu\"");
-    let err = rejected(&text);
-    check(
-        &err,
-        Some(line_of(&text, "estimator")),
-        "process[6] (controller).estimator",
-        "\"imu\"",
-        "estimator `imu` is a process of kind imu, not fusion",
-    );
+fn estimator_naming_no_estimator() {
+    for (bad, shown) in [
+        ("fuson", "\"fuson\""),
+        ("fusion", "\"fusion\""),
+        ("imu", "\"imu\""),
+    ] {
+        let text = edit(
+            "estimator = \"complementary\"",
+            &format!("estimator = \"{bad}\""),
+        );
+        let err = rejected(&text);
+        check(
+            &err,
+            Some(line_of(&text, &format!("estimator = {shown}"))),
+            "process[6] (controller).estimator",
+            shown,
+            &format!(
+                "`{bad}` is not an estimator of any fusion process \
+                 (they are: complementary, gravity_kf, lns, error_state)"
+            ),
+        );
+    }
 }
 
 #[test]
@@ -484,27 +500,141 @@ fn estimator_may_point_forward() {
         name = "c"
         kind = "controller"
         rate_hz = 50
-        estimator = "f"
+        estimator = "e"
         [[process]]
         name = "f"
         kind = "fusion"
         rate_hz = 100
+        [[process.estimator]]
+        name = "e"
+        kind = "complementary"
+        tau_s = 0.3
     "#;
     assert!(Config::parse(text, ORIGIN).is_ok());
+}
+
+#[test]
+fn fusion_without_estimators() {
+    let text = with_estimators("");
+    let err = rejected(&text);
+    check(
+        &err,
+        Some(line_of(&text, "kind = \"fusion\"") - 2),
+        "process[5] (fusion).estimator",
+        MISSING,
+        "at least one [[process.estimator]] table",
+    );
+    let text = with_estimators("estimator = []\n");
+    let err = rejected(&text);
+    check(
+        &err,
+        Some(line_of(&text, "estimator = []")),
+        "process[5] (fusion).estimator",
+        "[]",
+        "at least one [[process.estimator]] table",
+    );
+}
+
+#[test]
+fn estimator_errors_name_the_estimator() {
+    let table = |body: &str| {
+        with_estimators(&format!(
+            "[[process.estimator]]\nname = \"complementary\"\ntau_s = 0.5\n{body}"
+        ))
+    };
+    let key = |k: &str| format!("{C}{k}");
+    let cases = [
+        (
+            table("kind = \"kalman\"\n"),
+            "kind = \"kalman",
+            key("kind"),
+            "\"kalman\"",
+            "unknown estimator kind `kalman` (expected one of complementary, gravity_kf, lns, error_state)",
+        ),
+        (
+            table("kind = \"complementary\"\nrate_hz = 0\n"),
+            "rate_hz = 0",
+            key("rate_hz"),
+            "0",
+            "rate must be a positive number of hertz",
+        ),
+        (
+            table("kind = \"complementary\"\nrate_hz = 400\n"),
+            "rate_hz = 400",
+            key("rate_hz"),
+            "400",
+            "cannot run faster than its fusion process (200 Hz)",
+        ),
+        (
+            table("kind = \"complementary\"\nalpha = 1\n"),
+            "alpha",
+            key("alpha"),
+            "1",
+            "unknown key in a complementary estimator",
+        ),
+        (
+            table("\n"),
+            "[[process.estimator]]",
+            key("kind"),
+            MISSING,
+            "required for every estimator",
+        ),
+    ];
+    for (text, at, key, value, message) in cases {
+        let err = rejected(&text);
+        check(&err, Some(line_of(&text, at)), &key, value, message);
+    }
+    let text = with_estimators("[[process.estimator]]\nname = \"a b\"\nkind = \"complementary\"\n");
+    let err = rejected(&text);
+    check(
+        &err,
+        Some(line_of(&text, "\"a b\"")),
+        "process[5] (fusion).estimator[0].name",
+        "\"a b\"",
+        "estimator name must be 1 to 32 characters",
+    );
+}
+
+#[test]
+fn estimator_names_are_unique_across_the_file() {
+    let one =
+        "[[process.estimator]]\nname = \"complementary\"\nkind = \"complementary\"\ntau_s = 0.5\n";
+    let text = with_estimators(&format!("{one}{one}"));
+    let err = rejected(&text);
+    check(
+        &err,
+        Some(last_line_of(&text, "name = \"complementary\"")),
+        "process[5] (fusion).estimator[1] (complementary).name",
+        "\"complementary\"",
+        &format!(
+            "duplicate estimator name `complementary` (first defined at line {})",
+            line_of(&text, "name = \"complementary\"")
+        ),
+    );
+}
+
+#[test]
+fn estimator_rate_defaults_to_the_process_rate() {
+    let text = with_estimators(
+        "[[process.estimator]]\nname = \"complementary\"\nkind = \"complementary\"\ntau_s = 0.5\n",
+    );
+    let config = Config::parse(&text, ORIGIN).unwrap();
+    let (_, estimator) = config.estimator("complementary").unwrap();
+    assert_eq!(estimator.rate_hz, 200.0);
 }
 
 #[test]
 fn complementary_time_constant_not_positive() {
     for bad in ["0.0", "-0.5", "nan"] {
         let text = edit(
-            "[process.complementary]\n",
-            &format!("[process.complementary]\ntau_s = {bad}\n"),
+            "kind = \"complementary\"\n",
+            &format!("kind = \"complementary\"\ntau_s = {bad}\n"),
         );
         let err = rejected(&text);
         check(
             &err,
             Some(line_of(&text, "tau_s =")),
-            "process[5] (fusion).complementary.tau_s",
+            "process[5] (fusion).estimator[0] (complementary).tau_s",
             bad,
             "time constant must be a positive number of seconds",
         );
@@ -518,8 +648,8 @@ fn complementary_with_neither_form() {
     let err = rejected(&text);
     check(
         &err,
-        Some(line_of(&text, "[process.complementary]")),
-        "process[5] (fusion).complementary.gyro_arw",
+        Some(line_of(&text, "[[process.estimator]]")),
+        "process[5] (fusion).estimator[0] (complementary).gyro_arw",
         MISSING,
         "give tau_s, or both accel_vrw and gyro_arw",
     );
@@ -528,8 +658,8 @@ fn complementary_with_neither_form() {
     let err = rejected(&text);
     check(
         &err,
-        Some(line_of(&text, "[process.complementary]")),
-        "process[5] (fusion).complementary.accel_vrw",
+        Some(line_of(&text, "[[process.estimator]]")),
+        "process[5] (fusion).estimator[0] (complementary).accel_vrw",
         MISSING,
         "give tau_s",
     );
@@ -539,8 +669,8 @@ fn complementary_with_neither_form() {
     let err = rejected(&text);
     check(
         &err,
-        Some(line_of(&text, "[process.complementary]")),
-        "process[5] (fusion).complementary.tau_s",
+        Some(line_of(&text, "[[process.estimator]]")),
+        "process[5] (fusion).estimator[0] (complementary).tau_s",
         MISSING,
         "give tau_s",
     );
@@ -553,7 +683,7 @@ fn complementary_noise_figures_not_positive() {
     check(
         &err,
         Some(line_of(&text, "accel_vrw")),
-        "process[5] (fusion).complementary.accel_vrw",
+        "process[5] (fusion).estimator[0] (complementary).accel_vrw",
         "0",
         "noise figure must be a positive number",
     );
@@ -563,7 +693,7 @@ fn complementary_noise_figures_not_positive() {
     check(
         &err,
         Some(line_of(&text, "gyro_arw")),
-        "process[5] (fusion).complementary.gyro_arw",
+        "process[5] (fusion).estimator[0] (complementary).gyro_arw",
         "-1.5961e-4",
         "noise figure must be a positive number",
     );
@@ -572,14 +702,15 @@ fn complementary_noise_figures_not_positive() {
 #[test]
 fn complementary_explicit_time_constant_wins() {
     let text = edit(
-        "[process.complementary]\n",
-        "[process.complementary]\ntau_s = 0.25\n",
+        "kind = \"complementary\"\n",
+        "kind = \"complementary\"\ntau_s = 0.25\n",
     );
     let config = Config::parse(&text, ORIGIN).unwrap();
-    let shmfusion_config::Role::Fusion(fusion) = &config.process("fusion").unwrap().role else {
-        panic!("fusion is fusion");
+    let (_, estimator) = config.estimator("complementary").unwrap();
+    let shmfusion_config::EstimatorMethod::Complementary(c) = &estimator.method else {
+        panic!("complementary is complementary");
     };
-    assert_eq!(fusion.complementary.tau_s(9.80665), 0.25);
+    assert_eq!(c.tau_s(9.80665), 0.25);
 }
 
 #[test]
@@ -694,4 +825,141 @@ fn errors_inside_inline_tables_carry_lines() {
     let text = "prefix = \"p\"\nlog_dir = \"l\"\nprocess = [\n  { name = \"a\", kind = \"imu\", rate_hz = 0, source = \"sim\" },\n]\n";
     let err = rejected(text);
     check(&err, Some(4), "process[0] (a).rate_hz", "0", "rate must be");
+}
+
+#[test]
+fn kalman_estimator_settings_are_checked() {
+    let table = |kind: &str, body: &str| {
+        with_estimators(&format!(
+            "[[process.estimator]]\nname = \"k\"\nkind = \"{kind}\"\n{body}"
+        ))
+    };
+    let key = |k: &str| format!("process[5] (fusion).estimator[0] (k).{k}");
+    for kind in ["gravity_kf", "lns", "error_state"] {
+        let text = table(kind, "gyro_noise = -1\n");
+        check(
+            &rejected(&text),
+            Some(line_of(&text, "gyro_noise = -1")),
+            &key("gyro_noise"),
+            "-1",
+            "noise figure must be a positive number",
+        );
+        let text = table(kind, "tau_s = 1\n");
+        check(
+            &rejected(&text),
+            Some(line_of(&text, "tau_s = 1")),
+            &key("tau_s"),
+            "1",
+            "unknown key in a",
+        );
+    }
+    let text = table("error_state", "magnetic_declination_rad = 4\n");
+    check(
+        &rejected(&text),
+        Some(line_of(&text, "magnetic_declination_rad = 4")),
+        &key("magnetic_declination_rad"),
+        "4",
+        "declination must be within ±π rad",
+    );
+    let text = table("lns", "gyro_noise = 2e-4\naccel_noise = 4e-3\n");
+    let config = Config::parse(
+        &text.replace("estimator = \"complementary\"", "estimator = \"k\""),
+        ORIGIN,
+    )
+    .unwrap();
+    let (_, k) = config.estimator("k").unwrap();
+    assert_eq!(
+        k.method,
+        shmfusion_config::EstimatorMethod::Lns(shmfusion_config::NoiseSettings {
+            gyro_noise: Some(2e-4),
+            accel_noise: Some(4e-3),
+        })
+    );
+    assert_eq!(Config::parse(&config.to_toml(), ORIGIN).unwrap(), config);
+}
+
+#[test]
+fn prefilter_tables_are_checked() {
+    let with = |body: &str| {
+        edit(
+            "# ---- clients",
+            &format!("[process.prefilter]\n{body}# ---- clients"),
+        )
+    };
+    let key = |k: &str| format!("process[5] (fusion).prefilter.{k}");
+    let cases = [
+        (
+            "speed = { kind = \"median\", faults = 1 }\n",
+            "speed = {",
+            key("speed"),
+            "{ kind = \"median\", faults = 1 }",
+            "unknown key in the prefilter table",
+        ),
+        (
+            "gyro = { kind = \"mean\" }\n",
+            "kind = \"mean\"",
+            key("gyro.kind"),
+            "\"mean\"",
+            "unknown pre-filter kind `mean` (expected one of median, diagnostic, closest_pair)",
+        ),
+        (
+            "gyro = { kind = \"median\", faults = 0 }\n",
+            "faults = 0",
+            key("gyro.faults"),
+            "0",
+            "faults must be 1 to 50",
+        ),
+        (
+            "gyro = { kind = \"median\" }\n",
+            "gyro = { kind = \"median\" }",
+            key("gyro.faults"),
+            MISSING,
+            "required for a median pre-filter",
+        ),
+        (
+            "range = { kind = \"diagnostic\", threshold = -1 }\n",
+            "threshold = -1",
+            key("range.threshold"),
+            "-1",
+            "threshold must be a positive number",
+        ),
+        (
+            "range = { kind = \"diagnostic\", threshold = 1, extrapolation = \"cubic\" }\n",
+            "\"cubic\"",
+            key("range.extrapolation"),
+            "\"cubic\"",
+            "unknown extrapolation `cubic`",
+        ),
+        (
+            "range = \"median\"\n",
+            "range = \"median\"",
+            key("range"),
+            "\"median\"",
+            "expected a table, found a string",
+        ),
+    ];
+    for (body, at, key, value, message) in cases {
+        let text = with(body);
+        check(
+            &rejected(&text),
+            Some(line_of(&text, at)),
+            &key,
+            value,
+            message,
+        );
+    }
+    let text = with("accelerometer = { kind = \"median\", faults = 1 }\nmagnetometer = { kind = \"closest_pair\" }\n");
+    let config = Config::parse(&text, ORIGIN).unwrap();
+    let shmfusion_config::Role::Fusion(fusion) = &config.process("fusion").unwrap().role else {
+        panic!("fusion is fusion");
+    };
+    assert_eq!(
+        fusion.prefilter.accelerometer,
+        Some(shmfusion_config::ChannelFilter::Median { faults: 1 })
+    );
+    assert_eq!(
+        fusion.prefilter.magnetometer,
+        Some(shmfusion_config::ChannelFilter::ClosestPair)
+    );
+    assert_eq!(Config::parse(&config.to_toml(), ORIGIN).unwrap(), config);
 }

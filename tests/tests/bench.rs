@@ -104,7 +104,7 @@ fn a_short_bench_run_reports_every_figure_and_cleans_up() {
     for (from, to) in [
         ("imu", "fusion"),
         ("imu", "logger"),
-        ("fusion", "controller"),
+        ("complementary", "controller"),
     ] {
         let h = hop(from, to);
         let (count, rate) = (number(h, "count"), number(h, "rate_hz"));

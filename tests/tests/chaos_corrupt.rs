@@ -43,7 +43,7 @@ fn corrupt_samples_are_counted_and_never_reach_the_fused_state() {
     }
 
     // No fused state is NaN, and the stream had no long gap.
-    let fused = &log.topics["/fused/fusion"];
+    let fused = &log.topics["/fused/complementary"];
     assert!(
         fused.iter().all(|m| all_finite(&m.json)),
         "a fused state held NaN or infinity"

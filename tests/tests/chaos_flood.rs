@@ -47,7 +47,7 @@ fn a_hundredfold_flood_is_reported_and_the_fusion_rate_holds() {
         "fusion: {ticks} ticks of {expected:.0}; refused {}",
         report["refused_inputs"]["imu"]
     );
-    let fused = &log.topics["/fused/fusion"];
+    let fused = &log.topics["/fused/complementary"];
     let count_in = |from: u64, to: u64| {
         fused
             .iter()

@@ -72,7 +72,7 @@ fn a_killed_driver_is_dead_within_the_bound_then_restarted_and_used_again() {
     assert!(ok.published_ns - back.log_time <= 300 * MS);
 
     // The fused stream went on through the outage, with the IMU flagged stale, and never NaN.
-    let fused = &log.topics["/fused/fusion"];
+    let fused = &log.topics["/fused/complementary"];
     assert!(
         fused.iter().all(|m| all_finite(&m.json)),
         "a fused state held NaN"

@@ -25,7 +25,7 @@ fn clients_see_a_dead_fusion_daemon_as_stale_and_recover() {
     }
     let log = done.log();
 
-    let dead = first_in_state(&log, "/fused/fusion", HealthState::Dead, killed_ns)
+    let dead = first_in_state(&log, "/fused/complementary", HealthState::Dead, killed_ns)
         .expect("the monitor never said the fusion daemon was dead");
     eprintln!(
         "kill fusion -> DEAD published: {:.1} ms",
@@ -48,7 +48,7 @@ fn clients_see_a_dead_fusion_daemon_as_stale_and_recover() {
         .iter()
         .find(|m| m.log_time > stale.log_time && valid(m))
         .expect("the controller never acted on a state again");
-    let first_new_state = log.topics["/fused/fusion"]
+    let first_new_state = log.topics["/fused/complementary"]
         .iter()
         .find(|m| m.log_time > killed_ns)
         .expect("the restarted daemon never published")
@@ -68,6 +68,6 @@ fn clients_see_a_dead_fusion_daemon_as_stale_and_recover() {
         .filter(|m| m.log_time >= stale.log_time && m.log_time < back.log_time)
         .all(|m| m.json["forward_speed_cmd_m_s"] == 0.0));
     assert!(back.log_time - first_new_state <= 20 * MS + 100 * MS);
-    first_in_state(&log, "/fused/fusion", HealthState::Ok, first_new_state)
+    first_in_state(&log, "/fused/complementary", HealthState::Ok, first_new_state)
         .expect("the monitor never said OK again");
 }

@@ -77,7 +77,7 @@ fn stopped_and_stalled_publishers_are_stale_and_recover() {
 
     // The fused stream: never NaN, no long gap, the IMU flagged while stalled and used again
     // within 100 ms of its first new sample.
-    let fused = &log.topics["/fused/fusion"];
+    let fused = &log.topics["/fused/complementary"];
     assert!(fused.iter().all(|m| all_finite(&m.json)));
     let (gap, _) = longest_gap(fused);
     eprintln!("longest fused gap: {:.1} ms", gap as f64 / 1e6);

@@ -55,7 +55,10 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
         ("/climate/climate", 10.0),
         ("/ultrasonic/ultrasonic", 10.0),
         ("/gnss/gnss", 5.0),
-        ("/fused/fusion", 200.0),
+        ("/fused/complementary", 200.0),
+        ("/fused/gravity_kf", 100.0),
+        ("/fused/lns", 100.0),
+        ("/fused/error_state", 100.0),
         ("/command/controller", 100.0),
         ("/health/health", 1.0),
         ("/truth/imu", 200.0),
@@ -108,6 +111,36 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
         }
     }
 
+    // Every estimator's states are finite throughout, and name their estimator.
+    for estimator in ["complementary", "gravity_kf", "lns", "error_state"] {
+        for m in &log.topics[&format!("/fused/{estimator}")] {
+            assert_eq!(m.json["estimator"], estimator);
+            let numbers = [
+                "attitude_wxyz",
+                "angular_rate_rad_s",
+                "acceleration_m_s2",
+                "velocity_m_s",
+                "position_m",
+                "covariance_diagonal",
+            ]
+            .iter()
+            .flat_map(|k| m.json[k].as_array().unwrap().clone())
+            .chain(
+                ["roll_rad", "pitch_rad", "yaw_rad"]
+                    .iter()
+                    .map(|k| m.json[k].clone()),
+            );
+            for x in numbers {
+                // serde_json writes a non-finite float as null.
+                assert!(
+                    x.as_f64().is_some_and(f64::is_finite),
+                    "{estimator}: {}",
+                    m.json
+                );
+            }
+        }
+    }
+
     // The fused attitude follows the simulated motion within 1°.
     let epoch: u64 = log.metadata["shmfusion"]["motion_epoch_ns"]
         .parse()
@@ -131,7 +164,7 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
         let roll = m.json["roll_rad"].as_f64().unwrap();
         assert!((roll - euler_at(t)[0]).abs() < 1e-9, "truth roll at {t}");
     }
-    let fused = &log.topics["/fused/fusion"];
+    let fused = &log.topics["/fused/complementary"];
     let mut worst: f64 = 0.0;
     let mut worst_at = String::new();
     // A state whose IMU input went stale (the machine stalled the driver for more than 50 ms)

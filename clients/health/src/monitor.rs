@@ -27,7 +27,8 @@ const MIN_RATE_WINDOW_NS: u64 = 200_000_000;
 
 struct Track {
     label: String,
-    owner: String,
+    /// The publishing process, whose node's liveness counts.
+    process: String,
     nominal_rate_hz: f64,
     stale_after_ns: u64,
     received: u64,
@@ -89,7 +90,7 @@ impl Monitor {
             .iter()
             .map(|c| Track {
                 label: c.topic(),
-                owner: c.owner.clone(),
+                process: c.process.clone(),
                 nominal_rate_hz: c.rate_hz,
                 // Never below 50 ms: a scheduler hiccup on a loaded machine is not a stall.
                 stale_after_ns: ((stale_after_periods * 1e9 / c.rate_hz) as u64).max(MIN_STALE_NS),
@@ -145,7 +146,7 @@ impl Monitor {
             let rate = t.measure_rate(now_ns);
             t.rate_hz = rate.unwrap_or(0.0);
             let age_ns = t.newest_publish_ns.map(|p| now_ns.saturating_sub(p));
-            let node = nodes.map(|n| n.get(&t.owner).copied());
+            let node = nodes.map(|n| n.get(&t.process).copied());
             t.node_alive = matches!(node, Some(Some(NodeLiveness::Alive)));
             let state = classify(node, age_ns, t.stale_after_ns, rate, t.nominal_rate_hz);
             if state != t.state {
@@ -278,6 +279,7 @@ mod tests {
         PublishedChannel {
             channel: shm_types::Channel::Imu,
             owner: owner.to_string(),
+            process: owner.to_string(),
             rate_hz: rate,
         }
     }

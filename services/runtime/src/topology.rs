@@ -8,8 +8,11 @@ use shmfusion_config::{Config, Role, SensorKind, Source};
 #[derive(Debug, Clone, PartialEq)]
 pub struct PublishedChannel {
     pub channel: Channel,
-    /// The publishing process.
+    /// The owner segment of the service name: the publishing process, or for fused states the
+    /// estimator (a fusion process publishes one fused-state service per estimator).
     pub owner: String,
+    /// The publishing process (its iceoryx2 node name).
+    pub process: String,
     /// Its nominal rate, Hz.
     pub rate_hz: f64,
 }
@@ -30,27 +33,32 @@ pub fn publishes_truth(kind: SensorKind, source: Source) -> bool {
     kind == SensorKind::Imu && source == Source::Sim
 }
 
-/// Every channel the processes of `config` publish, in configuration order.
+/// Every channel the processes of `config` publish, in configuration order; a fusion process
+/// publishes one fused-state channel per estimator, at the estimator's rate.
 pub fn published_channels(config: &Config) -> Vec<PublishedChannel> {
     let mut channels = Vec::new();
     for process in &config.processes {
-        let mut publish = |channel, rate_hz| {
-            channels.push(PublishedChannel {
-                channel,
-                owner: process.name.clone(),
-                rate_hz,
-            })
+        let own = |channel, rate_hz| PublishedChannel {
+            channel,
+            owner: process.name.clone(),
+            process: process.name.clone(),
+            rate_hz,
         };
         match &process.role {
             Role::Sensor(s) => {
-                publish(sensor_channel(s.kind), s.rate_hz);
+                channels.push(own(sensor_channel(s.kind), s.rate_hz));
                 if publishes_truth(s.kind, s.source) {
-                    publish(Channel::Truth, s.rate_hz);
+                    channels.push(own(Channel::Truth, s.rate_hz));
                 }
             }
-            Role::Fusion(f) => publish(Channel::Fused, f.rate_hz),
-            Role::Controller(c) => publish(Channel::Command, c.rate_hz),
-            Role::Health(h) => publish(Channel::Health, h.rate_hz),
+            Role::Fusion(f) => channels.extend(f.estimators.iter().map(|e| PublishedChannel {
+                channel: Channel::Fused,
+                owner: e.name.clone(),
+                process: process.name.clone(),
+                rate_hz: e.rate_hz,
+            })),
+            Role::Controller(c) => channels.push(own(Channel::Command, c.rate_hz)),
+            Role::Health(h) => channels.push(own(Channel::Health, h.rate_hz)),
             Role::Logger(_) => {}
         }
     }
@@ -62,14 +70,21 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_default_pipeline_publishes_nine_channels() {
+    fn the_default_pipeline_publishes_twelve_channels() {
         let config = Config::load(None).unwrap();
         let channels = published_channels(&config);
         let topics: Vec<_> = channels.iter().map(|c| c.topic()).collect();
-        assert_eq!(topics.len(), 9, "{topics:?}");
+        // Five sensors, the IMU's truth, four estimators, controller and health.
+        assert_eq!(topics.len(), 12, "{topics:?}");
         assert!(topics.contains(&"/truth/imu".to_string()));
         assert!(topics.contains(&"/imu/imu".to_string()));
-        assert!(topics.contains(&"/fused/fusion".to_string()));
+        assert!(topics.contains(&"/fused/complementary".to_string()));
+        let fused: Vec<_> = channels
+            .iter()
+            .filter(|c| c.channel == Channel::Fused)
+            .collect();
+        assert_eq!(fused.len(), 4);
+        assert!(fused.iter().all(|c| c.process == "fusion"));
         assert!(topics.contains(&"/command/controller".to_string()));
         assert!(topics.contains(&"/health/health".to_string()));
     }

@@ -7,6 +7,7 @@ mod calibrate;
 mod chaos;
 mod plan_rates;
 mod bench;
+mod replay;
 mod sim;
 mod up;
 
@@ -33,6 +34,8 @@ enum Command {
     Up(UpArgs),
     /// Inject a fault into a running pipeline: kill, stop, stall, flood or corrupt a process.
     Chaos(chaos::ChaosArgs),
+    /// Run the configured estimators over a recorded file (no IPC) and write their outputs as CSV.
+    Replay(replay::ReplayArgs),
     /// Simulate the configured sensors offline on a trajectory and write samples and truth as
     /// CSV (no IPC; the same seed gives the same bytes).
     Sim(sim::SimArgs),
@@ -74,6 +77,7 @@ fn main() -> ExitCode {
     match cli.command.unwrap_or(Command::Up(UpArgs::default())) {
         Command::Up(args) => up::run(args),
         Command::Chaos(args) => chaos::run(args),
+        Command::Replay(args) => replay::run(args),
         Command::Sim(args) => sim::run(args),
         Command::Calibrate(args) => calibrate::run(args),
         Command::Allan(args) => allan::run(args),
