@@ -262,7 +262,9 @@ fn up(args: UpArgs) -> Result<ExitCode, Failure> {
         );
     }
     outcome?;
-    println!("{}", setup.mcap_path.display());
+    for path in log_files(&setup.mcap_path) {
+        println!("{}", path.display());
+    }
     Ok(if pipeline.all_clean() {
         ExitCode::SUCCESS
     } else {
@@ -340,6 +342,21 @@ fn stop_all(children: &mut [Supervised]) {
     }
 }
 
+/// The MCAP files of a run logged to `mcap_path`: that file and, when the logger was restarted,
+/// the `{stem}.{n}.mcap` files its successors wrote beside it (it never overwrites one), in the
+/// order they were written.
+fn log_files(mcap_path: &std::path::Path) -> Vec<std::path::PathBuf> {
+    let mut files: Vec<_> = std::iter::once(mcap_path.to_path_buf())
+        .chain((1..1000).map(|n| mcap_path.with_extension(format!("{n}.mcap"))))
+        .take_while(|p| p.exists())
+        .collect();
+    if files.is_empty() {
+        // Nothing written (the logger never started): still say where it would have been.
+        files.push(mcap_path.to_path_buf());
+    }
+    files
+}
+
 /// The run summary: every child's exit status and restarts, and the machine lines it printed.
 fn summary(
     children: &[Supervised],
@@ -373,6 +390,7 @@ fn summary(
         .collect();
     serde_json::json!({
         "mcap": mcap_path,
+        "mcap_files": log_files(mcap_path),
         "stem": stem,
         "log_dir": log_dir,
         "processes": processes,
@@ -400,5 +418,22 @@ impl StateRecord {
         if let Err(e) = self.state.write() {
             tracing::warn!("{e:#}");
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::log_files;
+
+    #[test]
+    fn a_restarted_loggers_files_are_all_listed_in_order() {
+        let dir = tempfile::tempdir().unwrap();
+        let first = dir.path().join("run.mcap");
+        assert_eq!(log_files(&first), [first.clone()], "nothing written yet");
+        std::fs::write(&first, b"").unwrap();
+        let second = dir.path().join("run.1.mcap");
+        std::fs::write(&second, b"").unwrap();
+        std::fs::write(dir.path().join("other.mcap"), b"").unwrap();
+        assert_eq!(log_files(&first), [first, second]);
     }
 }

@@ -33,6 +33,15 @@ fn start_rank(role: &Role) -> u8 {
     }
 }
 
+/// Stop order, higher first: the reverse of the start order, except that the health monitor
+/// stops first, so that a clean stop is not reported as every publisher dying.
+fn stop_rank(role: &Role) -> u8 {
+    match role {
+        Role::Health(_) => u8::MAX,
+        _ => start_rank(role),
+    }
+}
+
 /// The shared settings of one run.
 pub struct Run<'a> {
     pub config: &'a Config,
@@ -86,15 +95,18 @@ pub fn children(run: &Run) -> anyhow::Result<Vec<ChildSpec>> {
                     .join(format!("{}.{}.out", run.stem, process.name)),
             ),
         };
-        specs.push(ChildSpec {
-            name: process.name.clone(),
-            kind,
-            program,
-            args,
-            stop_rank: start_rank(&process.role),
-            stdout,
-        });
+        specs.push((
+            start_rank(&process.role),
+            ChildSpec {
+                name: process.name.clone(),
+                kind,
+                program,
+                args,
+                stop_rank: stop_rank(&process.role),
+                stdout,
+            },
+        ));
     }
-    specs.sort_by_key(|s| s.stop_rank);
-    Ok(specs)
+    specs.sort_by_key(|(rank, _)| *rank);
+    Ok(specs.into_iter().map(|(_, spec)| spec).collect())
 }
