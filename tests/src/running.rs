@@ -235,6 +235,18 @@ impl Finished {
             })
             .collect()
     }
+
+    /// Asserts that `up` restarted process `killed` once and nothing else.
+    pub fn assert_only_restarted(&self, killed: &str) {
+        for (name, restarts) in self.restarts() {
+            assert_eq!(
+                restarts,
+                u64::from(name == killed),
+                "{name}: {}",
+                self.summary
+            );
+        }
+    }
 }
 
 /// One health entry of one published report.
@@ -333,44 +345,27 @@ pub fn read_until_damage(
 
 /// The log files of a run, oldest first: `{stem}.mcap`, then `{stem}.1.mcap`, ...
 pub fn log_files(done: &Finished) -> Vec<PathBuf> {
-    let stem = done.mcap.with_extension("");
-    let mut files = vec![done.mcap.clone()];
-    for n in 1.. {
-        let next = PathBuf::from(format!("{}.{n}.mcap", stem.display()));
-        if !next.exists() {
-            break;
-        }
-        files.push(next);
-    }
-    files
+    // As `up` reports them in its summary (a restarted logger writes `{stem}.{n}.mcap`).
+    done.summary["mcap_files"]
+        .as_array()
+        .unwrap_or_else(|| panic!("no mcap_files in {}", done.summary))
+        .iter()
+        .map(|p| PathBuf::from(p.as_str().unwrap()))
+        .collect()
 }
 
 /// The `mcap` Python package's view of a damaged file, or `None` when it is not installed
 /// (outside CI; CI must have it).
 pub fn python_salvage(path: &Path) -> Option<serde_json::Value> {
-    let probe = std::process::Command::new("python3")
-        .args(["-c", "import mcap"])
-        .output();
-    if !probe.is_ok_and(|o| o.status.success()) {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "CI must have the mcap Python package"
-        );
-        eprintln!("SKIPPED the Python MCAP cross-check: `pip install mcap` to run it");
+    if !crate::python::has_module("mcap") {
         return None;
     }
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/mcap_salvage.py");
-    let out = std::process::Command::new("python3")
-        .arg(script)
-        .arg(path)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    Some(serde_json::from_slice(&out.stdout).unwrap())
+    let script = Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scripts/mcap_salvage.py"
+    ));
+    let stdout = crate::python::run_script(script, &[path]);
+    Some(serde_json::from_slice(&stdout).unwrap())
 }
 
 /// Reads a damaged file both ways; returns the message count and the newest log time.

@@ -20,14 +20,7 @@ fn a_killed_driver_is_dead_within_the_bound_then_restarted_and_used_again() {
     assert!(done.output.status.success(), "{}", done.stderr);
 
     // Only the IMU driver was restarted.
-    for (name, restarts) in done.restarts() {
-        assert_eq!(
-            restarts,
-            u64::from(name == "imu"),
-            "{name}: {}",
-            done.summary
-        );
-    }
+    done.assert_only_restarted("imu");
     let log = done.log();
 
     // DEAD, published (as a transition report) within max(3 × 5 ms, 50 ms) + one wake.

@@ -14,14 +14,7 @@ fn a_killed_logger_loses_at_most_a_second_and_nothing_before() {
     let killed_ns = kill["at_ns"].as_u64().unwrap();
     let done = pipeline.finish(std::time::Duration::from_secs_f64(2.5));
     assert!(done.output.status.success(), "{}", done.stderr);
-    for (name, restarts) in done.restarts() {
-        assert_eq!(
-            restarts,
-            u64::from(name == "logger"),
-            "{name}: {}",
-            done.summary
-        );
-    }
+    done.assert_only_restarted("logger");
     let files = log_files(&done);
     assert_eq!(
         files.len(),

@@ -15,14 +15,7 @@ fn clients_see_a_dead_fusion_daemon_as_stale_and_recover() {
     let killed_ns = kill["at_ns"].as_u64().unwrap();
     let done = pipeline.finish(std::time::Duration::from_secs_f64(3.0));
     assert!(done.output.status.success(), "{}", done.stderr);
-    for (name, restarts) in done.restarts() {
-        assert_eq!(
-            restarts,
-            u64::from(name == "fusion"),
-            "{name}: {}",
-            done.summary
-        );
-    }
+    done.assert_only_restarted("fusion");
     let log = done.log();
 
     let dead = first_in_state(&log, "/fused/complementary", HealthState::Dead, killed_ns)

@@ -216,29 +216,15 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
 /// The `mcap` Python package (an independent reader) sees the same topics and counts. CI
 /// installs it (`.ci/run`); elsewhere the check is skipped, loudly, when it is missing.
 fn python_reader_agrees(path: &std::path::Path, log: &shmfusion_tests::Log) {
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/mcap_counts.py");
-    let probe = std::process::Command::new("python3")
-        .args(["-c", "import mcap"])
-        .output();
-    if !probe.is_ok_and(|o| o.status.success()) {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "CI must have the mcap Python package"
-        );
-        eprintln!("SKIPPED the Python MCAP cross-check: `pip install mcap` to run it");
+    if !shmfusion_tests::python::has_module("mcap") {
         return;
     }
-    let out = std::process::Command::new("python3")
-        .arg(script)
-        .arg(path)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let seen: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let script = std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scripts/mcap_counts.py"
+    ));
+    let stdout = shmfusion_tests::python::run_script(script, &[path]);
+    let seen: serde_json::Value = serde_json::from_slice(&stdout).unwrap();
     for (topic, messages) in &log.topics {
         let t = &seen["topics"][topic];
         assert_eq!(

@@ -126,35 +126,38 @@ impl Plausible for GnssFix {
     }
 }
 
+/// A whole-body state: every number finite, the attitude a unit quaternion.
+fn state_fault<'a>(
+    attitude_wxyz: &'a [f64; 4],
+    rest: impl IntoIterator<Item = &'a f64>,
+) -> Option<Fault> {
+    let norm = attitude_wxyz.iter().map(|q| q * q).sum::<f64>().sqrt();
+    judge(attitude_wxyz.iter().chain(rest), (norm - 1.0).abs() < 1e-3)
+}
+
 impl Plausible for FusedState {
     fn value_fault(&self) -> Option<Fault> {
-        let values = self
-            .attitude_wxyz
-            .iter()
-            .chain([&self.roll_rad, &self.pitch_rad, &self.yaw_rad])
+        let values = [&self.roll_rad, &self.pitch_rad, &self.yaw_rad]
+            .into_iter()
             .chain(&self.angular_rate_rad_s)
             .chain(&self.acceleration_m_s2)
             .chain(&self.velocity_m_s)
             .chain(&self.position_m)
             .chain(&self.covariance_diagonal);
-        let norm = self.attitude_wxyz.iter().map(|q| q * q).sum::<f64>().sqrt();
-        judge(values, (norm - 1.0).abs() < 1e-3)
+        state_fault(&self.attitude_wxyz, values)
     }
 }
 
 impl Plausible for TruthSample {
     fn value_fault(&self) -> Option<Fault> {
-        let values = self
-            .attitude_wxyz
-            .iter()
-            .chain([&self.roll_rad, &self.pitch_rad, &self.yaw_rad])
+        let values = [&self.roll_rad, &self.pitch_rad, &self.yaw_rad]
+            .into_iter()
             .chain(&self.angular_rate_rad_s)
             .chain(&self.specific_force_m_s2)
             .chain(&self.acceleration_m_s2)
             .chain(&self.velocity_m_s)
             .chain(&self.position_m);
-        let norm = self.attitude_wxyz.iter().map(|q| q * q).sum::<f64>().sqrt();
-        judge(values, (norm - 1.0).abs() < 1e-3)
+        state_fault(&self.attitude_wxyz, values)
     }
 }
 
