@@ -26,6 +26,53 @@ fn serial_config(dir: &Path, prefix: &str, kind: &str, link: &Path, format: &str
         .into_owned()
 }
 
+/// A serial driver of `kind` (publishing `channel` as process `dev`) on a pseudo-terminal
+/// behind a link in a fresh directory, reading lines of `format`; returns once the driver has
+/// configured the tty.
+struct Attached<T: shm_types::Payload> {
+    prefix: String,
+    dir: tempfile::TempDir,
+    link: std::path::PathBuf,
+    pty: Pty,
+    driver: shmfusion_tests::Started,
+    bus: Bus,
+    sub: Subscriber<T>,
+}
+
+fn attach<T: shm_types::Payload>(
+    tag: &str,
+    kind: &str,
+    channel: Channel,
+    format: &str,
+) -> Attached<T> {
+    let prefix = unique_prefix(tag);
+    let dir = tempfile::tempdir().unwrap();
+    let link = dir.path().join("tty");
+    let pty = Pty::open();
+    point_link(&link, &pty.slave_path);
+    let config = serial_config(dir.path(), &prefix, kind, &link, format);
+    let driver = spawn_json_logging(
+        &format!("shmfusion-{kind}"),
+        &["--config", &config, "--name", "dev"],
+    );
+    assert!(wait_for_service(&prefix, channel, "dev", WAIT));
+    let bus = Bus::open(&prefix, "counter").unwrap();
+    let sub = Subscriber::<T>::create(&bus, "dev").unwrap();
+    assert!(
+        pty.wait_for_raw_mode(WAIT),
+        "the driver never configured the tty"
+    );
+    Attached {
+        prefix,
+        dir,
+        link,
+        pty,
+        driver,
+        bus,
+        sub,
+    }
+}
+
 /// The `done` record's fields from the driver's JSON log.
 fn final_counts(stderr: &[u8]) -> serde_json::Value {
     let done = log_records(stderr, "done");
@@ -40,20 +87,15 @@ fn device_line(i: i64) -> String {
 
 #[test]
 fn device_lines_bad_lines_and_a_device_that_goes_away() {
-    let prefix = unique_prefix("tty");
-    let dir = tempfile::tempdir().unwrap();
-    let link = dir.path().join("tty");
-    let first = Pty::open();
-    point_link(&link, &first.slave_path);
-    let config = serial_config(dir.path(), &prefix, "imu", &link, "device");
-    let driver = spawn_json_logging("shmfusion-imu", &["--config", &config, "--name", "dev"]);
-    assert!(wait_for_service(&prefix, Channel::Imu, "dev", WAIT));
-    let bus = Bus::open(&prefix, "counter").unwrap();
-    let sub = Subscriber::<ImuSample>::create(&bus, "dev").unwrap();
-    assert!(
-        first.wait_for_raw_mode(WAIT),
-        "the driver never configured the tty"
-    );
+    let Attached {
+        prefix,
+        dir: _dir,
+        link,
+        pty: first,
+        driver,
+        bus,
+        sub,
+    } = attach::<ImuSample>("tty", "imu", Channel::Imu, "device");
 
     let before = monotonic_ns();
     let mut stream = Vec::new();
@@ -142,17 +184,15 @@ fn device_lines_bad_lines_and_a_device_that_goes_away() {
 
 #[test]
 fn nmea_sentences_with_bad_checksums_and_garbage() {
-    let prefix = unique_prefix("nmea");
-    let dir = tempfile::tempdir().unwrap();
-    let link = dir.path().join("gps");
-    let pty = Pty::open();
-    point_link(&link, &pty.slave_path);
-    let config = serial_config(dir.path(), &prefix, "gnss", &link, "nmea");
-    let driver = spawn_json_logging("shmfusion-gnss", &["--config", &config, "--name", "dev"]);
-    assert!(wait_for_service(&prefix, Channel::Gnss, "dev", WAIT));
-    let bus = Bus::open(&prefix, "counter").unwrap();
-    let sub = Subscriber::<GnssFix>::create(&bus, "dev").unwrap();
-    assert!(pty.wait_for_raw_mode(WAIT));
+    let Attached {
+        prefix,
+        dir: _dir,
+        pty,
+        driver,
+        bus,
+        sub,
+        ..
+    } = attach::<GnssFix>("nmea", "gnss", Channel::Gnss, "nmea");
 
     // Real receiver output (u-blox order: RMC, VTG, GGA per epoch), with bad lines between.
     let epoch = [
