@@ -70,6 +70,15 @@ impl PollingProgram {
             if slot.sensor.is_empty() {
                 return Err(format!("program[{i}]: empty sensor name"));
             }
+            // The slot index and the slot rate define the time; a time_s that disagrees (a
+            // hand-edited file) would leave two meanings of the same slot.
+            let at = f64::from(slot.slot) / tick_hz;
+            if !((slot.time_s - at).abs() <= 1e-9 + 1e-9 * at) {
+                return Err(format!(
+                    "program[{i}]: time_s {} is not slot {} at {tick_hz} Hz ({at} s)",
+                    slot.time_s, slot.slot
+                ));
+            }
         }
         if plan.program.len() != plan.best.l_sum as usize {
             return Err(format!(
@@ -87,6 +96,33 @@ impl PollingProgram {
     /// Length of one cycle (s).
     pub fn cycle_s(&self) -> f64 {
         self.slots.len() as f64 / self.tick_hz
+    }
+
+    /// The sensors of the program, in order of their first slot.
+    pub fn sensors(&self) -> Vec<&str> {
+        let mut names: Vec<&str> = Vec::new();
+        for name in &self.slots {
+            if !names.contains(&name.as_str()) {
+                names.push(name);
+            }
+        }
+        names
+    }
+
+    /// The slots (indices into the cycle) at which `sensor` is polled, ascending; empty for a
+    /// sensor the program does not poll.
+    pub fn slots_of(&self, sensor: &str) -> Vec<u32> {
+        (0..self.slots.len() as u32)
+            .filter(|&t| self.slots[t as usize] == sensor)
+            .collect()
+    }
+
+    /// The longest interval between consecutive polls of `sensor`, counting across the end of
+    /// the cycle, in slots (the cycle length for a sensor polled once, 0 for one not polled).
+    pub fn largest_gap_slots(&self, sensor: &str) -> u32 {
+        // Sensor 0 is `sensor`, every other slot sensor 1: the placement's own gap measure.
+        let marks: Vec<usize> = self.slots.iter().map(|s| usize::from(s != sensor)).collect();
+        super::placement::largest_gaps(&marks, 1)[0] as u32
     }
 
     /// The sensor to poll at tick n (counted from the start of the first cycle).
@@ -117,6 +153,18 @@ mod tests {
         assert!(PollingProgram::from_plan_json("{}")
             .unwrap_err()
             .contains("not a plan-rates output"));
+        assert_eq!(program.sensors().len(), 3);
+        assert_eq!(program.slots_of("a").len(), 1);
+        assert_eq!(
+            program.largest_gap_slots("a"),
+            program.slots.len() as u32
+        );
+        assert_eq!(program.largest_gap_slots("nobody"), 0);
+        let mut moved = plan.clone();
+        moved.program[1].time_s += 1e-3;
+        assert!(PollingProgram::from_plan(&moved)
+            .unwrap_err()
+            .contains("program[1]: time_s"));
         let mut broken = plan.clone();
         broken.program.pop();
         assert!(PollingProgram::from_plan(&broken)
