@@ -5,6 +5,7 @@
 //! parser is never trusted to lie on a character boundary or inside the text.
 
 use std::ops::Range;
+use std::path::{Path, PathBuf};
 
 use crate::error::ConfigError;
 
@@ -49,6 +50,19 @@ impl<'a> Document<'a> {
             .position(|&b| b == b'\n')
             .map_or(bytes.len(), |i| offset + i);
         shorten(self.text.get(start..end).unwrap_or(""))
+    }
+
+    /// A path the file names (a trajectory script, a polling program): a relative one is taken
+    /// from the configuration file's directory, so a configuration and its files move together
+    /// (the embedded default has no directory: then from the working directory).
+    pub fn resolve(&self, name: &str) -> PathBuf {
+        let path = Path::new(name);
+        if path.is_absolute() || self.origin.starts_with('<') {
+            return path.to_path_buf();
+        }
+        Path::new(self.origin)
+            .parent()
+            .map_or_else(|| path.to_path_buf(), |dir| dir.join(path))
     }
 
     /// An error located at a line (or nowhere).

@@ -20,6 +20,7 @@ mod estimator;
 mod fields;
 mod load;
 mod model;
+mod polling;
 mod prefilter;
 mod process;
 mod script;
@@ -37,7 +38,7 @@ pub use model::sensor_channel;
 pub use model::{
     ComplementarySettings, Compression, Config, ControllerSettings, ErrorStateSettings,
     EstimatorMethod, EstimatorSettings, FusionSettings, HealthSettings, LoggerSettings,
-    NoiseSettings, Process, Role, SensorKind, SensorSettings, SimScenario, SimSettings, Source,
+    NoiseSettings, Polled, PollingSettings, Process, Role, SensorKind, SensorSettings, SimScenario, SimSettings, Source,
     DEFAULT_CHUNK_SIZE_BYTES, DEFAULT_SIM_SCENARIO, DEFAULT_SIM_SEED, DEFAULT_STALE_AFTER_PERIODS,
     DEFAULT_TAU_S, MIN_CHUNK_SIZE_BYTES,
 };

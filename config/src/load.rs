@@ -17,7 +17,7 @@ use crate::validate::{
 };
 use crate::{DEFAULT_TOML, EMBEDDED_ORIGIN};
 
-const TOP_LEVEL_KEYS: &[&str] = &["prefix", "log_dir", "process"];
+const TOP_LEVEL_KEYS: &[&str] = &["prefix", "log_dir", "polling_program", "process"];
 
 /// Message when the file defines no process at all.
 const NO_PROCESS: &str = "at least one [[process]] table is required";
@@ -80,11 +80,13 @@ fn decode_root(root: &Section<'_>) -> Result<Config> {
     if log_dir.is_empty() {
         return Err(field.error(&root.doc, "log_dir must not be empty"));
     }
-    let decoded = decode_processes(root)?;
+    let mut decoded = decode_processes(root)?;
     check_unique_names(&root.doc, &decoded)?;
     check_unique_estimators(&root.doc, &decoded)?;
     check_estimators(&root.doc, &decoded)?;
+    let polling = crate::polling::decode(root, &mut decoded)?;
     Ok(Config {
+        polling,
         prefix: prefix.to_string(),
         log_dir: log_dir.into(),
         processes: decoded.into_iter().map(|entry| entry.process).collect(),

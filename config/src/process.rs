@@ -55,6 +55,8 @@ pub(crate) struct Decoded<'a> {
     pub estimator: Option<Field<'a>>,
     /// A fusion process's estimators, whose names must be unique across the file.
     pub estimators: Vec<DecodedEstimator<'a>>,
+    /// A sensor's `rate_hz` key, which the polling program must meet.
+    pub rate_hz: Option<Field<'a>>,
 }
 
 /// Reads `process[index]`.
@@ -117,7 +119,12 @@ pub(crate) fn decode<'a>(
         }
     };
     let name_field = section.get("name").unwrap_or(field);
+    let rate_hz = match role {
+        Role::Sensor(_) => section.get("rate_hz"),
+        _ => None,
+    };
     Ok(Decoded {
+        rate_hz,
         process: Process {
             name: name.to_string(),
             role,
@@ -170,6 +177,7 @@ fn sensor_settings(section: &Section<'_>, kind: SensorKind) -> Result<SensorSett
         source,
         device,
         sim,
+        polled: None,
     })
 }
 

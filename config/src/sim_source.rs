@@ -14,8 +14,6 @@
 //! the script is read and checked with the configuration, so a bad script stops `shmfusion up`
 //! before anything starts.
 
-use std::path::{Path, PathBuf};
-
 use shmfusion_sim::{Preset, Scenario};
 
 use crate::fields::{Result, Section};
@@ -36,7 +34,7 @@ pub(crate) fn sim_settings(section: &Section<'_>, kind: SensorKind) -> Result<Si
     table.deny_unknown(SIM_KEYS, "the sim table")?;
     if let Some((field, name)) = table.string("scenario")? {
         settings.scenario = if name.ends_with(".toml") {
-            let path = resolve(name, section.doc.origin);
+            let path = section.doc.resolve(name);
             let trajectory = load_script(&path).map_err(|err| {
                 field.error(&section.doc, format!("bad trajectory script: {err}"))
             })?;
@@ -77,18 +75,6 @@ pub(crate) fn sim_settings(section: &Section<'_>, kind: SensorKind) -> Result<Si
         settings.device_errors = device_errors;
     }
     Ok(settings)
-}
-
-/// A relative script path is taken from the configuration file's directory (the embedded
-/// default has none: then from the working directory).
-fn resolve(name: &str, origin: &str) -> PathBuf {
-    let path = Path::new(name);
-    if path.is_absolute() || origin.starts_with('<') {
-        return path.to_path_buf();
-    }
-    Path::new(origin)
-        .parent()
-        .map_or_else(|| path.to_path_buf(), |dir| dir.join(path))
 }
 
 impl SimSettings {

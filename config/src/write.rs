@@ -18,6 +18,9 @@ use crate::model::{
 struct File<'a> {
     prefix: &'a str,
     log_dir: String,
+    /// As resolved, so that the written file finds the program from wherever it is read.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    polling_program: Option<String>,
     process: Vec<ProcessTable<'a>>,
 }
 
@@ -106,6 +109,10 @@ impl<'a> ProcessTable<'a> {
         };
         match role {
             Role::Sensor(sensor) => {
+                // The rate as written: the program's mean rate would not be its requirement.
+                if let Some(polled) = &sensor.polled {
+                    table.rate_hz = Some(polled.written_rate_hz);
+                }
                 table.source = Some(sensor.source);
                 let slot = match &sensor.device {
                     Some(DeviceSource::Replay(_)) => &mut table.replay,
@@ -173,6 +180,10 @@ impl Config {
         let file = File {
             prefix: &self.prefix,
             log_dir: self.log_dir.to_string_lossy().into_owned(),
+            polling_program: self
+                .polling
+                .as_ref()
+                .map(|p| p.path.to_string_lossy().into_owned()),
             process: self
                 .processes
                 .iter()
