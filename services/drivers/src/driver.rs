@@ -33,7 +33,19 @@ pub fn run_fallible<T: Payload>(
     let stall = StallSwitch::install()?;
     let mut stalled = false;
     let mut stalled_ticks = 0u64;
-    let mut schedule = Schedule::new(monotonic_ns(), rate_hz);
+    let polled = match &context.process.role {
+        shmfusion_config::Role::Sensor(sensor) => sensor.polled.as_ref(),
+        _ => None,
+    };
+    let mut schedule = schedule(rate_hz, polled, context.epoch_ns, monotonic_ns());
+    if let Some(polled) = polled {
+        tracing::info!(
+            cycle_ns = polled.cycle_ns,
+            offsets_ns = ?polled.offsets_ns,
+            start_ns = schedule.start_ns(),
+            "sampling at the polling program's slots"
+        );
+    }
     while !context.should_stop() {
         match schedule.due(monotonic_ns()) {
             Due::Tick { .. } => {
@@ -73,6 +85,26 @@ pub fn run_fallible<T: Payload>(
     }
     tracing::info!(published = publisher.next_seq(), stalled_ticks, "done");
     Ok(())
+}
+
+/// The driver's schedule at `now_ns`: a fixed rate from now, or, for a sensor the polling
+/// program polls, its slot offsets in every cycle, starting with the first cycle of the
+/// pipeline's epoch not yet begun (so that every driver, and one restarted later, keeps the
+/// program's phases relative to the others).
+pub fn schedule(
+    rate_hz: f64,
+    polled: Option<&shmfusion_config::Polled>,
+    epoch_ns: u64,
+    now_ns: u64,
+) -> Schedule {
+    match polled {
+        None => Schedule::new(now_ns, rate_hz),
+        Some(p) => Schedule::phased(
+            Schedule::cycle_start_after(epoch_ns, p.cycle_ns, now_ns),
+            p.cycle_ns,
+            p.offsets_ns.clone(),
+        ),
+    }
 }
 
 /// Never sleeps past the end of `--duration`.
@@ -155,4 +187,65 @@ fn run_source<T: Payload + shmfusion_sim::FromMeasurement>(
         }
         T::from_measurement(measurement).expect("the preset's channel was checked")
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use shmfusion_config::Config;
+
+    /// The example configuration, its program and its slot table as `plan-rates` wrote it.
+    fn example() -> (Config, serde_json::Value) {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../config/examples");
+        let config =
+            Config::load(Some(std::path::Path::new(&format!("{dir}/polling-program.toml"))))
+                .unwrap();
+        let plan = std::fs::read_to_string(format!("{dir}/polling-plan.json")).unwrap();
+        (config, serde_json::from_str(&plan).unwrap())
+    }
+
+    #[test]
+    fn polled_drivers_sample_at_the_slot_times_of_the_table() {
+        let (config, plan) = example();
+        let slots = plan["program"].as_array().unwrap();
+        let cycle_s = slots.len() as f64 / plan["best"]["f_sum2_hz"].as_f64().unwrap();
+        let epoch = 1_000_000_000u64;
+        // Started 3.2 cycles after the epoch: the schedule begins with cycle 4.
+        let now = epoch + (3.2 * cycle_s * 1e9) as u64;
+        let mut polled_sensors = 0;
+        for (process, sensor) in config.sensors() {
+            let Some(polled) = &sensor.polled else {
+                continue;
+            };
+            polled_sensors += 1;
+            let schedule = schedule(sensor.rate_hz, Some(polled), epoch, now);
+            let times: Vec<f64> = slots
+                .iter()
+                .filter(|s| s["sensor"] == process.name.as_str())
+                .map(|s| s["time_s"].as_f64().unwrap())
+                .collect();
+            assert!(!times.is_empty());
+            // Every tick over 50 cycles is at epoch + cycle·c + time_s of one of its slots.
+            for tick in 0..(50 * times.len() as u64) {
+                let c = 4 + tick / times.len() as u64;
+                let want = epoch as f64
+                    + (c as f64 * cycle_s + times[(tick % times.len() as u64) as usize]) * 1e9;
+                let got = schedule.deadline_of(tick) as f64;
+                assert!(
+                    (got - want).abs() <= 1.0,
+                    "{}: tick {tick} at {got}, slot table says {want}",
+                    process.name
+                );
+            }
+            // Its mean rate is what the configuration tells every other process to expect.
+            let mean_hz = 1e9 / schedule.period_ns() as f64;
+            assert!((mean_hz - sensor.rate_hz).abs() < 1e-6, "{}", process.name);
+        }
+        assert_eq!(polled_sensors, 3);
+        // A sensor the program leaves out runs at its own rate from now.
+        let (_, gnss) = config.sensors().find(|(p, _)| p.name == "gnss").unwrap();
+        let own = schedule(gnss.rate_hz, gnss.polled.as_ref(), epoch, now);
+        assert_eq!(own.deadline_of(0), now);
+        assert_eq!(own.period_ns(), 200_000_000);
+    }
 }

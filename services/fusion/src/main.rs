@@ -9,6 +9,7 @@
 
 mod admission;
 mod bench_probe;
+mod cadence;
 mod inputs;
 
 use std::process::ExitCode;
@@ -20,7 +21,7 @@ use shmfusion_fusion::{fused, samples, setup};
 use shmfusion_runtime::clock::{monotonic_ns, seconds_between};
 use shmfusion_runtime::inbox::Wake;
 use shmfusion_runtime::schedule::Due;
-use shmfusion_runtime::{Inbox, ProcessContext, Publisher, Schedule};
+use shmfusion_runtime::{Inbox, ProcessContext, Publisher};
 
 use inputs::{drain, Inputs, MAX_PENDING_IMU};
 
@@ -52,10 +53,19 @@ fn run(mut context: ProcessContext) -> anyhow::Result<()> {
         .collect::<anyhow::Result<Vec<_>>>()?;
     let inbox = Inbox::new(&context.shutdown)?;
 
-    let start_ns = monotonic_ns();
+    let mut schedule =
+        cadence::schedule(&context.config, &settings, context.epoch_ns, monotonic_ns());
+    let start_ns = schedule.start_ns();
+    let loop_rate_hz = cadence::rate_hz(&schedule);
+    if context.config.polling.is_some() {
+        tracing::info!(
+            rate_hz = loop_rate_hz,
+            start_ns,
+            "ticking in step with the polling program's cycle"
+        );
+    }
     context.count_duration_from(start_ns);
     engine.start(samples::seconds(start_ns));
-    let mut schedule = Schedule::new(start_ns, settings.rate_hz);
     let mut pending: Vec<ImuSample> = Vec::with_capacity(MAX_PENDING_IMU);
     let mut produced: Vec<Output> = Vec::new();
     let mut dropped_imu = 0u64;
@@ -189,7 +199,7 @@ fn run(mut context: ProcessContext) -> anyhow::Result<()> {
         "ticks_skipped": schedule.ticks_skipped(),
         "wall_s": seconds_between(start_ns, monotonic_ns()),
         "last_deadline_s": seconds_between(start_ns, last_tick_ns),
-        "rate_hz": settings.rate_hz,
+        "rate_hz": loop_rate_hz,
         "published": outputs.iter().map(|o| o.publisher.next_seq()).sum::<u64>(),
         "estimators": estimators,
         "samples": per_sensor,
