@@ -47,28 +47,36 @@ impl Pipeline {
     /// publishing. It runs until [`Pipeline::finish`] (or at most a minute, should the test
     /// get stuck).
     pub fn start(tag: &str) -> Self {
+        Self::start_config(tag, None, &DEFAULT_PROCESSES)
+    }
+
+    /// [`Pipeline::start`] of the configuration at `config` (the default when `None`), whose
+    /// processes are `processes` (it must have a health monitor).
+    pub fn start_config(tag: &str, config: Option<&Path>, processes: &[&str]) -> Self {
         let duration_s = 60.0;
         let prefix = unique_prefix(tag);
         let dir = tempfile::tempdir().unwrap();
         let log_dir = dir.path().join("logs");
-        let up = Started::spawn(
-            "shmfusion",
-            &[
-                "up",
-                "--duration",
-                &duration_s.to_string(),
-                "--prefix",
-                &prefix,
-                "--log-dir",
-                log_dir.to_str().unwrap(),
-            ],
-        );
+        let duration = duration_s.to_string();
+        let mut args = vec![
+            "up",
+            "--duration",
+            &duration,
+            "--prefix",
+            &prefix,
+            "--log-dir",
+            log_dir.to_str().unwrap(),
+        ];
+        if let Some(config) = config {
+            args.extend(["--config", config.to_str().unwrap()]);
+        }
+        let up = Started::spawn("shmfusion", &args);
         let pipeline = Self {
             prefix,
             dir: Some(dir),
             up,
         };
-        pipeline.wait_for_nodes(&DEFAULT_PROCESSES, Duration::from_secs(30));
+        pipeline.wait_for_nodes(processes, Duration::from_secs(30));
         pipeline.wait_until_healthy(Duration::from_secs(30));
         pipeline
     }
@@ -132,12 +140,21 @@ impl Pipeline {
             .unwrap_or_else(|e| panic!("chaos printed no JSON ({e}): {stdout}"))
     }
 
-    /// The MCAP file `up` told its logger to write, from `up`'s state file.
-    pub fn mcap(&self) -> PathBuf {
+    /// `up`'s state file.
+    fn state(&self) -> serde_json::Value {
         let dir = shmfusion_runtime::process::state_dir();
         let text = std::fs::read_to_string(dir.join(format!("{}.json", self.prefix))).unwrap();
-        let state: serde_json::Value = serde_json::from_str(&text).unwrap();
-        PathBuf::from(state["mcap"].as_str().unwrap())
+        serde_json::from_str(&text).unwrap()
+    }
+
+    /// The MCAP file `up` told its logger to write, from `up`'s state file.
+    pub fn mcap(&self) -> PathBuf {
+        PathBuf::from(self.state()["mcap"].as_str().unwrap())
+    }
+
+    /// The epoch `up` gave every process (`CLOCK_MONOTONIC` ns), from its state file.
+    pub fn epoch_ns(&self) -> u64 {
+        self.state()["epoch_ns"].as_u64().unwrap()
     }
 
     /// The pid of process `name`: the child of this pipeline's `up` running its program.
