@@ -1,6 +1,7 @@
-//! The polling program as a slot table, and the loader a polling loop (e.g. the fusion daemon)
-//! takes it from: `shmfusion plan-rates --json > plan.json`, then
-//! `PollingProgram::load("plan.json")` and poll `sensor_at(tick)` at every tick of `tick_hz`.
+//! The polling program as a slot table, and the loader a polling loop takes it from:
+//! `shmfusion plan-rates --json > plan.json`, then `PollingProgram::load("plan.json")` and poll
+//! `sensor_at(tick)` at every tick of `tick_hz`. The pipeline's configuration loads it this way
+//! for its top-level `polling_program` (the drivers then sample at their `slots_of`).
 
 use std::path::Path;
 
