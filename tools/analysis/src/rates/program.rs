@@ -74,7 +74,8 @@ impl PollingProgram {
             // The slot index and the slot rate define the time; a time_s that disagrees (a
             // hand-edited file) would leave two meanings of the same slot.
             let at = f64::from(slot.slot) / tick_hz;
-            if !((slot.time_s - at).abs() <= 1e-9 + 1e-9 * at) {
+            let off = (slot.time_s - at).abs();
+            if off.is_nan() || off > 1e-9 + 1e-9 * at {
                 return Err(format!(
                     "program[{i}]: time_s {} is not slot {} at {tick_hz} Hz ({at} s)",
                     slot.time_s, slot.slot
