@@ -77,16 +77,23 @@ fn run(scenario: &Scenario) -> Errors {
             filter.align(&accel, Some(&field)).unwrap();
         }
         filter.predict(dt, &gyro, &accel).unwrap();
-        if filter.is_stationary() {
-            // Gated updates are the gate's job (the detector can call the first instants of a
-            // start "still"); they are counted, anything else fails the test.
-            for update in [filter.update_zero_velocity(), filter.update_gravity()] {
-                match update {
-                    Ok(_) => {}
-                    Err(Rejected::Gated { .. }) => errors.gated_rest_updates += 1,
-                    Err(e) => panic!("rest update refused: {e}"),
-                }
+        let stationary = filter.is_stationary();
+        // Gated rest updates are the gate's job (the detector can call the first instants of a
+        // start "still"); they are counted, anything else fails the test. The gravity update
+        // runs on every sample, as the engine runs it: in motion it may refuse a specific force
+        // far from g.
+        if stationary {
+            match filter.update_zero_velocity() {
+                Ok(_) => {}
+                Err(Rejected::Gated { .. }) => errors.gated_rest_updates += 1,
+                Err(e) => panic!("rest update refused: {e}"),
             }
+        }
+        match filter.update_gravity() {
+            Ok(_) => {}
+            Err(Rejected::Gated { .. }) if stationary => errors.gated_rest_updates += 1,
+            Err(Rejected::Gated { .. } | Rejected::NotStationary) if !stationary => {}
+            Err(e) => panic!("gravity update refused: {e}"),
         }
         if k % scenario.magnetometer_every == 0 {
             let field = support::magnetometer(&truth, &mut noise);

@@ -46,12 +46,17 @@ fn run(seed: u64) -> (f64, f64, f64) {
                     count += 1;
                 }
                 filter.predict(0.01, &gyro, &accel).unwrap();
-                if filter.is_stationary() {
-                    for update in [filter.update_zero_velocity(), filter.update_gravity()] {
-                        match update {
-                            Ok(_) | Err(Rejected::Gated { .. }) => {}
-                            Err(e) => panic!("rest update refused: {e}"),
-                        }
+                // Zero velocity at rest; gravity on every sample (in motion it may be refused).
+                let stationary = filter.is_stationary();
+                let updates = [
+                    stationary.then(|| filter.update_zero_velocity()),
+                    Some(filter.update_gravity()),
+                ];
+                for update in updates.into_iter().flatten() {
+                    match update {
+                        Ok(_) | Err(Rejected::Gated { .. }) => {}
+                        Err(Rejected::NotStationary) if !stationary => {}
+                        Err(e) => panic!("update refused: {e}"),
                     }
                 }
             }

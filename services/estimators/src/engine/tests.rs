@@ -277,7 +277,10 @@ fn every_method_runs_side_by_side_and_finds_the_tilt() {
     };
     let mut engine = Engine::new(&settings(vec![
         complementary("complementary", 50.0),
-        spec("gravity_kf", Method::GravityKf(gravity_kf::GravityKfSettings::default())),
+        spec(
+            "gravity_kf",
+            Method::GravityKf(gravity_kf::GravityKfSettings::default()),
+        ),
         spec("lns", Method::Lns(lns::LnsSettings::default())),
         spec(
             "error_state",
@@ -302,7 +305,11 @@ fn every_method_runs_side_by_side_and_finds_the_tilt() {
     for index in 0..4 {
         let mine: Vec<_> = out.iter().filter(|o| o.estimator == index).collect();
         // (The LNS filter first averages its initialisation samples at rest, so it starts later.)
-        assert!(mine.len() >= 70, "estimator {index}: {} outputs", mine.len());
+        assert!(
+            mine.len() >= 70,
+            "estimator {index}: {} outputs",
+            mine.len()
+        );
         assert!(mine.iter().all(|o| o.estimate.is_finite()));
         let last = mine.last().unwrap();
         assert!(
@@ -313,8 +320,12 @@ fn every_method_runs_side_by_side_and_finds_the_tilt() {
         assert!(!last.status.diverged_reset);
     }
     // The error-state filter estimates velocity and position; the complementary filter does not.
-    assert!(out.iter().any(|o| o.estimator == 3 && o.estimate.velocity.is_some()));
-    assert!(out.iter().all(|o| o.estimator != 0 || o.estimate.position.is_none()));
+    assert!(out
+        .iter()
+        .any(|o| o.estimator == 3 && o.estimate.velocity.is_some()));
+    assert!(out
+        .iter()
+        .all(|o| o.estimator != 0 || o.estimate.position.is_none()));
 }
 
 #[test]

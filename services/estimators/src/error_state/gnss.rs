@@ -7,7 +7,7 @@
 use nalgebra::{SMatrix, SVector, Vector3};
 
 use super::covariance::{POSITION, VELOCITY};
-use super::kalman::Measurement;
+use super::kalman::{Gain, Measurement};
 use super::rejection::check_vector;
 use super::{Aid, ErrorStateEkf, Rejected, Update};
 
@@ -56,6 +56,7 @@ impl ErrorStateEkf {
                     jacobian: Self::select(&[POSITION]),
                     residual: position_residual,
                     noise: SMatrix::<f64, 3, 3>::identity() * noise.gnss_position_m.powi(2),
+                    gain: Gain::OPTIMAL,
                 };
                 self.correct(Aid::Gnss, &measurement, Some(adopt))
             }
@@ -71,6 +72,7 @@ impl ErrorStateEkf {
                     jacobian: Self::select::<6>(&[POSITION, VELOCITY]),
                     residual,
                     noise: SMatrix::<f64, 6, 6>::from_diagonal(&variances),
+                    gain: Gain::OPTIMAL,
                 };
                 self.correct(Aid::Gnss, &measurement, Some(adopt))
             }

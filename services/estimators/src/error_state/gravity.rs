@@ -12,7 +12,7 @@
 use nalgebra::{Matrix3, SMatrix, Vector3};
 
 use super::covariance::{skew, ACCEL_BIAS, ATTITUDE, N};
-use super::kalman::Measurement;
+use super::kalman::{Gain, Measurement};
 use super::{Aid, ErrorStateEkf, Rejected, Update};
 use crate::attitude::tilt_from_specific_force;
 
@@ -20,11 +20,30 @@ impl ErrorStateEkf {
     /// Updates roll, pitch and the accelerometer bias from the latest IMU sample's specific
     /// force, if the body is stationary; otherwise refuses with [`Rejected::NotStationary`].
     pub fn update_gravity(&mut self) -> Result<Update, Rejected> {
-        let accel = match self.last_accel {
-            Some(accel) if self.is_stationary() => accel,
+        let Some(accel) = self.last_accel else {
+            return Err(Rejected::NotStationary);
+        };
+        let g = self.settings.gravity_m_s2;
+        let at_rest = self.is_stationary();
+        let (sigma, gain) = match self.settings.gravity_in_motion {
+            _ if at_rest => (self.settings.aiding_noise.gravity_m_s2, Gain::OPTIMAL),
+            Some(motion)
+                if self.status.tilt_aligned
+                    && ((accel - self.nominal.accel_bias).norm() - g).abs()
+                        <= motion.max_deviation_m_s2 =>
+            {
+                // The body's own acceleration, modelled as white noise, would otherwise be
+                // learnt as accelerometer bias (and the bias then tilts the next rest).
+                (
+                    motion.noise_m_s2,
+                    Gain {
+                        attitude_about: None,
+                        frozen: &[ACCEL_BIAS],
+                    },
+                )
+            }
             _ => return Err(Rejected::NotStationary),
         };
-        let sigma = self.settings.aiding_noise.gravity_m_s2;
         let tilt_sigma = self.settings.initial_sigma.tilt_rad;
         let adopt = move |filter: &mut Self| {
             if let Some((roll, pitch)) =
@@ -51,7 +70,7 @@ impl ErrorStateEkf {
                 adopted: true,
             });
         }
-        let up = Vector3::new(0.0, 0.0, self.settings.gravity_m_s2);
+        let up = Vector3::new(0.0, 0.0, g);
         let expected_body = self.nominal.attitude.inverse() * up;
         let mut jacobian = SMatrix::<f64, 3, N>::zeros();
         jacobian
@@ -64,6 +83,7 @@ impl ErrorStateEkf {
             jacobian,
             residual: accel - (expected_body + self.nominal.accel_bias),
             noise: Matrix3::identity() * sigma * sigma,
+            gain,
         };
         self.correct(Aid::Gravity, &measurement, None::<fn(&mut Self)>)
     }

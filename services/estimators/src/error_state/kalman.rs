@@ -2,15 +2,40 @@
 //! covariance, chi-square gate on the normalised innovation squared (NIS), gain, and the
 //! Joseph-form covariance update.
 
-use nalgebra::{Cholesky, SMatrix, SVector};
+use nalgebra::{Cholesky, SMatrix, SVector, Vector3};
 
-use super::covariance::{ErrorCovariance, ErrorVector, N};
+use super::covariance::{ErrorCovariance, ErrorVector, ATTITUDE, N};
 
 /// A linearised measurement: `residual = z − h(x̂) ≈ H·δx + noise`, noise covariance `noise`.
 pub struct Measurement<const M: usize> {
     pub jacobian: SMatrix<f64, M, N>,
     pub residual: SVector<f64, M>,
     pub noise: SMatrix<f64, M, M>,
+    /// Restrictions on the correction (see [`Gain`]).
+    pub gain: Gain,
+}
+
+/// Which states a measurement may correct. The Joseph form keeps the covariance right for any
+/// gain, so restricting the optimal one is safe: each restriction replaces rows of K by their
+/// best value under the restriction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gain {
+    /// When given (a unit body-frame axis), the attitude correction is restricted to rotations
+    /// about it: a heading measurement then turns the body about the vertical and cannot tilt it
+    /// through the correlations of an anisotropic covariance. Rows `K_θ` become `u·uᵀ·K_θ`.
+    pub attitude_about: Option<Vector3<f64>>,
+    /// 3-state blocks (by first index) left uncorrected, their rows of K zero: states that the
+    /// measurement's noise model is too crude to learn (an accelerometer bias from a specific
+    /// force that includes the body's own acceleration, or from a distorted heading).
+    pub frozen: &'static [usize],
+}
+
+impl Gain {
+    /// The optimal (Kalman) gain.
+    pub const OPTIMAL: Gain = Gain {
+        attitude_about: None,
+        frozen: &[],
+    };
 }
 
 /// The outcome of an accepted update.
@@ -36,7 +61,7 @@ pub enum UpdateFault {
 ///
 /// The covariance uses the Joseph form `(I − KH)·P·(I − KH)ᵀ + K·R·Kᵀ`, which stays symmetric
 /// positive semi-definite under rounding and for any gain, where the short form `(I − KH)·P`
-/// can lose both.
+/// can lose both. Because it holds for any gain, the gain may be restricted ([`Gain`]).
 pub fn update<const M: usize>(
     p: &ErrorCovariance,
     measurement: &Measurement<M>,
@@ -56,7 +81,14 @@ pub fn update<const M: usize>(
             threshold: gate,
         });
     }
-    let gain = p_ht * chol.inverse();
+    let mut gain = p_ht * chol.inverse();
+    if let Some(axis) = measurement.gain.attitude_about {
+        let along = axis * (axis.transpose() * gain.fixed_rows::<3>(ATTITUDE));
+        gain.fixed_rows_mut::<3>(ATTITUDE).copy_from(&along);
+    }
+    for &block in measurement.gain.frozen {
+        gain.fixed_rows_mut::<3>(block).fill(0.0);
+    }
     // (I − KH)·P·(I − KH)ᵀ + K·R·Kᵀ, evaluated without forming the 15×15 matrix I − KH:
     // with X = (I − KH)·P = P − K·(P·Hᵀ)ᵀ and X·Hᵀ = P·Hᵀ − K·(H·P·Hᵀ), it is
     // X − (X·Hᵀ − K·R)·Kᵀ. Three 15×15×M products instead of two 15×15×15 ones.
@@ -82,6 +114,7 @@ mod tests {
             jacobian,
             residual: Vector1::new(residual),
             noise: Matrix1::new(variance),
+            gain: Gain::OPTIMAL,
         }
     }
 
@@ -114,6 +147,7 @@ mod tests {
             jacobian,
             residual: SVector::<f64, 3>::new(0.1, -0.2, 0.3),
             noise,
+            gain: Gain::OPTIMAL,
         };
         let c = update(&p, &m, f64::INFINITY).unwrap();
         let s = jacobian * p * jacobian.transpose() + noise;

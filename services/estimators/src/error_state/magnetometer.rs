@@ -7,13 +7,20 @@
 //! gravity determines far better). It also needs neither the local inclination nor the field
 //! strength, only the declination. The first heading initialises yaw directly.
 //!
+//! A heading Jacobian alone is not enough: the Kalman gain spreads the correction over every
+//! state correlated with yaw, and with the tilt known better than the heading (an anisotropic
+//! attitude covariance) part of it lands on roll and pitch. During handheld motion, where the
+//! field's residual distortion changes the measured heading by degrees, that tilted x-io's
+//! recording by 15°. The attitude correction is therefore restricted to a rotation about the
+//! vertical (`Gain::AttitudeAbout`).
+//!
 //! With the local attitude error, a small body-frame rotation δθ changes the Z-Y-X yaw by
 //! `(sin φ·δθ_y + cos φ·δθ_z)/cos θ`: the yaw row of the Euler-rate matrix.
 
 use nalgebra::{Matrix1, RowSVector, Vector1, Vector3};
 
-use super::covariance::{ATTITUDE, N};
-use super::kalman::Measurement;
+use super::covariance::{ACCEL_BIAS, ATTITUDE, N};
+use super::kalman::{Gain, Measurement};
 use super::rejection::check_vector;
 use super::{Aid, ErrorStateEkf, Rejected, Update};
 use crate::attitude::{wrap_pi, yaw_from_magnetic_field};
@@ -63,6 +70,13 @@ impl ErrorStateEkf {
             jacobian,
             residual: Vector1::new(wrap_pi(measured - e.yaw)),
             noise: Matrix1::new(sigma * sigma),
+            // The vertical in the body frame: the correction turns the heading only.
+            // and, through its correlations with the tilt, the heading would move the
+            // accelerometer bias too.
+            gain: Gain {
+                attitude_about: Some(self.nominal.attitude.inverse() * Vector3::z()),
+                frozen: &[ACCEL_BIAS],
+            },
         };
         self.correct(Aid::Magnetometer, &measurement, Some(adopt))
     }

@@ -41,8 +41,8 @@ pub use covariance::{
 pub use nominal::NominalState;
 pub use rejection::{Aid, Rejected, ResetCause, Status};
 pub use settings::{
-    AidingNoise, DivergenceLimits, ErrorStateSettings, GateProbability, ImuNoise, InitialSigma,
-    StationaritySettings,
+    AidingNoise, DivergenceLimits, ErrorStateSettings, GateProbability, GravityInMotion, ImuNoise,
+    InitialSigma, StationaritySettings,
 };
 
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
@@ -363,7 +363,11 @@ impl ErrorStateEkf {
             self.status.position_aligned = false;
             NominalState::default()
         };
-        if self.nominal.velocity.norm() > limits.max_speed_m_s {
+        // The step before a runaway speed is just below the limit, and would trip it again at
+        // once: the velocity is what diverged, so it restarts from rest.
+        if matches!(cause, ResetCause::Speed { .. })
+            || self.nominal.velocity.norm() > limits.max_speed_m_s
+        {
             self.nominal.velocity = Vector3::zeros();
         }
         if beyond(&self.nominal.gyro_bias, limits.max_gyro_bias_rad_s) {

@@ -17,6 +17,9 @@ const ACCEL_VRW: f64 = 400e-6 * 9.80665;
 /// Accelerometer bias instability ≈ 0.1 mg with τ_C = 100 s, carried like the gyro's.
 const ACCEL_BIAS_WALK: f64 = 1e-3 * 0.141_421_356_237_309_5;
 
+const MOTION_NOISE: f64 = 0.5;
+const MOTION_DEVIATION: f64 = 1.0;
+
 /// Continuous-time noise densities of the IMU.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ImuNoise {
@@ -97,6 +100,32 @@ impl Default for AidingNoise {
     }
 }
 
+/// The gravity (tilt) update while the body moves, after Fusion's acceleration rejection: a
+/// specific force whose size is within `max_deviation_m_s2` of g is taken as gravity with the
+/// wide noise `noise_m_s2`, which stands for the body's own (unknown, zero-mean) acceleration.
+/// Off by default ([`ErrorStateSettings::gravity_in_motion`] `None`): a vehicle's sustained
+/// accelerations (a turn's centripetal 1 m/s² changes ‖f‖ by only 0.05 m/s²) are not the white
+/// noise the update assumes, and on the simulator's figure-of-eight drive it tilted the filter
+/// by 1.4° RMS (against 0.1° without). On x-io's handheld recording it gains little (roll/pitch
+/// against imufusion 1.02°/0.27° with it, 1.04°/0.35° without): the gyro carries the tilt
+/// between rests well enough. For bodies whose accelerations do average out quickly.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GravityInMotion {
+    /// Specific-force noise per axis, m/s²: the typical acceleration of the motion.
+    pub noise_m_s2: f64,
+    /// Largest |‖f − b_a‖ − g| of a sample taken as gravity, m/s².
+    pub max_deviation_m_s2: f64,
+}
+
+impl Default for GravityInMotion {
+    fn default() -> Self {
+        Self {
+            noise_m_s2: MOTION_NOISE,
+            max_deviation_m_s2: MOTION_DEVIATION,
+        }
+    }
+}
+
 /// Thresholds of the stationarity detector (see `stationarity.rs`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StationaritySettings {
@@ -158,6 +187,8 @@ pub struct ErrorStateSettings {
     pub aiding_noise: AidingNoise,
     pub stationarity: StationaritySettings,
     pub divergence: DivergenceLimits,
+    /// Gravity updates while moving; `None` (the default) restricts them to rest.
+    pub gravity_in_motion: Option<GravityInMotion>,
     /// Plausible IMU input; anything beyond is rejected before it reaches the filter.
     pub imu_limits: ImuLimits,
     /// Longest IMU step the filter integrates, s. A longer gap is rejected: the caller should
@@ -180,6 +211,7 @@ impl Default for ErrorStateSettings {
             aiding_noise: AidingNoise::default(),
             stationarity: StationaritySettings::default(),
             divergence: DivergenceLimits::default(),
+            gravity_in_motion: None,
             imu_limits: ImuLimits::default(),
             max_step_s: 0.1,
             gravity_m_s2: crate::STANDARD_GRAVITY,

@@ -4,7 +4,7 @@
 use nalgebra::Matrix3;
 
 use super::covariance::VELOCITY;
-use super::kalman::Measurement;
+use super::kalman::{Gain, Measurement};
 use super::{Aid, ErrorStateEkf, Rejected, Update};
 
 impl ErrorStateEkf {
@@ -20,6 +20,7 @@ impl ErrorStateEkf {
             jacobian: Self::select(&[VELOCITY]),
             residual: -self.nominal.velocity,
             noise: Matrix3::identity() * sigma * sigma,
+            gain: Gain::OPTIMAL,
         };
         self.correct(Aid::ZeroVelocity, &measurement, None::<fn(&mut Self)>)
     }

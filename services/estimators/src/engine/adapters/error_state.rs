@@ -1,6 +1,7 @@
 //! The quaternion error-state EKF behind the engine's interface: aligned from the first IMU
 //! sample (with the magnetometer's heading if a field has arrived), then every IMU sample is a
-//! prediction, followed by zero-velocity and gravity updates while the body is at rest; each
+//! prediction, followed by a zero-velocity update while the body is at rest and a gravity update
+//! (at rest, or in moderate motion with wide noise); each
 //! magnetometer sample updates the heading and each GNSS fix position and velocity, in ENU
 //! metres from the first fix.
 
@@ -65,11 +66,12 @@ impl ErrorStateAdapter {
         {
             return Handled::Refused;
         }
+        // A gated or refused update is the filter's decision; the prediction stands. The gravity
+        // update runs in motion too (with wide noise, while the specific force is about g).
         if self.filter.is_stationary() {
-            // A gated rest update is the gate's decision; the prediction stands.
             let _ = self.filter.update_zero_velocity();
-            let _ = self.filter.update_gravity();
         }
+        let _ = self.filter.update_gravity();
         Handled::Used
     }
 
