@@ -1,6 +1,7 @@
 //! `shmfusion replay` over x-io's example recording agrees with imufusion (x-io's Fusion AHRS
 //! from PyPI, run by tests/scripts/imufusion_compare.py): roll and pitch of the AHRS-equivalent
-//! estimator (a complementary filter with imufusion's time constant) within 1° RMS. The RMS of
+//! estimator (a complementary filter with imufusion's time constant) within 1° RMS, and of the
+//! error-state EKF within the bound of `HELD`. The RMS of
 //! every configured estimator is printed. Replay is deterministic: two runs write the same
 //! bytes.
 //!
@@ -13,9 +14,13 @@ use std::path::{Path, PathBuf};
 
 use shmfusion_tests::run;
 
-/// The estimator held to imufusion's roll and pitch.
-const AHRS_EQUIVALENT: &str = "ahrs";
-const MAX_RMS_DEG: f64 = 1.0;
+/// The estimators held to imufusion's roll and pitch, with their largest RMS difference, degrees.
+/// `ahrs` is the AHRS-equivalent (1° is the requirement). `error_state` measures 1.05°/0.36°:
+/// nearly all of its roll difference is in the turntable spin at 65–71 s (200 °/s with 0.8 g of
+/// centripetal acceleration), where imufusion, which takes that acceleration for gravity, swings
+/// 5–6° away from the roll it holds at rest before and after, and the EKF refuses the
+/// accelerometer; outside 60–80 s it agrees within 0.7° RMS per 10 s. Its bound guards that.
+const HELD: [(&str, f64); 2] = [("ahrs", 1.0), ("error_state", 1.2)];
 
 fn recording() -> PathBuf {
     let data = std::env::var_os("SHMFUSION_DATA").unwrap_or("/work/shared/data".into());
@@ -126,7 +131,7 @@ fn replay_roll_and_pitch_agree_with_imufusion() {
         .map(|r| (number(&r[0]), number(&r[1]), number(&r[2])))
         .collect();
     let mut report = String::new();
-    let mut ahrs = None;
+    let mut held = BTreeMap::new();
     for (name, outputs) in &estimates {
         // Each reference sample against the first output at or after its time (the estimate
         // that has taken that sample).
@@ -141,14 +146,14 @@ fn replay_roll_and_pitch_agree_with_imufusion() {
         let n = truth.len() as f64;
         let rms = ((roll_sq / n).sqrt(), (pitch_sq / n).sqrt());
         report += &format!("{name}: roll {:.3}° pitch {:.3}° RMS; ", rms.0, rms.1);
-        if name == AHRS_EQUIVALENT {
-            ahrs = Some(rms);
-        }
+        held.insert(name.clone(), rms);
     }
     eprintln!("against imufusion over {} samples: {report}", truth.len());
-    let (roll, pitch) = ahrs.expect("the AHRS-equivalent estimator produced no output");
-    assert!(
-        roll < MAX_RMS_DEG && pitch < MAX_RMS_DEG,
-        "{AHRS_EQUIVALENT} differs from imufusion: {report}"
-    );
+    for (name, max_rms_deg) in HELD {
+        let (roll, pitch) = held[name];
+        assert!(
+            roll < max_rms_deg && pitch < max_rms_deg,
+            "{name} differs from imufusion by more than {max_rms_deg}° RMS: {report}"
+        );
+    }
 }
