@@ -27,11 +27,11 @@ mod sim_source;
 mod validate;
 mod write;
 
+pub use calibration::{CalibrationSettings, LinearCalibration, SensorCalibration};
 pub use device_source::{
     DeviceSource, I2cDevice, I2cSettings, ReplayFormat, ReplaySettings, ReplayTiming, SerialFormat,
     SerialSettings,
 };
-pub use calibration::{CalibrationSettings, LinearCalibration, SensorCalibration};
 pub use error::{ConfigError, MISSING};
 pub use model::sensor_channel;
 pub use model::{

@@ -68,6 +68,11 @@ fn clients_see_a_dead_fusion_daemon_as_stale_and_recover() {
         .filter(|m| m.log_time >= stale.log_time && m.log_time < back.log_time)
         .all(|m| m.json["forward_speed_cmd_m_s"] == 0.0));
     assert!(back.log_time - first_new_state <= 20 * MS + 100 * MS);
-    first_in_state(&log, "/fused/complementary", HealthState::Ok, first_new_state)
-        .expect("the monitor never said OK again");
+    first_in_state(
+        &log,
+        "/fused/complementary",
+        HealthState::Ok,
+        first_new_state,
+    )
+    .expect("the monitor never said OK again");
 }

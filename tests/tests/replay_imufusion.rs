@@ -19,8 +19,9 @@ use shmfusion_tests::run;
 /// nearly all of its roll difference is in the turntable spin at 65–71 s (200 °/s with 0.8 g of
 /// centripetal acceleration), where imufusion, which takes that acceleration for gravity, swings
 /// 5–6° away from the roll it holds at rest before and after, and the EKF refuses the
-/// accelerometer; outside 60–80 s it agrees within 0.7° RMS per 10 s. Its bound guards that.
-const HELD: [(&str, f64); 2] = [("ahrs", 1.0), ("error_state", 1.2)];
+/// accelerometer; outside 60–80 s it agrees within 0.7° RMS per 10 s. `gravity_kf` (1.04°/0.27°)
+/// differs from imufusion in the same spin, for the same reason. Their bounds guard those figures.
+const HELD: [(&str, f64); 3] = [("ahrs", 1.0), ("error_state", 1.2), ("gravity_kf", 1.2)];
 
 fn recording() -> PathBuf {
     let data = std::env::var_os("SHMFUSION_DATA").unwrap_or("/work/shared/data".into());

@@ -38,8 +38,13 @@ pub struct GravityKfSettings {
     pub max_step_s: f64,
     /// Innovation gate (χ², 3 degrees of freedom).
     pub gate: f64,
-    /// Gate refusals in a row that count as divergence.
+    /// Gate refusals in a row that count as divergence. Only refusals of a specific force
+    /// within `max_gravity_deviation_m_s2` of g in size count (and a reading that is not
+    /// refused breaks the run): such a reading looks like gravity, so a run of them says the
+    /// state is wrong; any other is the body accelerating, which the gate is right to refuse.
     pub max_rejections_in_a_row: u32,
+    /// Largest |‖f‖ − g| of a refused reading that counts towards divergence, m/s².
+    pub max_gravity_deviation_m_s2: f64,
     pub limits: ImuLimits,
 }
 
@@ -52,6 +57,9 @@ impl Default for GravityKfSettings {
             max_step_s: 0.5,
             gate: CHI2_999[3],
             max_rejections_in_a_row: 200,
+            // 0.1 g: beyond the noise and vibration of a body at rest or cruising, below the
+            // centripetal acceleration of a fast turn.
+            max_gravity_deviation_m_s2: 0.1 * crate::STANDARD_GRAVITY,
             limits: ImuLimits::default(),
         }
     }
@@ -173,7 +181,16 @@ impl GravityKf {
                 Ok(nis)
             }
             Err(e) => {
-                self.status.rejected();
+                // Before this, a turntable spin on x-io's recording (0.8 g of centripetal
+                // acceleration for 6 s) was taken for divergence every 2 s, and each reset
+                // re-initialised the state from that acceleration: 15° of roll error.
+                let looks_like_gravity = (f.norm() - crate::STANDARD_GRAVITY).abs()
+                    <= self.settings.max_gravity_deviation_m_s2;
+                if looks_like_gravity {
+                    self.status.rejected();
+                } else {
+                    self.status.rejected_updates += 1;
+                }
                 self.check_divergence();
                 Err(e)
             }
@@ -278,5 +295,30 @@ mod tests {
         assert!(kf.status().reset);
         kf.update_accel(&flipped).unwrap();
         assert_eq!(kf.state(), &flipped);
+    }
+
+    #[test]
+    fn a_sustained_acceleration_is_refused_without_a_reset() {
+        let settings = GravityKfSettings {
+            max_rejections_in_a_row: 5,
+            ..Default::default()
+        };
+        let mut kf = GravityKf::new(settings);
+        let level = Vector3::new(0.0, 0.0, 9.8);
+        kf.update_accel(&level).unwrap();
+        for _ in 0..300 {
+            kf.predict(0.01, &Vector3::zeros()).unwrap();
+            kf.update_accel(&level).unwrap();
+        }
+        // A turntable's 0.8 g of centripetal acceleration, for far longer than five samples:
+        // not gravity-sized, so the refusals are the body's acceleration, not divergence.
+        let spinning = Vector3::new(0.8 * 9.8, 0.0, 9.8);
+        for _ in 0..600 {
+            kf.predict(0.01, &Vector3::zeros()).unwrap();
+            assert!(kf.update_accel(&spinning).is_err());
+        }
+        assert_eq!(kf.status().resets, 0);
+        let (roll, pitch, _) = kf.euler().unwrap();
+        assert!(roll.abs() < 1e-3 && pitch.abs() < 1e-3, "{roll} {pitch}");
     }
 }

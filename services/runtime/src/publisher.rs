@@ -19,10 +19,10 @@ pub const STUCK_SUBSCRIBER: std::time::Duration = std::time::Duration::from_secs
 
 /// Sleep between two delivery attempts to a full subscriber.
 const BACKPRESSURE_POLL: std::time::Duration = std::time::Duration::from_micros(200);
-use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
-use iceoryx2::service::port_factory::PortFactory;
 use crate::clock::monotonic_ns;
 use crate::wait_mode;
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
+use iceoryx2::service::port_factory::PortFactory;
 
 /// Publishes `T` on this process's own channel of `T`'s kind.
 pub struct Publisher<T: Payload> {

@@ -3,10 +3,10 @@
 
 mod allan;
 mod analysis_input;
+mod bench;
 mod calibrate;
 mod chaos;
 mod plan_rates;
-mod bench;
 mod replay;
 mod sim;
 mod up;

@@ -7,10 +7,10 @@ use shm_types::{
 };
 use shmfusion_config::{Role, SensorKind};
 use shmfusion_drivers::sim::SimSource;
-use shmfusion_sim::FromMeasurement;
 use shmfusion_runtime::clock::{monotonic_ns, sleep_until_ns};
 use shmfusion_runtime::schedule::Due;
 use shmfusion_runtime::{Bus, Publisher, Schedule, Shutdown};
+use shmfusion_sim::FromMeasurement;
 
 use super::Target;
 
