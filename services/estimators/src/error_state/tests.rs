@@ -256,3 +256,24 @@ fn a_smooth_cruise_that_looks_like_rest_is_gated_not_reset() {
     assert_eq!(f.status().resets, 0);
     assert!((f.velocity().x - 2.0).abs() < 0.1, "{}", f.velocity());
 }
+
+#[test]
+fn a_heading_update_turns_about_the_vertical_and_never_tilts() {
+    // Rolled 60°: a heading error is then mostly about body y and z, and with the tilt known
+    // far better than the heading (2° against 10°) an unrestricted gain would pitch the body.
+    let truth = quaternion_from_euler(FRAC_PI_2 * 2.0 / 3.0, 0.2, 1.0);
+    let mut f = filter();
+    f.align(&at_rest(&truth), Some(&field(&truth))).unwrap();
+    let before = f.euler();
+    let ba = f.accel_bias();
+    let turned = quaternion_from_euler(FRAC_PI_2 * 2.0 / 3.0, 0.2, 1.1);
+    let update = f.update_magnetometer(&field(&turned)).unwrap();
+    assert!(!update.adopted && update.nis > 0.0);
+    let after = f.euler();
+    assert!(after.yaw - before.yaw > 0.05, "{before:?} -> {after:?}");
+    assert!(
+        (after.roll - before.roll).abs() < 1e-9 && (after.pitch - before.pitch).abs() < 1e-9,
+        "{before:?} -> {after:?}"
+    );
+    assert_eq!(f.accel_bias(), ba);
+}
