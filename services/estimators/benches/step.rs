@@ -72,7 +72,7 @@ fn complementary(c: &mut Criterion) {
 }
 
 fn prefilters(c: &mut Criterion) {
-    let sample = |i: u64| (i as f64 * 0.1).sin() + if i % 37 == 0 { 50.0 } else { 0.0 };
+    let sample = |i: u64| (i as f64 * 0.1).sin() + if i.is_multiple_of(37) { 50.0 } else { 0.0 };
     let mut median = MovingMedian::new(2);
     let mut i = 0;
     c.bench_function("median k=5", |b| {

@@ -76,11 +76,11 @@ pub fn grouped_derivative(
 ) -> Result<f64, GroupingError> {
     let groups = order + 1;
     let m = codes.len();
-    if m == 0 || m % groups != 0 {
+    if m == 0 || !m.is_multiple_of(groups) {
         return Err(GroupingError::NotDivisible { m, groups });
     }
     let (k, t) = (settings.metres_per_code, settings.period_s);
-    if !(k.is_finite() && t.is_finite() && t > 0.0) || !codes.iter().all(|c| c.is_finite()) {
+    if !(k.is_finite() && t.is_finite() && t > 0.0 && codes.iter().all(|c| c.is_finite())) {
         return Err(GroupingError::BadInput);
     }
     let size = m / groups;
@@ -153,7 +153,7 @@ pub struct GroupedEstimator {
 impl GroupedEstimator {
     /// A window of `window` codes; it must be a multiple of 12 to give all three derivatives.
     pub fn new(window: usize, settings: GroupedSettings) -> Result<Self, GroupingError> {
-        if window == 0 || window % 12 != 0 {
+        if window == 0 || !window.is_multiple_of(12) {
             return Err(GroupingError::NotDivisible {
                 m: window,
                 groups: 12,

@@ -76,8 +76,8 @@ pub fn update<const N: usize, const M: usize>(
     if !nis.is_finite() {
         return Err(Rejected::SingularInnovation { what });
     }
-    // Written so that a NaN gate refuses.
-    if !(nis <= gate) {
+    // A NaN gate refuses.
+    if gate.is_nan() || nis > gate {
         return Err(Rejected::Innovation { what, nis, gate });
     }
     // K = P Hᵀ S⁻¹, as (S⁻¹ H P)ᵀ since S and P are symmetric.

@@ -18,7 +18,7 @@ pub const MAG_LSB_PER_UT: f64 = 10.9;
 /// LSB per °/s → LSB per rad/s.
 const PER_DEGREE_TO_PER_RADIAN: f64 = 180.0 / std::f64::consts::PI;
 
-/// Table 6.4 ([CHK] full precision): `U = K·a + U0`, K in LSB per m/s².
+/// Table 6.4 (\[CHK\] full precision): `U = K·a + U0`, K in LSB per m/s².
 pub fn accel_mpu6050() -> LinearSensorModel {
     let k = Matrix3::new(
         1664.23808, -3.47608, 81.20764, //
@@ -47,7 +47,7 @@ pub fn gyro_mpu6050() -> LinearSensorModel {
     LinearSensorModel::new(k, u0, b, GYRO_LSB_PER_RAD_S).expect("the gyro fit is invertible")
 }
 
-/// Table 6.10 ([CHK] full precision): `U = K·T + U0`; the seed's K is per nT (gamma), here per µT.
+/// Table 6.10 (\[CHK\] full precision): `U = K·T + U0`; the seed's K is per nT (gamma), here per µT.
 pub fn mag_hmc5883l() -> LinearSensorModel {
     let per_nt = Matrix3::new(
         0.0119726,
@@ -84,7 +84,7 @@ mod tests {
             7.82717001940275e-06,
             0.000586284024651718,
         );
-        let q = accel_mpu6050().k_inverse().clone();
+        let q = *accel_mpu6050().k_inverse();
         for (ours, theirs) in q.iter().zip(printed.iter()) {
             assert!((ours - theirs).abs() < 1e-9, "{ours} vs {theirs}");
         }

@@ -2,6 +2,7 @@
 //! produce are rejected here, before calibration, pre-filters or any estimator.
 
 use crate::plausibility::{within, ImuLimits, MAX_MAGNETIC_FIELD_UT};
+use std::f64::consts::{FRAC_PI_2, PI};
 
 use super::sample::Sample;
 
@@ -57,8 +58,8 @@ impl InputLimits {
                 }
                 Sample::Gnss(s) => {
                     !s.has_fix
-                        || (in_range(s.latitude_rad, (-1.5708, 1.5708))
-                            && in_range(s.longitude_rad, (-3.1416, 3.1416))
+                        || (in_range(s.latitude_rad, (-FRAC_PI_2, FRAC_PI_2))
+                            && in_range(s.longitude_rad, (-PI, PI))
                             && in_range(s.height_m, (-1000.0, 10_000.0))
                             && within(&s.velocity_ned_m_s, self.max_gnss_speed_m_s)
                             && [

@@ -59,7 +59,7 @@ fn run(engine: &mut Engine, samples: impl Fn(usize) -> Vec<Sample>) -> Vec<Outpu
 fn normal(i: usize) -> Vec<Sample> {
     let t = i as f64 * 0.005 - 0.001;
     let mut v = vec![imu(t.max(0.0), 0.2)];
-    if i % 4 == 0 {
+    if i.is_multiple_of(4) {
         v.push(mag(t.max(0.0)));
     }
     v

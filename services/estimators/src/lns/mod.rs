@@ -7,9 +7,9 @@
 //! measurement through the non-linear h of (6.17) inverted, with the digest's sign fix in h6.
 //!
 //! The printed recursion (6.23)–(6.24) is the information form with R where R⁻¹ belongs
-//! ([GARBLED]); this filter uses the equivalent standard gain `K = P⁻Hᵀ(HP⁻Hᵀ + R)⁻¹` and the
+//! (\[GARBLED\]); this filter uses the equivalent standard gain `K = P⁻Hᵀ(HP⁻Hᵀ + R)⁻¹` and the
 //! Joseph covariance update, symmetrised. Speed and distance are integrated from the filtered
-//! forward acceleration n_y, `v_i = v_{i−1} + n_y·Δt`, `s_i = s_{i−1} + v_i·Δt` (digest [INF]),
+//! forward acceleration n_y, `v_i = v_{i−1} + n_y·Δt`, `s_i = s_{i−1} + v_i·Δt` (digest \[INF\]),
 //! and the 2-D position by projecting each distance step along the heading (fig. 6.22).
 //!
 //! Axes: the filter works in the dissertation's (x right, y forward, z up); inputs are FLU and
@@ -41,7 +41,7 @@ pub struct LnsSettings {
     /// Accelerometer white-noise density (N_nx, N_ny, N_nz), m/s²/√Hz.
     pub accel_noise_m_s2_sqrt_hz: f64,
     /// Random-walk densities of the gyro and accelerometer errors (the text's zero; digest
-    /// [INF] "add a small Q"), rad/s/√s and m/s²/√s.
+    /// \[INF\] "add a small Q"), rad/s/√s and m/s²/√s.
     pub gyro_error_walk: f64,
     pub accel_error_walk: f64,
     /// Initial standard deviations: angles (rad), angle rates (rad/s), gyro errors (rad/s),
@@ -346,8 +346,10 @@ impl LnsFilter {
         let s = &self.settings;
         let tilted = self.x[BETA].abs() > s.max_tilt_rad || self.x[CHI].abs() > s.max_tilt_rad;
         let n = Vector3::new(self.x[NX], self.x[NY], self.x[NZ]);
-        // Written so that a NaN acceleration counts as too large.
-        let too_fast = !(n.norm() <= s.max_acceleration_m_s2);
+        // A NaN acceleration (or limit) counts as too large.
+        let norm = n.norm();
+        let too_fast =
+            norm.is_nan() || s.max_acceleration_m_s2.is_nan() || norm > s.max_acceleration_m_s2;
         if self.status.rejections_in_a_row > s.max_rejections_in_a_row
             || tilted
             || too_fast

@@ -133,7 +133,7 @@ pub enum Kinematics {
 
 /// The measurement function h(x) (φ_i of L6248), with the digest's sign fix: the text's h6
 /// starts with `n_z·sinχ`; only `n_x·sinχ` makes h4–h6 the inverse of (6.17) (fusion-lns.md
-/// §1.3, [GARBLED]).
+/// §1.3, \[GARBLED\]).
 pub fn measure(x: &State, g: f64) -> Measurement {
     measure_with(x, g, Kinematics::Seed)
 }
@@ -162,7 +162,7 @@ pub fn measure_with(x: &State, g: f64, kinematics: Kinematics) -> Measurement {
     )
 }
 
-/// H = ∂h/∂x at `x`, the non-zero entries of the digest's §1.3 ([CHK] sympy there).
+/// H = ∂h/∂x at `x`, the non-zero entries of the digest's §1.3 (\[CHK\] sympy there).
 pub fn jacobian(x: &State, g: f64) -> Jacobian {
     jacobian_with(x, g, Kinematics::Seed)
 }

@@ -71,7 +71,7 @@ impl Estimator for Complementary {
     }
 
     /// The filter's angles refer to the newest IMU sample; they are carried forward to the tick
-    /// with that sample's rate (at most [`MAX_EXTRAPOLATION_S`]), so every estimate refers to
+    /// with that sample's rate (at most `MAX_EXTRAPOLATION_S`), so every estimate refers to
     /// its own tick time.
     fn estimate(&mut self, t_s: f64) -> Option<Estimate> {
         let imu = self.newest_imu?;
