@@ -1,10 +1,12 @@
 //! Gravity (accelerometer tilt) update: at rest the accelerometer measures only the reaction to
 //! gravity, `f_m = Rᵀ·(0, 0, g) + b_a`, which observes roll, pitch and the accelerometer bias.
 //!
-//! It is applied only while the stationarity detector says the body is at rest: the detector's
+//! It is applied while the stationarity detector says the body is at rest: the detector's
 //! norm test alone would pass a horizontal acceleration of 0.5 m/s² (its norm changes by only
 //! 0.013 m/s²), which would tilt the estimate by 3°. The first gravity update of a filter that
-//! was not aligned sets roll and pitch directly.
+//! was not aligned sets roll and pitch directly. With [`GravityInMotion`](super::GravityInMotion)
+//! set it is also applied in motion, when ‖f‖ is about g, with wide noise and without touching the
+//! accelerometer bias.
 //!
 //! With the local attitude error, `Rᵀ` becomes `(I − [δθ]×)·Rᵀ`, so
 //! `∂h/∂δθ = [Rᵀ·(0, 0, g)]×` and `∂h/∂δb_a = I`.
@@ -18,7 +20,8 @@ use crate::attitude::tilt_from_specific_force;
 
 impl ErrorStateEkf {
     /// Updates roll, pitch and the accelerometer bias from the latest IMU sample's specific
-    /// force, if the body is stationary; otherwise refuses with [`Rejected::NotStationary`].
+    /// force, if the body is stationary (or, with `gravity_in_motion` set, roll and pitch if its
+    /// specific force is about g in size); otherwise refuses with [`Rejected::NotStationary`].
     pub fn update_gravity(&mut self) -> Result<Update, Rejected> {
         let Some(accel) = self.last_accel else {
             return Err(Rejected::NotStationary);
