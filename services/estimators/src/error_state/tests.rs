@@ -277,3 +277,46 @@ fn a_heading_update_turns_about_the_vertical_and_never_tilts() {
     );
     assert_eq!(f.accel_bias(), ba);
 }
+
+#[test]
+fn accelerometer_bias_is_learnt_from_rests_at_two_headings() {
+    // At one attitude a horizontal bias is indistinguishable from tilt; turning 180° about the
+    // vertical reverses the tilt it mimics, which separates the two.
+    let bias = Vector3::new(0.08, -0.06, 0.04);
+    let mut attitude = quaternion_from_euler(0.02, -0.01, 0.3);
+    let mut f = filter();
+    f.align(&(at_rest(&attitude) + bias), Some(&field(&attitude)))
+        .unwrap();
+    let rate = Vector3::new(0.0, 0.0, 0.5);
+    let mut step = |f: &mut ErrorStateEkf, attitude: &UnitQuaternion<f64>, w: &Vector3<f64>| {
+        f.predict(0.01, w, &(at_rest(attitude) + bias)).unwrap();
+        f.update_zero_velocity().ok();
+        f.update_gravity().ok();
+        f.update_magnetometer(&field(attitude)).ok();
+    };
+    for _ in 0..3000 {
+        step(&mut f, &attitude, &Vector3::zeros());
+    }
+    let turn_steps = (std::f64::consts::PI / 0.5 / 0.01).round() as usize;
+    for _ in 0..turn_steps {
+        step(&mut f, &attitude, &rate);
+        // The body turns about its own z, which is the vertical to within 1.3°.
+        attitude *= UnitQuaternion::from_scaled_axis(rate * 0.01);
+    }
+    for _ in 0..3000 {
+        step(&mut f, &attitude, &Vector3::zeros());
+    }
+    let error = f.accel_bias() - bias;
+    assert!(
+        error.amax() < 0.02,
+        "bias {} against {bias}",
+        f.accel_bias()
+    );
+    // And the tilt is the true one, not the bias-mimicking one (0.08 m/s² is 0.47°).
+    let (roll, pitch, _) = attitude.euler_angles();
+    let e = f.euler();
+    assert!(
+        (e.roll - roll).abs().to_degrees() < 0.05 && (e.pitch - pitch).abs().to_degrees() < 0.05,
+        "{e:?} against roll {roll} pitch {pitch}"
+    );
+}
