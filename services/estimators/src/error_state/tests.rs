@@ -288,7 +288,7 @@ fn accelerometer_bias_is_learnt_from_rests_at_two_headings() {
     f.align(&(at_rest(&attitude) + bias), Some(&field(&attitude)))
         .unwrap();
     let rate = Vector3::new(0.0, 0.0, 0.5);
-    let mut step = |f: &mut ErrorStateEkf, attitude: &UnitQuaternion<f64>, w: &Vector3<f64>| {
+    let step = |f: &mut ErrorStateEkf, attitude: &UnitQuaternion<f64>, w: &Vector3<f64>| {
         f.predict(0.01, w, &(at_rest(attitude) + bias)).unwrap();
         f.update_zero_velocity().ok();
         f.update_gravity().ok();
