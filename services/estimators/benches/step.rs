@@ -17,12 +17,26 @@ use shmfusion_estimators::range::{Rangefinder, RangefinderSettings};
 
 const G: f64 = 9.80665;
 
-/// A slowly turning, slightly tilted IMU sample for step `i`.
+/// Samples in the ring [`imu`] cycles through.
+const RING: usize = 1024;
+
+/// A slowly turning, slightly tilted IMU sample for step `i`, from a ring computed once: the
+/// five sines of a fresh sample cost about as much as a complementary step, and would be timed
+/// with it.
 fn imu(i: u64) -> (Vector3<f64>, Vector3<f64>) {
-    let t = i as f64 * 0.01;
-    let f = Vector3::new(0.3 * (0.5 * t).sin(), 0.2 * (0.3 * t).cos(), G);
-    let w = Vector3::new(0.01 * t.sin(), -0.02 * t.cos(), 0.2 * (0.4 * t).sin());
-    (f, w)
+    static SAMPLES: std::sync::OnceLock<Vec<(Vector3<f64>, Vector3<f64>)>> =
+        std::sync::OnceLock::new();
+    let ring = SAMPLES.get_or_init(|| {
+        (0..RING)
+            .map(|k| {
+                let t = k as f64 * 0.01;
+                let f = Vector3::new(0.3 * (0.5 * t).sin(), 0.2 * (0.3 * t).cos(), G);
+                let w = Vector3::new(0.01 * t.sin(), -0.02 * t.cos(), 0.2 * (0.4 * t).sin());
+                (f, w)
+            })
+            .collect()
+    });
+    ring[i as usize % RING]
 }
 
 fn lns(c: &mut Criterion) {

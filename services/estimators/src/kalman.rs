@@ -70,7 +70,8 @@ pub fn update<const N: usize, const M: usize>(
     what: &'static str,
 ) -> Result<f64, Rejected> {
     let p_ht = *p * h.transpose();
-    let s = h * p_ht + r;
+    let h_p_ht = h * p_ht;
+    let s = h_p_ht + r;
     let chol = s.cholesky().ok_or(Rejected::SingularInnovation { what })?;
     let nis = y.dot(&chol.solve(y));
     if !nis.is_finite() {
@@ -83,11 +84,12 @@ pub fn update<const N: usize, const M: usize>(
     // K = P Hᵀ S⁻¹, as (S⁻¹ H P)ᵀ since S and P are symmetric.
     let k = chol.solve(&p_ht.transpose()).transpose();
     *x += k * y;
-    // (I − KH)·P·(I − KH)ᵀ, associated so that no N×N×N product is formed: with P symmetric,
-    // HP = (PHᵀ)ᵀ, so (I − KH)P = P − K(PHᵀ)ᵀ, and A·(I − KH)ᵀ = A − (A·Hᵀ)·Kᵀ.
-    let a_p = *p - k * p_ht.transpose();
-    let a_p_at = a_p - (a_p * h.transpose()) * k.transpose();
-    let mut joseph = a_p_at + k * r * k.transpose();
+    // (I − KH)·P·(I − KH)ᵀ + K·R·Kᵀ, associated so that no N×N×N product is formed: with P
+    // symmetric, HP = (PHᵀ)ᵀ, so X = (I − KH)P = P − K(PHᵀ)ᵀ and X·Hᵀ = PHᵀ − K(HPHᵀ), and the
+    // whole is X − (X·Hᵀ − K·R)·Kᵀ: two N×M×N products.
+    let x = *p - k * p_ht.transpose();
+    let x_ht = p_ht - k * h_p_ht;
+    let mut joseph = x - (x_ht - k * r) * k.transpose();
     symmetrise(&mut joseph);
     *p = joseph;
     Ok(nis)
