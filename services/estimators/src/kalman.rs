@@ -85,11 +85,11 @@ pub fn update<const N: usize, const M: usize>(
     let k = chol.solve(&p_ht.transpose()).transpose();
     *x += k * y;
     // (I − KH)·P·(I − KH)ᵀ + K·R·Kᵀ, associated so that no N×N×N product is formed: with P
-    // symmetric, HP = (PHᵀ)ᵀ, so X = (I − KH)P = P − K(PHᵀ)ᵀ and X·Hᵀ = PHᵀ − K(HPHᵀ), and the
-    // whole is X − (X·Hᵀ − K·R)·Kᵀ: two N×M×N products.
-    let x = *p - k * p_ht.transpose();
+    // symmetric, HP = (PHᵀ)ᵀ, so X = (I − KH)P = P − K(PHᵀ)ᵀ (`reduced`) and
+    // X·Hᵀ = PHᵀ − K(HPHᵀ), and the whole is X − (X·Hᵀ − K·R)·Kᵀ: two N×M×N products.
+    let reduced = *p - k * p_ht.transpose();
     let x_ht = p_ht - k * h_p_ht;
-    let mut joseph = x - (x_ht - k * r) * k.transpose();
+    let mut joseph = reduced - (x_ht - k * r) * k.transpose();
     symmetrise(&mut joseph);
     *p = joseph;
     Ok(nis)
