@@ -1,10 +1,12 @@
 //! Gravity (accelerometer tilt) update: at rest the accelerometer measures only the reaction to
 //! gravity, `f_m = Rᵀ·(0, 0, g) + b_a`, which observes roll, pitch and the accelerometer bias.
 //!
-//! It is applied only while the stationarity detector says the body is at rest: the detector's
+//! It is applied while the stationarity detector says the body is at rest: the detector's
 //! norm test alone would pass a horizontal acceleration of 0.5 m/s² (its norm changes by only
 //! 0.013 m/s²), which would tilt the estimate by 3°. The first gravity update of a filter that
-//! was not aligned sets roll and pitch directly.
+//! was not aligned sets roll and pitch directly. With [`GravityInMotion`](super::GravityInMotion)
+//! set it is also applied in motion, when ‖f‖ is about g, with wide noise and without touching the
+//! accelerometer bias.
 //!
 //! With the local attitude error, `Rᵀ` becomes `(I − [δθ]×)·Rᵀ`, so
 //! `∂h/∂δθ = [Rᵀ·(0, 0, g)]×` and `∂h/∂δb_a = I`.
@@ -12,19 +14,39 @@
 use nalgebra::{Matrix3, SMatrix, Vector3};
 
 use super::covariance::{skew, ACCEL_BIAS, ATTITUDE, N};
-use super::kalman::Measurement;
+use super::kalman::{Gain, Measurement};
 use super::{Aid, ErrorStateEkf, Rejected, Update};
 use crate::attitude::tilt_from_specific_force;
 
 impl ErrorStateEkf {
     /// Updates roll, pitch and the accelerometer bias from the latest IMU sample's specific
-    /// force, if the body is stationary; otherwise refuses with [`Rejected::NotStationary`].
+    /// force, if the body is stationary (or, with `gravity_in_motion` set, roll and pitch if its
+    /// specific force is about g in size); otherwise refuses with [`Rejected::NotStationary`].
     pub fn update_gravity(&mut self) -> Result<Update, Rejected> {
-        let accel = match self.last_accel {
-            Some(accel) if self.is_stationary() => accel,
+        let Some(accel) = self.last_accel else {
+            return Err(Rejected::NotStationary);
+        };
+        let g = self.settings.gravity_m_s2;
+        let at_rest = self.is_stationary();
+        let (sigma, gain) = match self.settings.gravity_in_motion {
+            _ if at_rest => (self.settings.aiding_noise.gravity_m_s2, Gain::OPTIMAL),
+            Some(motion)
+                if self.status.tilt_aligned
+                    && ((accel - self.nominal.accel_bias).norm() - g).abs()
+                        <= motion.max_deviation_m_s2 =>
+            {
+                // The body's own acceleration, modelled as white noise, would otherwise be
+                // learnt as accelerometer bias (and the bias then tilts the next rest).
+                (
+                    motion.noise_m_s2,
+                    Gain {
+                        attitude_about: None,
+                        frozen: &[ACCEL_BIAS],
+                    },
+                )
+            }
             _ => return Err(Rejected::NotStationary),
         };
-        let sigma = self.settings.aiding_noise.gravity_m_s2;
         let tilt_sigma = self.settings.initial_sigma.tilt_rad;
         let adopt = move |filter: &mut Self| {
             if let Some((roll, pitch)) =
@@ -51,7 +73,7 @@ impl ErrorStateEkf {
                 adopted: true,
             });
         }
-        let up = Vector3::new(0.0, 0.0, self.settings.gravity_m_s2);
+        let up = Vector3::new(0.0, 0.0, g);
         let expected_body = self.nominal.attitude.inverse() * up;
         let mut jacobian = SMatrix::<f64, 3, N>::zeros();
         jacobian
@@ -64,6 +86,7 @@ impl ErrorStateEkf {
             jacobian,
             residual: accel - (expected_body + self.nominal.accel_bias),
             noise: Matrix3::identity() * sigma * sigma,
+            gain,
         };
         self.correct(Aid::Gravity, &measurement, None::<fn(&mut Self)>)
     }

@@ -256,3 +256,67 @@ fn a_smooth_cruise_that_looks_like_rest_is_gated_not_reset() {
     assert_eq!(f.status().resets, 0);
     assert!((f.velocity().x - 2.0).abs() < 0.1, "{}", f.velocity());
 }
+
+#[test]
+fn a_heading_update_turns_about_the_vertical_and_never_tilts() {
+    // Rolled 60°: a heading error is then mostly about body y and z, and with the tilt known
+    // far better than the heading (2° against 10°) an unrestricted gain would pitch the body.
+    let truth = quaternion_from_euler(FRAC_PI_2 * 2.0 / 3.0, 0.2, 1.0);
+    let mut f = filter();
+    f.align(&at_rest(&truth), Some(&field(&truth))).unwrap();
+    let before = f.euler();
+    let ba = f.accel_bias();
+    let turned = quaternion_from_euler(FRAC_PI_2 * 2.0 / 3.0, 0.2, 1.1);
+    let update = f.update_magnetometer(&field(&turned)).unwrap();
+    assert!(!update.adopted && update.nis > 0.0);
+    let after = f.euler();
+    assert!(after.yaw - before.yaw > 0.05, "{before:?} -> {after:?}");
+    assert!(
+        (after.roll - before.roll).abs() < 1e-9 && (after.pitch - before.pitch).abs() < 1e-9,
+        "{before:?} -> {after:?}"
+    );
+    assert_eq!(f.accel_bias(), ba);
+}
+
+#[test]
+fn accelerometer_bias_is_learnt_from_rests_at_two_headings() {
+    // At one attitude a horizontal bias is indistinguishable from tilt; turning 180° about the
+    // vertical reverses the tilt it mimics, which separates the two.
+    let bias = Vector3::new(0.08, -0.06, 0.04);
+    let mut attitude = quaternion_from_euler(0.02, -0.01, 0.3);
+    let mut f = filter();
+    f.align(&(at_rest(&attitude) + bias), Some(&field(&attitude)))
+        .unwrap();
+    let rate = Vector3::new(0.0, 0.0, 0.5);
+    let step = |f: &mut ErrorStateEkf, attitude: &UnitQuaternion<f64>, w: &Vector3<f64>| {
+        f.predict(0.01, w, &(at_rest(attitude) + bias)).unwrap();
+        f.update_zero_velocity().ok();
+        f.update_gravity().ok();
+        f.update_magnetometer(&field(attitude)).ok();
+    };
+    for _ in 0..3000 {
+        step(&mut f, &attitude, &Vector3::zeros());
+    }
+    let turn_steps = (std::f64::consts::PI / 0.5 / 0.01).round() as usize;
+    for _ in 0..turn_steps {
+        step(&mut f, &attitude, &rate);
+        // The body turns about its own z, which is the vertical to within 1.3°.
+        attitude *= UnitQuaternion::from_scaled_axis(rate * 0.01);
+    }
+    for _ in 0..3000 {
+        step(&mut f, &attitude, &Vector3::zeros());
+    }
+    let error = f.accel_bias() - bias;
+    assert!(
+        error.amax() < 0.02,
+        "bias {} against {bias}",
+        f.accel_bias()
+    );
+    // And the tilt is the true one, not the bias-mimicking one (0.08 m/s² is 0.47°).
+    let (roll, pitch, _) = attitude.euler_angles();
+    let e = f.euler();
+    assert!(
+        (e.roll - roll).abs().to_degrees() < 0.05 && (e.pitch - pitch).abs().to_degrees() < 0.05,
+        "{e:?} against roll {roll} pitch {pitch}"
+    );
+}
