@@ -80,7 +80,10 @@ pub(crate) fn decode<'a>(
     let mut polled = Vec::new();
     for sensor in program.sensors() {
         let Some(index) = decoded.iter().position(|d| d.process.name == sensor) else {
-            return Err(unknown(sensor, "which is no process of this configuration".into()));
+            return Err(unknown(
+                sensor,
+                "which is no process of this configuration".into(),
+            ));
         };
         let entry = &decoded[index];
         let Role::Sensor(sensor_settings) = &entry.process.role else {

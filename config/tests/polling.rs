@@ -166,7 +166,8 @@ fn a_program_slower_than_a_sensor_rate_is_refused_at_that_rate() {
 #[test]
 fn a_source_that_cannot_be_polled_is_refused() {
     let setup = Setup::new("imu=200,magnetometer=100,climate=50");
-    let serial = "source = \"serial\"\n[process.serial]\npath = \"/dev/ttyUSB0\"\nformat = \"device\"\n";
+    let serial =
+        "source = \"serial\"\n[process.serial]\npath = \"/dev/ttyUSB0\"\nformat = \"device\"\n";
     let err = setup
         .load(&[(
             "rate_hz = 100.0\nsource = \"sim\"\n",
@@ -246,7 +247,8 @@ fn bad_files_and_values_are_located() {
     std::fs::write(setup.path("plan.json"), json.to_string()).unwrap();
     let err = setup.load(&[]).unwrap_err();
     assert!(
-        err.contains("bad polling program: ") && err.contains("program[2]: time_s 0.001 is not slot 2"),
+        err.contains("bad polling program: ")
+            && err.contains("program[2]: time_s 0.001 is not slot 2"),
         "{err}"
     );
 }
@@ -257,7 +259,9 @@ fn a_simulated_gnss_is_polled_only_at_its_rates() {
     let err = setup.load(&[]).unwrap_err();
     // 200 and 5 Hz plan as one cycle of two slots at 400 Hz: the GNSS would run at 200 Hz.
     assert!(
-        err.contains("the program polls the simulated GNSS receiver `gnss` at 200 Hz; it runs at 1 to 10 Hz"),
+        err.contains(
+            "the program polls the simulated GNSS receiver `gnss` at 200 Hz; it runs at 1 to 10 Hz"
+        ),
         "{err}"
     );
 }

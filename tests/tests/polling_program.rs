@@ -136,8 +136,8 @@ fn polled_sensors_sample_at_the_planned_rates_and_phases() {
 
     // The fusion loop followed the cycle: 200 Hz is two ticks of each 10 ms cycle.
     let stem = done.mcap.file_stem().unwrap().to_string_lossy().to_string();
-    let out = std::fs::read_to_string(done.mcap.with_file_name(format!("{stem}.fusion.out")))
-        .unwrap();
+    let out =
+        std::fs::read_to_string(done.mcap.with_file_name(format!("{stem}.fusion.out"))).unwrap();
     let fusion: serde_json::Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
     assert_eq!(fusion["rate_hz"], 200.0, "{fusion}");
 

@@ -57,12 +57,8 @@ fn number(field: &str) -> f64 {
 #[test]
 fn replay_roll_and_pitch_agree_with_imufusion() {
     let input = recording();
-    let has_imufusion = std::process::Command::new("python3")
-        .args(["-c", "import imufusion"])
-        .output()
-        .is_ok_and(|o| o.status.success());
     if !available(&input.display().to_string(), input.is_file())
-        || !available("the imufusion Python package", has_imufusion)
+        || !shmfusion_tests::python::has_module("imufusion")
     {
         return;
     }
@@ -100,16 +96,11 @@ fn replay_roll_and_pitch_agree_with_imufusion() {
     );
 
     let reference = dir.path().join("imufusion.csv");
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/imufusion_compare.py");
-    let out = std::process::Command::new("python3")
-        .args([script, input.to_str().unwrap(), reference.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let script = Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scripts/imufusion_compare.py"
+    ));
+    shmfusion_tests::python::run_script(script, &[&input, &reference]);
 
     let (header, rows) = read_csv(&ours);
     assert_eq!(

@@ -197,9 +197,10 @@ mod tests {
     /// The example configuration, its program and its slot table as `plan-rates` wrote it.
     fn example() -> (Config, serde_json::Value) {
         let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../config/examples");
-        let config =
-            Config::load(Some(std::path::Path::new(&format!("{dir}/polling-program.toml"))))
-                .unwrap();
+        let config = Config::load(Some(std::path::Path::new(&format!(
+            "{dir}/polling-program.toml"
+        ))))
+        .unwrap();
         let plan = std::fs::read_to_string(format!("{dir}/polling-plan.json")).unwrap();
         (config, serde_json::from_str(&plan).unwrap())
     }

@@ -19,8 +19,8 @@ pub fn schedule(config: &Config, fusion: &FusionSettings, epoch_ns: u64, now_ns:
         return Schedule::new(now_ns, fusion.rate_hz);
     };
     let (cycle_ns, offsets_ns) = polling.loop_ticks(fusion.rate_hz);
-    let start = Schedule::cycle_start_after(epoch_ns, polling.cycle_ns(), now_ns)
-        + polling.slot_ns() / 2;
+    let start =
+        Schedule::cycle_start_after(epoch_ns, polling.cycle_ns(), now_ns) + polling.slot_ns() / 2;
     Schedule::phased(start, cycle_ns, offsets_ns)
 }
 

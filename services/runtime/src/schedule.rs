@@ -97,8 +97,7 @@ impl Schedule {
         };
         let m = self.offsets_ns.len() as u64;
         let into_cycle = elapsed % self.cycle_ns;
-        (elapsed / self.cycle_ns) * m
-            + self.offsets_ns.partition_point(|&o| o <= into_cycle) as u64
+        (elapsed / self.cycle_ns) * m + self.offsets_ns.partition_point(|&o| o <= into_cycle) as u64
     }
 
     /// Ticks handed out so far (run, not skipped).
@@ -186,7 +185,12 @@ mod tests {
             deadlines,
             [2_501_000, 7_501_000, 12_501_000, 17_501_000, 22_501_000]
         );
-        assert!(matches!(s.due(1_000), Due::Wait { deadline_ns: 2_501_000 }));
+        assert!(matches!(
+            s.due(1_000),
+            Due::Wait {
+                deadline_ns: 2_501_000
+            }
+        ));
         assert!(matches!(s.due(2_501_000), Due::Tick { tick: 0, .. }));
         // Stalled for 5 s: jumps to the newest due tick, at 5.0075 s, and counts the rest.
         match s.due(5_000_000_000 + 8_000_000) {

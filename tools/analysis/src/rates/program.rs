@@ -123,7 +123,11 @@ impl PollingProgram {
     /// the cycle, in slots (the cycle length for a sensor polled once, 0 for one not polled).
     pub fn largest_gap_slots(&self, sensor: &str) -> u32 {
         // Sensor 0 is `sensor`, every other slot sensor 1: the placement's own gap measure.
-        let marks: Vec<usize> = self.slots.iter().map(|s| usize::from(s != sensor)).collect();
+        let marks: Vec<usize> = self
+            .slots
+            .iter()
+            .map(|s| usize::from(s != sensor))
+            .collect();
         super::placement::largest_gaps(&marks, 1)[0] as u32
     }
 
@@ -157,10 +161,7 @@ mod tests {
             .contains("not a plan-rates output"));
         assert_eq!(program.sensors().len(), 3);
         assert_eq!(program.slots_of("a").len(), 1);
-        assert_eq!(
-            program.largest_gap_slots("a"),
-            program.slots.len() as u32
-        );
+        assert_eq!(program.largest_gap_slots("a"), program.slots.len() as u32);
         assert_eq!(program.largest_gap_slots("nobody"), 0);
         let mut moved = plan.clone();
         moved.program[1].time_s += 1e-3;
