@@ -236,7 +236,9 @@ fn check_invertible(table: &Section<'_>, field: &Field<'_>, k: &[[f64; 3]; 3]) -
         .map(|r| r.iter().map(|x| x * x).sum::<f64>().sqrt())
         .product();
     let det = determinant(k);
-    if scale == 0.0 || !(det.abs() / scale >= SINGULAR_RELATIVE_DETERMINANT) {
+    let relative = det.abs() / scale;
+    // Not finite (an overflowing K) counts as singular too.
+    if scale == 0.0 || !relative.is_finite() || relative < SINGULAR_RELATIVE_DETERMINANT {
         return Err(field.error(
             &table.doc,
             format!("K is singular (determinant {det:e}); the correction needs K⁻¹"),

@@ -49,6 +49,8 @@ pub struct Process {
 }
 
 /// What a process does, with the settings only that kind of process has.
+// One value per process, never in bulk: boxing the large fusion variant would buy nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq)]
 pub enum Role {
     /// A driver publishing one sensor's samples (`kind` = imu, magnetometer, ...).

@@ -156,7 +156,7 @@ fn replay(args: &ReplayArgs) -> Result<serde_json::Value, Failure> {
         last_t = Some(last_t.map_or(t, |l: f64| l.max(t)));
         engine.push(sample);
         records_read += 1;
-        if records_read % 4096 == 0 {
+        if records_read.is_multiple_of(4096) {
             progress.set_position(records_read);
             progress.set_message(format!("t = {t:.1} s"));
         }

@@ -429,7 +429,11 @@ mod tests {
     fn a_restarted_loggers_files_are_all_listed_in_order() {
         let dir = tempfile::tempdir().unwrap();
         let first = dir.path().join("run.mcap");
-        assert_eq!(log_files(&first), [first.clone()], "nothing written yet");
+        assert_eq!(
+            log_files(&first),
+            std::slice::from_ref(&first),
+            "nothing written yet"
+        );
         std::fs::write(&first, b"").unwrap();
         let second = dir.path().join("run.1.mcap");
         std::fs::write(&second, b"").unwrap();
