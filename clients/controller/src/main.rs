@@ -26,7 +26,9 @@ fn run(context: ProcessContext) -> anyhow::Result<()> {
         .map_or(settings.rate_hz, |(_, estimator)| estimator.rate_hz);
     // A state older than three of the estimator's periods (at least 50 ms) is not acted on.
     let max_age_ns = ((3e9 / fusion_rate) as u64).max(50_000_000);
-    let states = Subscriber::<FusedState>::create(&context.bus, &settings.estimator)?;
+    // Read at the controller's own rate: a polling subscriber, which the fusion daemon's
+    // publisher sends no wake-ups.
+    let states = Subscriber::<FusedState>::polling(&context.bus, &settings.estimator)?;
     let mut commands = Publisher::<ControllerCommand>::create(&context.bus)?;
     let mut schedule = Schedule::new(monotonic_ns(), settings.rate_hz);
     let mut newest: Option<FusedState> = None;

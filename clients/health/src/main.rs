@@ -27,6 +27,12 @@ use monitor::Monitor;
 /// at a cost of one node listing (a directory read and a lock probe per node) per period.
 pub const DETECTION_PERIOD_NS: u64 = 10_000_000;
 
+/// Longest time the monitor goes on judging liveness from one node listing while every
+/// publisher keeps publishing (a listing parses every node's details file, and at the
+/// detection rate it was two thirds of the pipeline's CPU time). A publisher that falls
+/// behind, or whose node was not alive, gets a fresh listing at the next detection instead.
+pub const LISTING_REFRESH_NS: u64 = 200_000_000;
+
 fn main() -> ExitCode {
     shmfusion_runtime::run("health", run)
 }
@@ -56,6 +62,7 @@ fn run(context: ProcessContext) -> anyhow::Result<()> {
     let report_period_ns = (1e9 / settings.rate_hz) as u64;
     let mut next_report = monotonic_ns() + report_period_ns;
     let mut next_detection = monotonic_ns();
+    let mut listing: Option<(u64, Option<_>)> = None;
     while !context.should_stop() {
         let deadline = context
             .stop_at_ns
@@ -69,15 +76,28 @@ fn run(context: ProcessContext) -> anyhow::Result<()> {
             monitor.set_gaps(index, s.gaps());
         }
         if monotonic_ns() >= next_detection {
-            let alive = liveness::alive_nodes(context.bus.config());
+            // A killed publisher falls silent first, so a fresh listing whenever one is behind
+            // keeps the kill detection within a detection period or two of its silence.
             let now = monotonic_ns();
-            if !monitor.evaluate(now, alive.as_ref()).is_empty() {
+            let fresh = match &listing {
+                Some((at, Some(_))) => {
+                    now.saturating_sub(*at) >= LISTING_REFRESH_NS || monitor.needs_listing(now)
+                }
+                _ => true,
+            };
+            if fresh {
+                listing = Some((now, liveness::alive_nodes(context.bus.config())));
+            }
+            let alive = listing.as_ref().and_then(|(_, nodes)| nodes.as_ref());
+            let now = monotonic_ns();
+            if !monitor.evaluate(now, alive).is_empty() {
                 reports.publish(monitor.report(now, ReportTrigger::Transition))?;
             }
-            if alive
-                .iter()
-                .flat_map(|nodes| nodes.values())
-                .any(|n| *n == liveness::NodeLiveness::Dead)
+            if fresh
+                && alive
+                    .iter()
+                    .flat_map(|nodes| nodes.values())
+                    .any(|n| *n == liveness::NodeLiveness::Dead)
             {
                 liveness::remove_dead(context.bus.config());
             }

@@ -17,6 +17,9 @@ use crate::liveness::NodeLiveness;
 
 /// A publisher faster than this multiple of its nominal rate is flooding.
 const FLOOD_FACTOR: f64 = 2.0;
+/// Lateness beyond two periods that a publisher may show before the monitor lists the nodes
+/// afresh (a scheduler hiccup, not yet a suspicion).
+const LISTING_SLACK_NS: u64 = 2_000_000;
 /// The shortest silence that counts as stale.
 const MIN_STALE_NS: u64 = 50_000_000;
 /// The rate is measured over this sliding window (long enough for a 5 Hz channel to show a
@@ -127,6 +130,18 @@ impl Monitor {
             }
             screen::count(&mut t.corrupt, fault);
         }
+    }
+
+    /// Whether liveness needs a fresh node listing at `now_ns`: some publisher is behind (no
+    /// sample for two of its periods plus [`LISTING_SLACK_NS`], as a killed one is), or its
+    /// node was not alive in the last one.
+    pub fn needs_listing(&self, now_ns: u64) -> bool {
+        self.tracks.iter().any(|t| {
+            let behind = t.newest_publish_ns.is_some_and(|p| {
+                now_ns.saturating_sub(p) > (2e9 / t.nominal_rate_hz) as u64 + LISTING_SLACK_NS
+            });
+            behind || (t.newest_publish_ns.is_some() && !t.node_alive)
+        })
     }
 
     pub fn set_gaps(&mut self, index: usize, gaps: u64) {

@@ -10,6 +10,7 @@ use shm_types::{
 use shmfusion_config::{Config, SensorKind};
 use shmfusion_runtime::clock::monotonic_ns;
 use shmfusion_runtime::screen::Plausible;
+use shmfusion_runtime::inbox::WatchGuard;
 use shmfusion_runtime::{Bus, Inbox, Subscriber};
 
 use crate::admission::{Gate, Refusals, Verdict};
@@ -162,23 +163,15 @@ impl Inputs {
     }
 
     /// Attaches every subscriber's wake-up listener to `inbox`.
-    pub fn watch<'w, 'l>(
-        &'l self,
-        inbox: &'w Inbox,
-    ) -> anyhow::Result<Vec<shmfusion_runtime::inbox::WatchGuard<'w, 'l>>> {
-        let mut guards = Vec::new();
-        let listeners = self
-            .imu
-            .iter()
-            .map(|i| i.subscriber.listener())
-            .chain(self.magnetometer.iter().map(|i| i.subscriber.listener()))
-            .chain(self.climate.iter().map(|i| i.subscriber.listener()))
-            .chain(self.ultrasonic.iter().map(|i| i.subscriber.listener()))
-            .chain(self.gnss.iter().map(|i| i.subscriber.listener()));
-        for listener in listeners {
-            guards.push(inbox.watch(listener)?);
-        }
-        Ok(guards)
+    pub fn watch<'w, 'l>(&'l self, inbox: &'w Inbox) -> anyhow::Result<Watches<'w, 'l>> {
+        Ok(Watches {
+            inbox,
+            imu: watch_all(inbox, &self.imu)?,
+            magnetometer: watch_all(inbox, &self.magnetometer)?,
+            climate: watch_all(inbox, &self.climate)?,
+            ultrasonic: watch_all(inbox, &self.ultrasonic)?,
+            gnss: watch_all(inbox, &self.gnss)?,
+        })
     }
 
     fn all(&self) -> impl Iterator<Item = &dyn AnyInput> {
@@ -235,16 +228,43 @@ impl Inputs {
     }
 }
 
+/// The attachments of every input's listener to the daemon's inbox, per kind in the order of
+/// [`Inputs`]; they keep the listeners attached while they live, and tell [`drain`] which
+/// listeners woke the last wait.
+pub struct Watches<'w, 'l> {
+    pub inbox: &'w Inbox,
+    pub imu: Vec<WatchGuard<'w, 'l>>,
+    pub magnetometer: Vec<WatchGuard<'w, 'l>>,
+    pub climate: Vec<WatchGuard<'w, 'l>>,
+    pub ultrasonic: Vec<WatchGuard<'w, 'l>>,
+    pub gnss: Vec<WatchGuard<'w, 'l>>,
+}
+
+fn watch_all<'w, 'l, T: Payload>(
+    inbox: &'w Inbox,
+    inputs: &'l [Input<T>],
+) -> anyhow::Result<Vec<WatchGuard<'w, 'l>>> {
+    inputs
+        .iter()
+        .map(|i| inbox.watch_subscriber(&i.subscriber))
+        .collect()
+}
+
 /// Drains `input` through its admission gate (with `check`, the estimator's plausibility
 /// test), handing admitted samples to `keep`.
+///
+/// The input's wake-ups are consumed only when its listener (`guard` in `inbox`) woke the last
+/// wait: reading the listeners of the silent inputs on every wake-up was a quarter of the
+/// daemon's CPU time.
 pub fn drain<T: Payload + Plausible>(
     input: &Input<T>,
+    (inbox, guard): (&Inbox, &WatchGuard<'_, '_>),
     check: impl Fn(&T) -> bool,
     mut keep: impl FnMut(&T),
 ) -> anyhow::Result<usize> {
     let mut freshness = input.freshness.borrow_mut();
     let mut gate = input.gate.borrow_mut();
-    Ok(input.subscriber.drain(|sample| {
+    Ok(input.subscriber.drain_woken(inbox, guard, |sample| {
         match gate.judge(sample, check(sample), monotonic_ns()) {
             Verdict::Admitted => {
                 freshness.saw(sample.header().sample_ns, true);

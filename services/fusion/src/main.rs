@@ -71,6 +71,9 @@ fn run(mut context: ProcessContext) -> anyhow::Result<()> {
         );
     }
 
+    // Keeps every input's wake-up listener attached for the whole loop.
+    let watches = inputs.watch(&inbox)?;
+
     // Drains every input: IMU samples wait in `pending` for their tick (bounded: a flood drops
     // the oldest, counted), the slower sensors go to the engine's queue at once. The engine
     // checks every sample itself, so the drain accepts all of them here.
@@ -78,9 +81,11 @@ fn run(mut context: ProcessContext) -> anyhow::Result<()> {
                             engine: &mut Engine,
                             pending: &mut Vec<ImuSample>|
      -> anyhow::Result<()> {
-        for input in &inputs.imu {
+        let inbox = watches.inbox;
+        for (input, guard) in inputs.imu.iter().zip(&watches.imu) {
             drain(
                 input,
+                (inbox, guard),
                 |_| true,
                 |s| {
                     if pending.len() == MAX_PENDING_IMU {
@@ -91,23 +96,27 @@ fn run(mut context: ProcessContext) -> anyhow::Result<()> {
                 },
             )?;
         }
-        for input in &inputs.magnetometer {
-            drain(input, |_| true, |s| engine.push(samples::magnetometer(s)))?;
+        for (input, guard) in inputs.magnetometer.iter().zip(&watches.magnetometer) {
+            drain(input, (inbox, guard), |_| true, |s| {
+                engine.push(samples::magnetometer(s))
+            })?;
         }
-        for input in &inputs.climate {
-            drain(input, |_| true, |s| engine.push(samples::climate(s)))?;
+        for (input, guard) in inputs.climate.iter().zip(&watches.climate) {
+            drain(input, (inbox, guard), |_| true, |s| {
+                engine.push(samples::climate(s))
+            })?;
         }
-        for input in &inputs.ultrasonic {
-            drain(input, |_| true, |s| engine.push(samples::range(s)))?;
+        for (input, guard) in inputs.ultrasonic.iter().zip(&watches.ultrasonic) {
+            drain(input, (inbox, guard), |_| true, |s| {
+                engine.push(samples::range(s))
+            })?;
         }
-        for input in &inputs.gnss {
-            drain(input, |_| true, |s| engine.push(samples::gnss(s)))?;
+        for (input, guard) in inputs.gnss.iter().zip(&watches.gnss) {
+            drain(input, (inbox, guard), |_| true, |s| engine.push(samples::gnss(s)))?;
         }
         Ok(())
     };
 
-    // Keeps every input's wake-up listener attached for the whole loop.
-    let _guards = inputs.watch(&inbox)?;
     while !context.should_stop() {
         match schedule.due(monotonic_ns()) {
             Due::Wait { deadline_ns } => {

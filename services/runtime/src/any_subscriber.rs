@@ -1,8 +1,8 @@
 //! Subscribers of any payload type behind one interface, for the processes that treat every
-//! channel alike: the logger (samples as JSON) and the health monitor (headers only).
+//! channel alike: the logger (samples as JSON) and the health monitor (headers only). Both
+//! drain on their own schedule, so these subscribers are polling ones ([`Subscriber::polling`]):
+//! publishers send them no wake-ups.
 
-use iceoryx2::port::listener::Listener;
-use iceoryx2::prelude::ipc;
 use schemars::JsonSchema;
 use serde::Serialize;
 use shm_types::{
@@ -19,7 +19,6 @@ use crate::topology::PublishedChannel;
 /// A subscriber whose payload type is known only at run time.
 pub trait AnySubscriber {
     fn published(&self) -> &PublishedChannel;
-    fn listener(&self) -> &Listener<ipc::Service>;
     /// Sequence numbers skipped so far.
     fn gaps(&self) -> u64;
     /// Drains the queue, handing each sample's header and its screening verdict
@@ -47,9 +46,6 @@ struct Typed<T: Payload> {
 impl<T: Payload + Plausible + Serialize + JsonSchema> AnySubscriber for Typed<T> {
     fn published(&self) -> &PublishedChannel {
         &self.published
-    }
-    fn listener(&self) -> &Listener<ipc::Service> {
-        self.subscriber.listener()
     }
     fn gaps(&self) -> u64 {
         self.subscriber.gaps()
@@ -92,7 +88,7 @@ fn typed<T: Payload + Plausible + Serialize + JsonSchema>(
     schema_name: &'static str,
 ) -> Result<Box<dyn AnySubscriber>, BusError> {
     Ok(Box::new(Typed::<T> {
-        subscriber: Subscriber::create(bus, &published.owner)?,
+        subscriber: Subscriber::polling(bus, &published.owner)?,
         published: published.clone(),
         schema_name,
         buffer: Default::default(),

@@ -10,11 +10,13 @@
 
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
-use iceoryx2::waitset::{WaitSetGuard, WaitSetRunResult};
+use iceoryx2::waitset::{WaitSetAttachmentId, WaitSetGuard, WaitSetRunResult};
 
 use crate::clock::{monotonic_ns, sleep_until_ns};
 use crate::deadline_timer::DeadlineTimer;
 use crate::shutdown::Shutdown;
+use crate::subscriber::Subscriber;
+use shm_types::Payload;
 use crate::wait_mode;
 
 /// How much longer than the deadline the WaitSet's own timeout is: only a safety net, should the
@@ -43,6 +45,8 @@ pub struct Inbox {
     timer: &'static DeadlineTimer,
     shutdown: Shutdown,
     watched: core::cell::Cell<usize>,
+    /// The listeners that woke the last [`Inbox::wait_until`], for [`Inbox::fired`].
+    fired: core::cell::RefCell<Vec<WaitSetAttachmentId<ipc::Service>>>,
     spin: bool,
 }
 
@@ -77,6 +81,7 @@ impl Inbox {
             timer,
             shutdown: shutdown.clone(),
             watched: core::cell::Cell::new(0),
+            fired: core::cell::RefCell::new(Vec::new()),
             spin: wait_mode::spinning(),
         })
     }
@@ -92,12 +97,37 @@ impl Inbox {
             .map_err(|e| anyhow::anyhow!("cannot attach a listener to the WaitSet: {e:?}"))
     }
 
+    /// Wakes this inbox whenever `subscriber` receives a sample; fails for a
+    /// [`Subscriber::polling`] one, which has no wake-ups.
+    pub fn watch_subscriber<'w, 'l, T: Payload>(
+        &'w self,
+        subscriber: &'l Subscriber<T>,
+    ) -> anyhow::Result<WatchGuard<'w, 'l>> {
+        let listener = subscriber.listener().ok_or_else(|| {
+            anyhow::anyhow!(
+                "{}: a polling subscriber has no wake-ups to watch",
+                subscriber.service()
+            )
+        })?;
+        self.watch(listener)
+    }
+
+    /// Whether the listener `guard` watches signalled in the last [`Inbox::wait_until`] that
+    /// returned [`Wake::News`]: its wake-ups are then to be consumed
+    /// ([`crate::Subscriber::consume_wakeups`]). A process watching several channels consumes
+    /// only those, instead of reading every listener (two system calls each) on every wake-up.
+    /// Always true in spin mode, where nothing signals and nothing is to be consumed.
+    pub fn fired(&self, guard: &WatchGuard<'_, '_>) -> bool {
+        self.spin || self.fired.borrow().iter().any(|id| id.has_event_from(guard))
+    }
+
     /// Blocks until news, `deadline_ns` (absolute `CLOCK_MONOTONIC`), or shutdown, whichever
     /// comes first. Pending news is reported at once; consuming it is the caller's job
     /// ([`crate::Subscriber::drain`]), otherwise the next call returns at once again. In spin
     /// mode it returns [`Wake::News`] at once whenever a channel is watched (the caller then
     /// polls the queues), and busy-waits for the deadline otherwise.
     pub fn wait_until(&self, deadline_ns: u64) -> anyhow::Result<Wake> {
+        self.fired.borrow_mut().clear();
         loop {
             if self.shutdown.requested() {
                 return Ok(Wake::Shutdown);
@@ -122,6 +152,7 @@ impl Inbox {
                 .arm(deadline_ns)
                 .map_err(|e| anyhow::anyhow!("cannot arm the deadline timer: {e}"))?;
             let (mut news, mut due) = (false, false);
+            let mut fired = self.fired.borrow_mut();
             let result = self
                 .waitset
                 .wait_and_process_once_with_timeout(
@@ -134,12 +165,14 @@ impl Inbox {
                             due = true;
                         } else {
                             news = true;
+                            fired.push(id);
                         }
                         CallbackProgression::Continue
                     },
                     core::time::Duration::from_nanos(deadline_ns - now + SAFETY_TIMEOUT_NS),
                 )
                 .map_err(|e| anyhow::anyhow!("WaitSet wait failed: {e:?}"))?;
+            drop(fired);
             if due {
                 self.timer.clear();
             }

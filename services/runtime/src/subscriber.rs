@@ -55,7 +55,8 @@ pub struct Subscriber<T: Payload> {
     service: String,
     owner: String,
     subscriber: IoxSubscriber<ipc::Service, T, ()>,
-    listener: Listener<ipc::Service>,
+    /// `None` for a reader that polls on its own schedule ([`Subscriber::polling`]).
+    listener: Option<Listener<ipc::Service>>,
     tracker: RefCell<SequenceTracker>,
     /// Receive time minus publish time of every sample, when benchmarking.
     hops: RefCell<Series>,
@@ -64,8 +65,22 @@ pub struct Subscriber<T: Payload> {
 }
 
 impl<T: Payload> Subscriber<T> {
-    /// Subscribes to the `T` channel of process `owner`.
+    /// Subscribes to the `T` channel of process `owner`, with a wake-up listener for a
+    /// [`crate::Inbox`].
     pub fn create(bus: &Bus, owner: &str) -> Result<Self, BusError> {
+        Self::open(bus, owner, true)
+    }
+
+    /// Subscribes without a wake-up listener, for a reader that drains on its own schedule
+    /// (the logger, the health monitor, the controller). Publishers notify every listener of a
+    /// channel on every sample, and each `drain` of a listening reader reads its wake-ups: a
+    /// listener nobody waits on costs the publisher a system call per sample and the reader
+    /// two per drain, for nothing.
+    pub fn polling(bus: &Bus, owner: &str) -> Result<Self, BusError> {
+        Self::open(bus, owner, false)
+    }
+
+    fn open(bus: &Bus, owner: &str, wakeups: bool) -> Result<Self, BusError> {
         let channel = bus.open_channel::<T>(owner)?;
         let subscriber = channel
             .samples
@@ -76,7 +91,11 @@ impl<T: Payload> Subscriber<T> {
                 service: channel.name.clone(),
                 reason: format!("{e:?}"),
             })?;
-        let listener = bus.listener(&channel)?;
+        let listener = if wakeups {
+            Some(bus.listener(&channel)?)
+        } else {
+            None
+        };
         Ok(Self {
             service: channel.name,
             owner: owner.to_string(),
@@ -102,23 +121,50 @@ impl<T: Payload> Subscriber<T> {
         &self.owner
     }
 
-    /// The wake-up listener, for attaching to a WaitSet.
-    pub fn listener(&self) -> &Listener<ipc::Service> {
-        &self.listener
+    /// The wake-up listener, for attaching to a WaitSet (`None` for a polling subscriber).
+    pub fn listener(&self) -> Option<&Listener<ipc::Service>> {
+        self.listener.as_ref()
+    }
+
+    /// Consumes the pending wake-ups, so a WaitSet does not fire again for them. A sample sent
+    /// after this raises a new one, so none is lost.
+    pub fn consume_wakeups(&self) {
+        // (In spin mode publishers raise none, and reading would cost a system call per poll.)
+        if let (Some(listener), false) = (&self.listener, self.spin) {
+            let _ = listener.try_wait(|_| {});
+        }
     }
 
     /// Hands the queued samples to `f`, oldest first, and returns how many there were. Also
-    /// consumes the pending wake-ups, so a WaitSet does not fire again for them.
+    /// consumes the pending wake-ups first ([`Subscriber::consume_wakeups`]).
+    pub fn drain(&self, f: impl FnMut(&T)) -> Result<usize, BusError> {
+        self.consume_wakeups();
+        self.drain_samples(f)
+    }
+
+    /// Drains like [`Subscriber::drain`], but consumes the wake-ups only when this
+    /// subscriber's listener, watched in `inbox` as `guard`, woke the last wait: a process
+    /// watching many channels reads one listener per wake-up instead of all of them.
+    pub fn drain_woken(
+        &self,
+        inbox: &crate::Inbox,
+        guard: &crate::inbox::WatchGuard<'_, '_>,
+        f: impl FnMut(&T),
+    ) -> Result<usize, BusError> {
+        if inbox.fired(guard) {
+            self.consume_wakeups();
+        }
+        self.drain_samples(f)
+    }
+
+    /// [`Subscriber::drain`] without consuming the wake-ups: for a reader that consumes them
+    /// only on the listeners its WaitSet reported ([`crate::Inbox::fired`]), since reading an
+    /// idle listener costs two system calls for nothing.
     ///
     /// One call hands over at most [`crate::bus::SUBSCRIBER_BUFFER`] samples (a full queue):
     /// under a flood faster than the reader, an unbounded drain would never return. Samples
     /// left over are taken by the next call, which the flood's next wake-up brings at once.
-    pub fn drain(&self, mut f: impl FnMut(&T)) -> Result<usize, BusError> {
-        // Wake-ups first: a sample sent after this point raises a new one, so none is lost.
-        // (In spin mode publishers raise none, and reading would cost a system call per poll.)
-        if !self.spin {
-            let _ = self.listener.try_wait(|_| {});
-        }
+    pub fn drain_samples(&self, mut f: impl FnMut(&T)) -> Result<usize, BusError> {
         let mut hops = self.hops.borrow_mut();
         let mut count = 0;
         while count < crate::bus::SUBSCRIBER_BUFFER {

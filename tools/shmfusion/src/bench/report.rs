@@ -57,7 +57,12 @@ impl<'a> Report<'a> {
                 let from = series.label("from").unwrap_or("");
                 let woken = !config
                     .process(to)
-                    .is_some_and(|p| matches!(p.role, Role::Controller(_) | Role::Logger(_)));
+                    .is_some_and(|p| {
+                        matches!(
+                            p.role,
+                            Role::Controller(_) | Role::Logger(_) | Role::Health(_)
+                        )
+                    });
                 let rate_hz = channels.iter().find(|c| c.owner == from).map(|c| c.rate_hz);
                 hops.push(Hop {
                     series,

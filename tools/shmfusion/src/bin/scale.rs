@@ -159,16 +159,16 @@ fn subscribe(bus: &Bus, shutdown: &Shutdown, args: &Args) -> anyhow::Result<()> 
         subscribers.push(Subscriber::<ImuSample>::create(bus, &channel_owner(i))?);
     }
     let inbox = Inbox::new(shutdown)?;
-    let _guards = subscribers
+    let guards = subscribers
         .iter()
-        .map(|s| inbox.watch(s.listener()))
+        .map(|s| inbox.watch_subscriber(s))
         .collect::<anyhow::Result<Vec<_>>>()?;
     let mut received = 0usize;
     loop {
         // Waiting is bounded so that a missed wake-up can never hang the reader.
         let wake = inbox.wait_until(monotonic_ns() + 100_000_000)?;
-        for s in &subscribers {
-            received += s.drain(|_| {})?;
+        for (s, guard) in subscribers.iter().zip(&guards) {
+            received += s.drain_woken(&inbox, guard, |_| {})?;
         }
         if wake == shmfusion_runtime::inbox::Wake::Shutdown {
             break;
