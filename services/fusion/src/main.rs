@@ -38,7 +38,6 @@ fn run(mut context: ProcessContext) -> anyhow::Result<()> {
     let Role::Fusion(settings) = context.process.role.clone() else {
         anyhow::bail!("process `{}` is not a fusion daemon", context.name());
     };
-    let inputs = Inputs::subscribe(&context.bus, &context.config)?;
     let mut engine = Engine::new(&setup::engine_settings(&context.config, &settings)?)?;
     let mut outputs = settings
         .estimators
@@ -51,6 +50,10 @@ fn run(mut context: ProcessContext) -> anyhow::Result<()> {
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
     let inbox = Inbox::new(&context.shutdown)?;
+    // Subscribed last, just before the loop: a sample queued while the outputs were still being
+    // opened (milliseconds per service) would wait for the loop, and that is no wake-up latency
+    // of the running daemon.
+    let inputs = Inputs::subscribe(&context.bus, &context.config)?;
 
     let start_ns = monotonic_ns();
     context.count_duration_from(start_ns);

@@ -82,6 +82,18 @@ fn pingpong(
         program,
         common("ping", "ping"),
     )?;
+    // The spinning baseline stays an ordinary process: spinning under SCHED_FIFO would starve
+    // the machine.
+    let realtime = match mode {
+        WaitMode::Event => helpers::make_realtime(env, "pong", pong[0].pid())
+            .and_then(|()| helpers::make_realtime(env, "ping", ping.pid())),
+        WaitMode::Spin => Ok(()),
+    };
+    if let Err(e) = realtime {
+        helpers::stop(&mut pong);
+        helpers::stop(std::slice::from_mut(&mut ping));
+        return Err(e);
+    }
     let done = helpers::wait_done(&mut ping, Duration::from_secs_f64(secs + 20.0));
     helpers::stop(&mut pong);
     done?;

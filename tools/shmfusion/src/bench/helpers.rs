@@ -32,6 +32,30 @@ pub fn start(
     })
 }
 
+/// SCHED_FIFO priority of the latency path under `--realtime`: above every ordinary process,
+/// well below the kernel's own real-time threads.
+pub const REALTIME_PRIORITY: i32 = 10;
+
+/// Under `--realtime`, gives process `pid` (`name`, for the message) the SCHED_FIFO priority
+/// [`REALTIME_PRIORITY`]; does nothing otherwise.
+pub fn make_realtime(env: &Env, name: &str, pid: Option<u32>) -> anyhow::Result<()> {
+    let (true, Some(pid)) = (env.realtime, pid) else {
+        return Ok(());
+    };
+    let param = libc::sched_param {
+        sched_priority: REALTIME_PRIORITY,
+    };
+    // SAFETY: plain syscall on a child of ours, with a valid sched_param.
+    let rc = unsafe { libc::sched_setscheduler(pid as libc::pid_t, libc::SCHED_FIFO, &param) };
+    if rc != 0 {
+        anyhow::bail!(
+            "--realtime: cannot give {name} (pid {pid}) SCHED_FIFO priority {REALTIME_PRIORITY}: {}",
+            std::io::Error::last_os_error()
+        );
+    }
+    Ok(())
+}
+
 /// Stops `children` (SIGTERM, then SIGKILL after a timeout) and says whether all exited cleanly.
 pub fn stop(children: &mut [Supervised]) -> bool {
     for child in children.iter_mut() {

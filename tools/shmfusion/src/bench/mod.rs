@@ -58,6 +58,12 @@ pub struct BenchArgs {
     /// Rate of each synthetic publisher of the scale series, Hz (default: the IMU's rate).
     #[arg(long, value_name = "HZ")]
     pub scale_rate: Option<f64>,
+    /// Runs the latency path (the sensor drivers, the fusion daemon, and both sides of the raw
+    /// baseline) under SCHED_FIFO, so that other work on the machine cannot preempt it: the
+    /// figures then show the design rather than the neighbours. Needs CAP_SYS_NICE; event mode
+    /// only (a busy-polling real-time process would starve the machine).
+    #[arg(long)]
+    pub realtime: bool,
     /// Directory for the run's log, child outputs and report (default: the configuration's log_dir).
     #[arg(long)]
     pub log_dir: Option<PathBuf>,
@@ -80,6 +86,8 @@ pub struct Env {
     /// Rate of the pipeline's IMU, which the baseline and the scale series run at too.
     pub imu_rate_hz: f64,
     pub progress: ProgressBar,
+    /// `--realtime`: see [`helpers::make_realtime`].
+    pub realtime: bool,
 }
 
 impl Env {
@@ -114,6 +122,11 @@ fn bench(args: BenchArgs) -> Result<ExitCode, Failure> {
     }
     if let Some(path) = &args.plot {
         plot::format_of(path).map_err(Failure::Usage)?;
+    }
+    if args.realtime && args.mode == WaitMode::Spin {
+        return Err(Failure::Usage(anyhow::anyhow!(
+            "--realtime with --mode spin: a busy-polling real-time process would starve the machine"
+        )));
     }
     let max = shmfusion_runtime::bus::MAX_SUBSCRIBERS;
     if let Some(bad) = args.scale_sizes.iter().find(|&&n| n == 0 || n > max) {
@@ -160,6 +173,7 @@ fn bench(args: BenchArgs) -> Result<ExitCode, Failure> {
         mode: args.mode,
         imu_rate_hz,
         progress,
+        realtime: args.realtime,
     };
 
     let before = baseline::run_all(&env, "before", args.baseline_secs)?;

@@ -7,6 +7,9 @@ use std::time::Instant;
 
 use shmfusion_runtime::bench::{read_dir, Recorded};
 
+use shmfusion_config::Role;
+
+use super::helpers;
 use super::procstat::Usage;
 use super::Env;
 use crate::up::{Failure, Pipeline};
@@ -38,6 +41,15 @@ pub fn run(env: &Env, duration_s: f64) -> anyhow::Result<PipelineRun> {
         Failure::Usage(e) | Failure::Run(e) => e,
     });
     let measured = measured.and_then(|()| {
+        // The latency path: what samples travel through up to the fused state.
+        for child in &pipeline.children {
+            let on_path = env.setup.config.process(&child.spec.name).is_some_and(|p| {
+                matches!(p.role, Role::Sensor(_) | Role::Fusion(_))
+            });
+            if on_path {
+                helpers::make_realtime(env, &child.spec.name, child.pid())?;
+            }
+        }
         let mut usage: Vec<Usage> = pipeline
             .children
             .iter()

@@ -291,6 +291,7 @@ impl<'a> Report<'a> {
             "machine": machine(),
             "run": {
                 "mode": mode.name(),
+                "realtime": self.env.realtime,
                 "duration_s": self.args.duration,
                 "baseline_secs": self.args.baseline_secs,
                 "scale_secs": self.args.scale_secs,
@@ -344,7 +345,12 @@ impl<'a> Report<'a> {
         );
         let _ = writeln!(
             out,
-            "shmfusion bench, {mode} mode, {} s pipeline run\n",
+            "shmfusion bench, {mode} mode{}, {} s pipeline run\n",
+            if self.env.realtime {
+                ", latency path SCHED_FIFO (--realtime)"
+            } else {
+                ""
+            },
             self.args.duration
         );
         let _ = writeln!(out, "{:<34} {head}", "raw iceoryx2 one-way hop");
