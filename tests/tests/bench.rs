@@ -183,6 +183,7 @@ fn bad_bench_arguments_are_refused_before_anything_starts() {
         (vec!["--plot", "cdf.gif"], "cdf.gif"),
         (vec!["--duration", "-1"], "--duration"),
         (vec!["--scale-sizes", "1,17"], "17"),
+        (vec!["--realtime", "--mode", "spin"], "--realtime"),
     ] {
         let mut all = vec!["bench", "--prefix", &prefix];
         all.extend(args.iter());

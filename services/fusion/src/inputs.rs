@@ -130,12 +130,7 @@ impl Inputs {
     /// Subscribes to every sensor process of the configuration.
     pub fn subscribe(bus: &Bus, config: &Config) -> anyhow::Result<Self> {
         let mut inputs = Inputs::default();
-        // Opening a service takes milliseconds, and samples queue from the moment a subscriber
-        // exists: the fastest sensors are subscribed last, so that their queues hold little
-        // more than the loop's first tick will find anyway.
-        let mut sensors: Vec<_> = config.sensors().collect();
-        sensors.sort_by(|a, b| a.1.rate_hz.total_cmp(&b.1.rate_hz));
-        for (process, sensor) in sensors {
+        for (process, sensor) in config.sensors() {
             let (name, rate) = (process.name.as_str(), sensor.rate_hz);
             match sensor.kind {
                 SensorKind::Imu => inputs

@@ -38,6 +38,12 @@ fn run(mut context: ProcessContext) -> anyhow::Result<()> {
     let Role::Fusion(settings) = context.process.role.clone() else {
         anyhow::bail!("process `{}` is not a fusion daemon", context.name());
     };
+    // Subscribed first: the drivers start after the daemon, and what they publish before it
+    // subscribes is lost to it (subscribing after the outputs delayed the LNS's first state by
+    // a second in the debug build).
+    // Samples queued meanwhile wait for the loop's first tick, which shows as the tail of the
+    // bench's hops (milliseconds per service opened below).
+    let inputs = Inputs::subscribe(&context.bus, &context.config)?;
     let mut engine = Engine::new(&setup::engine_settings(&context.config, &settings)?)?;
     let mut outputs = settings
         .estimators
@@ -50,10 +56,6 @@ fn run(mut context: ProcessContext) -> anyhow::Result<()> {
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
     let inbox = Inbox::new(&context.shutdown)?;
-    // Subscribed last, just before the loop: a sample queued while the outputs were still being
-    // opened (milliseconds per service) would wait for the loop, and that is no wake-up latency
-    // of the running daemon.
-    let inputs = Inputs::subscribe(&context.bus, &context.config)?;
 
     let start_ns = monotonic_ns();
     context.count_duration_from(start_ns);
