@@ -5,8 +5,9 @@
 //! ([`DeadlineTimer`]), so the process listens for samples right up to the deadline and still
 //! wakes on it to the microsecond (the WaitSet's own timeout rounds up to milliseconds).
 //!
-//! In spin mode ([`crate::wait_mode`]) nothing blocks: [`Inbox::wait_until`] reports news at
-//! once, and the caller's drain of its subscribers is the poll.
+//! In spin mode ([`crate::wait_mode`]) an inbox that watches a channel never blocks:
+//! [`Inbox::wait_until`] reports news at once, and the caller's drain of its subscribers is the
+//! poll. One that watches nothing sleeps until its deadline in either mode.
 
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
@@ -125,7 +126,7 @@ impl Inbox {
     /// comes first. Pending news is reported at once; consuming it is the caller's job
     /// ([`crate::Subscriber::drain`]), otherwise the next call returns at once again. In spin
     /// mode it returns [`Wake::News`] at once whenever a channel is watched (the caller then
-    /// polls the queues), and busy-waits for the deadline otherwise.
+    /// polls the queues); with nothing watched it sleeps until the deadline in either mode.
     pub fn wait_until(&self, deadline_ns: u64) -> anyhow::Result<Wake> {
         self.fired.borrow_mut().clear();
         loop {
@@ -136,16 +137,15 @@ impl Inbox {
             if now >= deadline_ns {
                 return Ok(Wake::Deadline);
             }
-            if self.spin {
-                if self.watched.get() > 0 {
-                    return Ok(Wake::News);
-                }
-                core::hint::spin_loop();
-                continue;
-            }
+            // Nothing watched (a reader that polls on its own schedule, as the health monitor):
+            // only the deadline can end the wait, so it sleeps in either mode. Spinning here had
+            // the health monitor burn three quarters of a core in spin mode for nothing.
             if self.watched.get() == 0 {
                 sleep_until_ns(deadline_ns);
                 continue;
+            }
+            if self.spin {
+                return Ok(Wake::News);
             }
             // The timer wakes the WaitSet at the deadline.
             self.timer
