@@ -57,7 +57,12 @@ impl<'a> Report<'a> {
                 let from = series.label("from").unwrap_or("");
                 let woken = !config
                     .process(to)
-                    .is_some_and(|p| matches!(p.role, Role::Controller(_) | Role::Logger(_)));
+                    .is_some_and(|p| {
+                        matches!(
+                            p.role,
+                            Role::Controller(_) | Role::Logger(_) | Role::Health(_)
+                        )
+                    });
                 let rate_hz = channels.iter().find(|c| c.owner == from).map(|c| c.rate_hz);
                 hops.push(Hop {
                     series,
@@ -286,6 +291,7 @@ impl<'a> Report<'a> {
             "machine": machine(),
             "run": {
                 "mode": mode.name(),
+                "realtime": self.env.realtime,
                 "duration_s": self.args.duration,
                 "baseline_secs": self.args.baseline_secs,
                 "scale_secs": self.args.scale_secs,
@@ -339,7 +345,12 @@ impl<'a> Report<'a> {
         );
         let _ = writeln!(
             out,
-            "shmfusion bench, {mode} mode, {} s pipeline run\n",
+            "shmfusion bench, {mode} mode{}, {} s pipeline run\n",
+            if self.env.realtime {
+                ", latency path SCHED_FIFO (--realtime)"
+            } else {
+                ""
+            },
             self.args.duration
         );
         let _ = writeln!(out, "{:<34} {head}", "raw iceoryx2 one-way hop");
