@@ -257,7 +257,7 @@ fn spin_mode_delivers_every_sample_without_wake_up_events() {
     };
     let (writer, reader) = (read("writer"), read("reader"));
     let published = writer["values"]["published"].as_u64().unwrap();
-    assert!(published >= 50 && published <= 100, "{writer}");
+    assert!((50..=100).contains(&published), "{writer}");
     assert_eq!(reader["values"]["received"].as_u64(), Some(published));
     let series = reader["series"].as_array().unwrap();
     assert_eq!(series.len(), 2, "one hop series per channel");

@@ -314,14 +314,23 @@ mod tests {
     fn a_fresh_node_listing_is_needed_once_a_publisher_falls_behind_or_its_node_was_not_alive() {
         let mut m = Monitor::new(&[channel("imu", 100.0)], 3.0, 0);
         let alive = HashMap::from([("imu".to_string(), NodeLiveness::Alive)]);
-        assert!(!m.needs_listing(0), "nothing seen yet: the periodic refresh covers it");
+        assert!(
+            !m.needs_listing(0),
+            "nothing seen yet: the periodic refresh covers it"
+        );
         m.saw(0, &header(0, 0), None);
         m.evaluate(MS, Some(&alive));
-        assert!(!m.needs_listing(15 * MS), "within two periods and the slack");
+        assert!(
+            !m.needs_listing(15 * MS),
+            "within two periods and the slack"
+        );
         assert!(m.needs_listing(23 * MS), "two periods and the slack behind");
         m.saw(0, &header(1, 20 * MS), None);
         m.evaluate(21 * MS, Some(&HashMap::new()));
-        assert!(m.needs_listing(22 * MS), "its node was missing from the last listing");
+        assert!(
+            m.needs_listing(22 * MS),
+            "its node was missing from the last listing"
+        );
     }
 
     #[test]

@@ -9,8 +9,8 @@ use shm_types::{
 };
 use shmfusion_config::{Config, SensorKind};
 use shmfusion_runtime::clock::monotonic_ns;
-use shmfusion_runtime::screen::Plausible;
 use shmfusion_runtime::inbox::WatchGuard;
+use shmfusion_runtime::screen::Plausible;
 use shmfusion_runtime::{Bus, Inbox, Subscriber};
 
 use crate::admission::{Gate, Refusals, Verdict};

@@ -112,22 +112,36 @@ fn run(mut context: ProcessContext) -> anyhow::Result<()> {
             )?;
         }
         for (input, guard) in inputs.magnetometer.iter().zip(&watches.magnetometer) {
-            drain(input, (inbox, guard), |_| true, |s| {
-                engine.push(samples::magnetometer(s))
-            })?;
+            drain(
+                input,
+                (inbox, guard),
+                |_| true,
+                |s| engine.push(samples::magnetometer(s)),
+            )?;
         }
         for (input, guard) in inputs.climate.iter().zip(&watches.climate) {
-            drain(input, (inbox, guard), |_| true, |s| {
-                engine.push(samples::climate(s))
-            })?;
+            drain(
+                input,
+                (inbox, guard),
+                |_| true,
+                |s| engine.push(samples::climate(s)),
+            )?;
         }
         for (input, guard) in inputs.ultrasonic.iter().zip(&watches.ultrasonic) {
-            drain(input, (inbox, guard), |_| true, |s| {
-                engine.push(samples::range(s))
-            })?;
+            drain(
+                input,
+                (inbox, guard),
+                |_| true,
+                |s| engine.push(samples::range(s)),
+            )?;
         }
         for (input, guard) in inputs.gnss.iter().zip(&watches.gnss) {
-            drain(input, (inbox, guard), |_| true, |s| engine.push(samples::gnss(s)))?;
+            drain(
+                input,
+                (inbox, guard),
+                |_| true,
+                |s| engine.push(samples::gnss(s)),
+            )?;
         }
         Ok(())
     };

@@ -17,8 +17,8 @@ use crate::clock::{monotonic_ns, sleep_until_ns};
 use crate::deadline_timer::DeadlineTimer;
 use crate::shutdown::Shutdown;
 use crate::subscriber::Subscriber;
-use shm_types::Payload;
 use crate::wait_mode;
+use shm_types::Payload;
 
 /// How much longer than the deadline the WaitSet's own timeout is: only a safety net, should the
 /// timer descriptor ever fail to fire.
@@ -119,7 +119,12 @@ impl Inbox {
     /// only those, instead of reading every listener (two system calls each) on every wake-up.
     /// Always true in spin mode, where nothing signals and nothing is to be consumed.
     pub fn fired(&self, guard: &WatchGuard<'_, '_>) -> bool {
-        self.spin || self.fired.borrow().iter().any(|id| id.has_event_from(guard))
+        self.spin
+            || self
+                .fired
+                .borrow()
+                .iter()
+                .any(|id| id.has_event_from(guard))
     }
 
     /// Blocks until news, `deadline_ns` (absolute `CLOCK_MONOTONIC`), or shutdown, whichever

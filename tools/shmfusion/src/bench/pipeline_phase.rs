@@ -43,9 +43,11 @@ pub fn run(env: &Env, duration_s: f64) -> anyhow::Result<PipelineRun> {
     let measured = measured.and_then(|()| {
         // The latency path: what samples travel through up to the fused state.
         for child in &pipeline.children {
-            let on_path = env.setup.config.process(&child.spec.name).is_some_and(|p| {
-                matches!(p.role, Role::Sensor(_) | Role::Fusion(_))
-            });
+            let on_path = env
+                .setup
+                .config
+                .process(&child.spec.name)
+                .is_some_and(|p| matches!(p.role, Role::Sensor(_) | Role::Fusion(_)));
             if on_path {
                 helpers::make_realtime(env, &child.spec.name, child.pid())?;
             }

@@ -41,28 +41,6 @@ pub fn write(path: &Path, curves: &[(String, Vec<(u64, f64)>)]) -> anyhow::Resul
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn draws_svg_and_png_and_refuses_other_extensions() {
-        let dir = std::env::temp_dir().join(format!("shmfusion-plot-{}", std::process::id()));
-        let curves = vec![
-            ("a".to_string(), vec![(1_000, 0.5), (2_000, 1.0)]),
-            ("b".to_string(), vec![(5_000, 1.0)]),
-        ];
-        for name in ["cdf.svg", "cdf.PNG"] {
-            let path = dir.join(name);
-            write(&path, &curves).unwrap();
-            assert!(std::fs::metadata(&path).unwrap().len() > 1000, "{name}");
-        }
-        assert!(write(&dir.join("cdf.gif"), &curves).is_err());
-        write(&dir.join("empty.svg"), &[]).unwrap();
-        std::fs::remove_dir_all(dir).unwrap();
-    }
-}
-
 fn draw<DB: DrawingBackend>(
     area: DrawingArea<DB, Shift>,
     curves: &[(String, Vec<(u64, f64)>)],
@@ -119,4 +97,26 @@ fn draw<DB: DrawingBackend>(
         .map_err(|e| err(&e))?;
     area.present().map_err(|e| err(&e))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn draws_svg_and_png_and_refuses_other_extensions() {
+        let dir = std::env::temp_dir().join(format!("shmfusion-plot-{}", std::process::id()));
+        let curves = vec![
+            ("a".to_string(), vec![(1_000, 0.5), (2_000, 1.0)]),
+            ("b".to_string(), vec![(5_000, 1.0)]),
+        ];
+        for name in ["cdf.svg", "cdf.PNG"] {
+            let path = dir.join(name);
+            write(&path, &curves).unwrap();
+            assert!(std::fs::metadata(&path).unwrap().len() > 1000, "{name}");
+        }
+        assert!(write(&dir.join("cdf.gif"), &curves).is_err());
+        write(&dir.join("empty.svg"), &[]).unwrap();
+        std::fs::remove_dir_all(dir).unwrap();
+    }
 }

@@ -55,14 +55,12 @@ impl<'a> Report<'a> {
             for series in recorded.series.iter().filter(|s| s.name() == "hop") {
                 let to = series.label("to").unwrap_or("");
                 let from = series.label("from").unwrap_or("");
-                let woken = !config
-                    .process(to)
-                    .is_some_and(|p| {
-                        matches!(
-                            p.role,
-                            Role::Controller(_) | Role::Logger(_) | Role::Health(_)
-                        )
-                    });
+                let woken = !config.process(to).is_some_and(|p| {
+                    matches!(
+                        p.role,
+                        Role::Controller(_) | Role::Logger(_) | Role::Health(_)
+                    )
+                });
                 let rate_hz = channels.iter().find(|c| c.owner == from).map(|c| c.rate_hz);
                 hops.push(Hop {
                     series,
