@@ -371,11 +371,22 @@ impl<'a> Report<'a> {
             "\n{:<34} {head}  {:>6} {:>6} {:>5}",
             "hop (publish → receive)", "×p50", "×p99", "gaps"
         );
-        for h in self.hops() {
+        let hops = self.hops();
+        fn ends<'h>(h: &'h Hop) -> (Option<&'h str>, Option<&'h str>) {
+            (h.series.label("from"), h.series.label("to"))
+        }
+        for h in &hops {
             let q = Quantiles::of(&h.series.histogram);
+            // A process publishing two channels to the same reader (the simulated IMU's samples
+            // and truth) gets its channel named, so the two rows can be told apart.
+            let from = match h.series.label("channel") {
+                Some(channel) if hops.iter().filter(|o| ends(o) == ends(h)).count() > 1 => {
+                    format!("{}/{channel}", h.series.label("from").unwrap_or("?"))
+                }
+                _ => h.series.label("from").unwrap_or("?").to_string(),
+            };
             let name = format!(
-                "{} → {}{}",
-                h.series.label("from").unwrap_or("?"),
+                "{from} → {}{}",
                 h.series.label("to").unwrap_or("?"),
                 if h.woken { "" } else { " (polls)" }
             );
