@@ -73,6 +73,18 @@ fn attach<T: shm_types::Payload>(
     }
 }
 
+/// Stops the driver, which must exit cleanly, and returns its output and its final counters.
+fn stop_and_count(driver: shmfusion_tests::Started) -> (std::process::Output, serde_json::Value) {
+    let out = driver.stop();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let counts = final_counts(&out.stderr);
+    (out, counts)
+}
+
 /// The `done` record's fields from the driver's JSON log.
 fn final_counts(stderr: &[u8]) -> serde_json::Value {
     let done = log_records(stderr, "done");
@@ -154,13 +166,7 @@ fn device_lines_bad_lines_and_a_device_that_goes_away() {
     assert_eq!(more.len(), 5);
     assert!((more[0].specific_force_m_s2[0] + 20.0 * 9.80665 / 16384.0).abs() < 1e-12);
 
-    let out = driver.stop();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let counts = final_counts(&out.stderr);
+    let (out, counts) = stop_and_count(driver);
     assert_eq!(counts["published"], 25, "{counts}");
     assert_eq!(
         counts["bad_by_kind"], "field_count=2 value=2 overlong=1 binary=1",
@@ -222,13 +228,7 @@ fn nmea_sentences_with_bad_checksums_and_garbage() {
         let speed = 5.5 * 1852.0 / 3600.0;
         assert!((fix.velocity_ned_m_s[0] - speed * 54.7f64.to_radians().cos()).abs() < 1e-9);
     }
-    let out = driver.stop();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let counts = final_counts(&out.stderr);
+    let (_, counts) = stop_and_count(driver);
     assert_eq!(counts["published"], 2, "{counts}");
     assert_eq!(
         counts["bad_by_kind"], "field_count=1 checksum=2 value=1 overlong=1 binary=1",

@@ -125,13 +125,8 @@ impl GravityKf {
         if !self.status.initialised {
             return Ok(());
         }
-        if let Err(e) = rejected::step(dt_s, self.settings.max_step_s) {
-            if dt_s.is_finite() && dt_s > self.settings.max_step_s {
-                // A gap: start again from the next accelerometer sample.
-                self.reset();
-            }
-            return Err(e);
-        }
+        // A gap: start again from the next accelerometer sample.
+        rejected::step_or_reset(dt_s, self.settings.max_step_s, || self.reset())?;
         let a = Matrix3::identity() - w.cross_matrix() * dt_s;
         // Gyro noise turns f by an angle of variance θ²·T0: |f|² of that, on every axis.
         let q = self.settings.gyro_arw_rad_sqrt_s.powi(2) * dt_s * self.f.norm_squared();

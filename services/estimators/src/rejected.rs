@@ -65,3 +65,14 @@ pub fn step(dt_s: f64, max_s: f64) -> Result<(), Rejected> {
         Err(Rejected::BadStep { dt_s, max_s })
     }
 }
+
+/// [`step`] for a filter that integrates over its steps: a gap (a finite step longer than
+/// `max_s`) also calls `reset`, because the state no longer follows the body and must start
+/// again from the next sample.
+pub fn step_or_reset(dt_s: f64, max_s: f64, reset: impl FnOnce()) -> Result<(), Rejected> {
+    let checked = step(dt_s, max_s);
+    if checked.is_err() && dt_s.is_finite() && dt_s > max_s {
+        reset();
+    }
+    checked
+}

@@ -253,12 +253,7 @@ impl LnsFilter {
         if !self.status.initialised {
             return Ok(());
         }
-        if let Err(e) = rejected::step(dt_s, self.settings.max_step_s) {
-            if dt_s.is_finite() && dt_s > self.settings.max_step_s {
-                self.reset();
-            }
-            return Err(e);
-        }
+        rejected::step_or_reset(dt_s, self.settings.max_step_s, || self.reset())?;
         self.integrate_odometry();
         let s = &self.settings;
         let phi = transition(dt_s, &s.markov);
