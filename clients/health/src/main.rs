@@ -28,10 +28,13 @@ use monitor::Monitor;
 pub const DETECTION_PERIOD_NS: u64 = 10_000_000;
 
 /// Longest time the monitor goes on judging liveness from one node listing while every
-/// publisher keeps publishing (a listing parses every node's details file, and at the
-/// detection rate it was two thirds of the pipeline's CPU time). A publisher that falls
-/// behind, or whose node was not alive, gets a fresh listing at the next detection instead.
-pub const LISTING_REFRESH_NS: u64 = 200_000_000;
+/// publisher keeps publishing (a publisher that publishes is alive). A listing parses every
+/// node's details file: a few milliseconds of CPU, which on 2 cores delays the drivers; at one
+/// listing every 200 ms, 1 % of the 1 kHz pipeline's states were 5 ms old (`shmfusion bench
+/// --imu-fusion-rate 1000`: sample-to-estimate p99 5.1 ms, against 0.8 ms at one every 5 s).
+/// A publisher that falls behind, or whose node was not alive, gets a fresh listing at the
+/// next detection instead, so a kill is still seen within a detection period or two.
+pub const LISTING_REFRESH_NS: u64 = 5_000_000_000;
 
 fn main() -> ExitCode {
     shmfusion_runtime::run("health", run)
