@@ -14,15 +14,25 @@ use crate::{program, Started};
 /// The x-io recording: `$SHMFUSION_DATA/xio-fusion/sensor_data.csv`, or `shared/data/...` in the
 /// nearest ancestor of this crate that has it (the repository sits beside `shared/`).
 pub fn xio_file() -> PathBuf {
-    const REL: &str = "xio-fusion/sensor_data.csv";
+    find_xio_file().unwrap_or_else(|| {
+        panic!(
+            "{XIO_REL} not found beside any ancestor of {} (set SHMFUSION_DATA)",
+            env!("CARGO_MANIFEST_DIR")
+        )
+    })
+}
+
+const XIO_REL: &str = "xio-fusion/sensor_data.csv";
+
+/// The x-io recording where [`xio_file`] looks for it, or `None` when it is not there.
+pub fn find_xio_file() -> Option<PathBuf> {
     if let Some(dir) = std::env::var_os("SHMFUSION_DATA") {
-        return PathBuf::from(dir).join(REL);
+        return Some(PathBuf::from(dir).join(XIO_REL)).filter(|p| p.is_file());
     }
-    let here = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    here.ancestors()
-        .map(|a| a.join("shared/data").join(REL))
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .ancestors()
+        .map(|a| a.join("shared/data").join(XIO_REL))
         .find(|p| p.is_file())
-        .unwrap_or_else(|| panic!("{REL} not found beside any ancestor of {}", here.display()))
 }
 
 /// Drains `subscriber` until `want` samples came or `timeout` passed (polling every 2 ms, well

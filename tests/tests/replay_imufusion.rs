@@ -5,12 +5,12 @@
 //! every configured estimator is printed. Replay is deterministic: two runs write the same
 //! bytes.
 //!
-//! The recording lives outside the repository (`SHMFUSION_DATA`, default `/work/shared/data`);
+//! The recording lives outside the repository (`SHMFUSION_DATA`, or `shared/data` beside the repository);
 //! CI must have it and the `imufusion` package (`.ci/run` installs it); elsewhere the test is
 //! skipped, loudly, when either is missing.
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use shmfusion_tests::run;
 
@@ -22,11 +22,6 @@ use shmfusion_tests::run;
 /// accelerometer; outside 60–80 s it agrees within 0.7° RMS per 10 s. `gravity_kf` (1.04°/0.27°)
 /// differs from imufusion in the same spin, for the same reason. Their bounds guard those figures.
 const HELD: [(&str, f64); 3] = [("ahrs", 1.0), ("error_state", 1.2), ("gravity_kf", 1.2)];
-
-fn recording() -> PathBuf {
-    let data = std::env::var_os("SHMFUSION_DATA").unwrap_or("/work/shared/data".into());
-    Path::new(&data).join("xio-fusion/sensor_data.csv")
-}
 
 /// Whether a prerequisite is there; outside CI a missing one skips the test.
 fn available(what: &str, present: bool) -> bool {
@@ -56,12 +51,13 @@ fn number(field: &str) -> f64 {
 
 #[test]
 fn replay_roll_and_pitch_agree_with_imufusion() {
-    let input = recording();
-    if !available(&input.display().to_string(), input.is_file())
+    let found = shmfusion_tests::sources::find_xio_file();
+    if !available("x-io's recording (SHMFUSION_DATA)", found.is_some())
         || !shmfusion_tests::python::has_module("imufusion")
     {
         return;
     }
+    let input = found.expect("checked above");
     let dir = tempfile::tempdir().unwrap();
     let config = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/xio_replay.toml");
     let replay = |name: &str| {
