@@ -49,6 +49,13 @@ impl Estimate {
         }
     }
 
+    /// The navigation-frame acceleration, gravity removed, of a body whose accelerometer reads
+    /// `specific_force` at this estimate's attitude.
+    pub fn set_acceleration_from(&mut self, specific_force: &Vector3<f64>) {
+        self.acceleration =
+            self.attitude * specific_force - Vector3::new(0.0, 0.0, crate::STANDARD_GRAVITY);
+    }
+
     /// Whether every number is finite (variances may be the negative "not estimated").
     pub fn is_finite(&self) -> bool {
         let q = self.attitude.quaternion().coords;

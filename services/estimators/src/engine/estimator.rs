@@ -15,6 +15,18 @@ pub enum Handled {
     Refused,
 }
 
+impl Handled {
+    /// A sample whose update `updated` or not: a gated update (the filter judged the reading
+    /// implausible) still moved an initialised filter on in time, so the sample counts as used.
+    pub fn after_update(updated: bool, initialised: bool) -> Self {
+        if updated || initialised {
+            Handled::Used
+        } else {
+            Handled::Refused
+        }
+    }
+}
+
 /// One estimation method, driven by the engine.
 ///
 /// The engine hands it every accepted sample in time order, then asks for the estimate at each

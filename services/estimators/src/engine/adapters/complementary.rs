@@ -1,14 +1,11 @@
 //! The complementary filter (§5.3, eq. 5.18) behind the engine's interface: every IMU sample is
 //! one filter step, with the newest magnetometer field if it is recent enough.
 
-use nalgebra::Vector3;
-
 use crate::attitude::{euler_rates, wrap_pi};
 use crate::complementary::{ComplementaryFilter, ComplementarySettings, Euler};
 use crate::engine::estimate::Estimate;
 use crate::engine::estimator::{ComplementaryConfig, Estimator, Handled};
 use crate::engine::sample::{ImuSample, MagSample, Sample};
-use crate::STANDARD_GRAVITY;
 
 /// The longest a state is carried forward past its newest IMU sample, s.
 const MAX_EXTRAPOLATION_S: f64 = 0.05;
@@ -84,8 +81,7 @@ impl Estimator for Complementary {
             yaw: wrap_pi(a.yaw + rates.z * ahead_s),
         };
         let mut estimate = Estimate::attitude_only(t_s, euler, imu.angular_rate);
-        estimate.acceleration =
-            estimate.attitude * imu.specific_force - Vector3::new(0.0, 0.0, STANDARD_GRAVITY);
+        estimate.set_acceleration_from(&imu.specific_force);
         if let Some(variance) = self.attitude_variance {
             estimate.covariance_diagonal[..3].fill(variance);
         }

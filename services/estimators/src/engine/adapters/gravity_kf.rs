@@ -3,15 +3,12 @@
 //! force. Roll and pitch come from the filtered gravity direction; yaw is the integrated rate
 //! (gravity does not observe it), so its variance is reported as not estimated.
 
-use nalgebra::Vector3;
-
 use super::imu_steps::{new_reset, ImuSteps};
 use crate::complementary::Euler;
 use crate::engine::estimate::Estimate;
 use crate::engine::estimator::{Estimator, Handled};
 use crate::engine::sample::Sample;
 use crate::gravity_kf::{GravityKf, GravityKfSettings};
-use crate::STANDARD_GRAVITY;
 
 pub struct GravityKfAdapter {
     filter: GravityKf,
@@ -46,11 +43,8 @@ impl Estimator for GravityKfAdapter {
             }
         }
         // A gated accelerometer reading (the robot accelerating) still propagated the state.
-        match self.filter.update_accel(&imu.specific_force) {
-            Ok(_) => Handled::Used,
-            Err(_) if self.filter.status().initialised => Handled::Used,
-            Err(_) => Handled::Refused,
-        }
+        let updated = self.filter.update_accel(&imu.specific_force).is_ok();
+        Handled::after_update(updated, self.filter.status().initialised)
     }
 
     fn estimate(&mut self, t_s: f64) -> Option<Estimate> {
@@ -58,8 +52,7 @@ impl Estimator for GravityKfAdapter {
         let (roll, pitch, yaw) = self.filter.euler()?;
         let mut estimate =
             Estimate::attitude_only(t_s, Euler { roll, pitch, yaw }, imu.angular_rate);
-        estimate.acceleration =
-            estimate.attitude * imu.specific_force - Vector3::new(0.0, 0.0, STANDARD_GRAVITY);
+        estimate.set_acceleration_from(&imu.specific_force);
         // First order: an error of f across its direction turns it by (error / |f|) rad.
         let p = self.filter.covariance();
         let f2 = self.filter.state().norm_squared().max(1e-6);

@@ -12,7 +12,6 @@ use crate::engine::estimator::{Estimator, Handled};
 use crate::engine::sample::Sample;
 use crate::lns::model::{ALPHA, BETA, CHI, GYRO_ERROR};
 use crate::lns::{LnsFilter, LnsSettings};
-use crate::STANDARD_GRAVITY;
 
 pub struct LnsAdapter {
     filter: LnsFilter,
@@ -44,15 +43,12 @@ impl Estimator for LnsAdapter {
                 return Handled::Refused;
             }
         }
-        match self
+        // Gated: the prediction stands, the sample still moved the filter on in time.
+        let updated = self
             .filter
             .update_imu(&imu.specific_force, &imu.angular_rate)
-        {
-            Ok(_) => Handled::Used,
-            // Gated: the prediction stands, the sample still moved the filter on in time.
-            Err(_) if self.filter.status().initialised => Handled::Used,
-            Err(_) => Handled::Refused,
-        }
+            .is_ok();
+        Handled::after_update(updated, self.filter.status().initialised)
     }
 
     fn estimate(&mut self, t_s: f64) -> Option<Estimate> {
@@ -66,8 +62,7 @@ impl Estimator for LnsAdapter {
             Euler { roll, pitch, yaw },
             imu.angular_rate - gyro_error,
         );
-        estimate.acceleration =
-            estimate.attitude * imu.specific_force - Vector3::new(0.0, 0.0, STANDARD_GRAVITY);
+        estimate.set_acceleration_from(&imu.specific_force);
         let odometry = self.filter.odometry();
         let (s, c) = yaw.sin_cos();
         estimate.velocity = Some(Vector3::new(c, s, 0.0) * odometry.speed_m_s);
