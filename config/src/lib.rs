@@ -39,7 +39,7 @@ pub use model::{
     ComplementarySettings, Compression, Config, ControllerSettings, ErrorStateSettings,
     EstimatorMethod, EstimatorSettings, FusionSettings, HealthSettings, LoggerSettings,
     NoiseSettings, Polled, PollingSettings, Process, Role, SensorKind, SensorSettings, SimScenario,
-    SimSettings, Source, DEFAULT_CHUNK_SIZE_BYTES, DEFAULT_SIM_SCENARIO, DEFAULT_SIM_SEED,
+    SimSettings, Source, Trigger, DEFAULT_CHUNK_SIZE_BYTES, DEFAULT_SIM_SCENARIO, DEFAULT_SIM_SEED,
     DEFAULT_STALE_AFTER_PERIODS, DEFAULT_TAU_S, MIN_CHUNK_SIZE_BYTES,
 };
 pub use prefilter::{ChannelFilter, Extrapolation, PrefilterConfig, PREFILTER_CHANNELS};

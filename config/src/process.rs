@@ -13,7 +13,7 @@ use crate::estimator::{decode_estimators, optional_positive, DecodedEstimator};
 use crate::fields::{with_article, Field, Result, Section};
 use crate::model::{
     Compression, ControllerSettings, FusionSettings, HealthSettings, LoggerSettings, Process, Role,
-    SensorKind, SensorSettings, Source, DEFAULT_STALE_AFTER_PERIODS, MIN_CHUNK_SIZE_BYTES,
+    SensorKind, SensorSettings, Source, Trigger, DEFAULT_STALE_AFTER_PERIODS, MIN_CHUNK_SIZE_BYTES,
 };
 use crate::sim_source::{sim_settings, GNSS_RATE_HZ};
 use crate::validate::{is_positive, is_valid_chunk_size, is_valid_name, NAME_RULE, RATE_RULE};
@@ -42,7 +42,7 @@ const FUSION_KEYS: &[&str] = &[
     "calibration",
     "prefilter",
 ];
-const CONTROLLER_KEYS: &[&str] = &["name", "kind", "rate_hz", "estimator"];
+const CONTROLLER_KEYS: &[&str] = &["name", "kind", "rate_hz", "estimator", "trigger"];
 const HEALTH_KEYS: &[&str] = &["name", "kind", "rate_hz", "stale_after_periods"];
 const LOGGER_KEYS: &[&str] = &["name", "kind", "compression", "chunk_size_bytes"];
 
@@ -211,9 +211,19 @@ fn controller_settings<'a>(section: &Section<'a>) -> Result<(ControllerSettings,
         "estimator",
         "for a process of kind controller (the name of a fusion process)",
     )?;
+    let trigger = match section.string("trigger")? {
+        None => Trigger::default(),
+        Some((field, name)) => Trigger::from_name(name).ok_or_else(|| {
+            field.error(
+                &section.doc,
+                format!("unknown trigger `{name}` (expected state or rate)"),
+            )
+        })?,
+    };
     let settings = ControllerSettings {
         rate_hz,
         estimator: estimator.to_string(),
+        trigger,
     };
     Ok((settings, field))
 }

@@ -10,7 +10,7 @@ use crate::calibration::CalibrationTable;
 use crate::device_source::{DeviceSource, SourceTable};
 use crate::model::{
     ComplementarySettings, Compression, Config, ErrorStateSettings, EstimatorMethod, NoiseSettings,
-    Role, Source,
+    Role, Source, Trigger,
 };
 
 /// The file's top level, in the order people expect to read it.
@@ -36,6 +36,8 @@ struct ProcessTable<'a> {
     /// A controller's estimator name, or a fusion process's estimator tables.
     #[serde(skip_serializing_if = "Option::is_none")]
     estimator: Option<EstimatorKey<'a>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    trigger: Option<Trigger>,
     #[serde(skip_serializing_if = "Option::is_none")]
     stale_after_periods: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -97,6 +99,7 @@ impl<'a> ProcessTable<'a> {
             rate_hz: role.rate_hz(),
             source: None,
             estimator: None,
+            trigger: None,
             stale_after_periods: None,
             compression: None,
             chunk_size_bytes: None,
@@ -161,7 +164,8 @@ impl<'a> ProcessTable<'a> {
                 table.prefilter = (!fusion.prefilter.is_empty()).then_some(&fusion.prefilter);
             }
             Role::Controller(controller) => {
-                table.estimator = Some(EstimatorKey::Name(&controller.estimator))
+                table.estimator = Some(EstimatorKey::Name(&controller.estimator));
+                table.trigger = Some(controller.trigger);
             }
             Role::Health(health) => table.stale_after_periods = Some(health.stale_after_periods),
             Role::Logger(logger) => {

@@ -7,7 +7,7 @@ use crate::{
 
 /// The version of every layout in this crate. Bump it (and the `vN` in every `type_name`) with
 /// any change to any payload.
-pub const LAYOUT_VERSION: u32 = 2;
+pub const LAYOUT_VERSION: u32 = 3;
 
 /// The kinds of channel a shmfusion pipeline has; each is one payload type.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -125,7 +125,7 @@ mod tests {
     fn service_names_are_prefixed_and_versioned() {
         assert_eq!(
             service_name("sf", LAYOUT_VERSION, Channel::Imu, "imu0"),
-            "sf/v2/imu/imu0"
+            "sf/v3/imu/imu0"
         );
     }
 

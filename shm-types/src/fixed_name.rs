@@ -6,7 +6,7 @@ use serde::{Deserialize, Deserializer, Serialize, Serializer};
 /// zero-padded. It serialises as a plain JSON string.
 #[repr(C)]
 #[derive(Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[type_name("shmfusion/v2/FixedName")]
+#[type_name("shmfusion/v3/FixedName")]
 pub struct FixedName {
     pub bytes: [u8; 32],
 }

@@ -12,6 +12,11 @@ pub const COVARIANCE_STATES: usize = 15;
 /// Set in [`FusedState::status`] when the estimator detected divergence and reset itself.
 pub const STATUS_DIVERGED_RESET: u32 = 1 << 31;
 
+/// Set in [`FusedState::status`] when the IMU was silent for longer than the estimator can
+/// integrate across (the sensor or the fusion daemon was held up) and it started afresh from
+/// the samples after the gap: a gap, not a divergence.
+pub const STATUS_RESTARTED_AFTER_GAP: u32 = 1 << 30;
+
 /// Status bits of one sensor kind in [`FusedState::status`]. Each kind has three bits, at
 /// `3 * SensorIndex`: used (it went into this estimate), stale (nothing new within its
 /// deadline) and rejected (an input of it failed the checks or a pre-filter since the
@@ -34,7 +39,7 @@ pub mod sensor_status {
 #[derive(
     Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema,
 )]
-#[type_name("shmfusion/v2/FusedState")]
+#[type_name("shmfusion/v3/FusedState")]
 pub struct FusedState {
     /// `sample_ns` is the time the estimate refers to: the estimator's tick (tick k of an
     /// estimator of rate r at the daemon's start + k/r), with every sample up to it used.
@@ -46,6 +51,9 @@ pub struct FusedState {
     /// Sensor status bits ([`sensor_status`]) and [`STATUS_DIVERGED_RESET`].
     pub status: u32,
     pub reserved: u32,
+    /// `sample_ns` of the newest IMU sample the estimate holds (0: none yet): where the
+    /// latency from a measurement to an estimate, and on to a command, is counted from.
+    pub imu_sample_ns: u64,
     /// Attitude, body to navigation frame, unit quaternion (w, x, y, z).
     pub attitude_wxyz: [f64; 4],
     pub roll_rad: f64,
@@ -68,11 +76,14 @@ pub struct FusedState {
 #[derive(
     Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema,
 )]
-#[type_name("shmfusion/v2/ControllerCommand")]
+#[type_name("shmfusion/v3/ControllerCommand")]
 pub struct ControllerCommand {
     pub header: Header,
     /// Sequence number of the fused state the command was computed from.
     pub state_seq: u64,
+    /// That state's [`FusedState::imu_sample_ns`]: the IMU sample this command answers (0: no
+    /// state, or one without an IMU sample).
+    pub imu_sample_ns: u64,
     /// Age of that state when the controller acted on it: its `sample_ns` to the controller's
     /// tick, ns.
     pub state_age_ns: u64,

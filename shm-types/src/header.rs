@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 #[derive(
     Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend, Serialize, Deserialize, JsonSchema,
 )]
-#[type_name("shmfusion/v2/Header")]
+#[type_name("shmfusion/v3/Header")]
 pub struct Header {
     /// Per-publisher sequence number: 0 for the first sample, then +1 for every sample sent.
     /// A subscriber that sees a jump has missed samples.

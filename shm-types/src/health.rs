@@ -29,7 +29,7 @@ pub enum HealthState {
 #[derive(
     Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend, Serialize, Deserialize, JsonSchema,
 )]
-#[type_name("shmfusion/v2/CorruptCounts")]
+#[type_name("shmfusion/v3/CorruptCounts")]
 pub struct CorruptCounts {
     /// A NaN or infinite number in the payload.
     pub non_finite: u64,
@@ -63,7 +63,7 @@ pub enum ReportTrigger {
 #[derive(
     Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema,
 )]
-#[type_name("shmfusion/v2/HealthEntry")]
+#[type_name("shmfusion/v3/HealthEntry")]
 pub struct HealthEntry {
     /// The publishing process's configured name.
     pub name: FixedName,
@@ -94,7 +94,7 @@ pub struct HealthEntry {
 #[derive(
     Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema,
 )]
-#[type_name("shmfusion/v2/HealthReport")]
+#[type_name("shmfusion/v3/HealthReport")]
 pub struct HealthReport {
     pub header: Header,
     /// How many of `entries` are filled.

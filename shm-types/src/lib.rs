@@ -47,7 +47,7 @@
 //!
 //! # Service names and layout version
 //! Every service is named `{prefix}/v{LAYOUT_VERSION}/{channel}/{process}`, for instance
-//! `shmfusion/v2/imu/imu`. [`LAYOUT_VERSION`] changes whenever any layout here changes, and the
+//! `shmfusion/v3/imu/imu`. [`LAYOUT_VERSION`] changes whenever any layout here changes, and the
 //! iceoryx2 type names carry it as well, so a process built from another layout finds either no
 //! service or a type mismatch; the runtime turns both into a clear refusal.
 
@@ -63,6 +63,7 @@ pub use channel::{service_name, Channel, Payload, LAYOUT_VERSION};
 pub use fixed_name::FixedName;
 pub use fused::{
     sensor_status, ControllerCommand, FusedState, COVARIANCE_STATES, STATUS_DIVERGED_RESET,
+    STATUS_RESTARTED_AFTER_GAP,
 };
 pub use header::Header;
 pub use health::{

@@ -21,7 +21,7 @@ pub enum SensorIndex {
 #[derive(
     Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema,
 )]
-#[type_name("shmfusion/v2/ImuSample")]
+#[type_name("shmfusion/v3/ImuSample")]
 pub struct ImuSample {
     pub header: Header,
     /// Specific force (what an accelerometer measures: acceleration minus gravity), m/s².
@@ -38,7 +38,7 @@ pub struct ImuSample {
 #[derive(
     Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema,
 )]
-#[type_name("shmfusion/v2/MagSample")]
+#[type_name("shmfusion/v3/MagSample")]
 pub struct MagSample {
     pub header: Header,
     pub field_ut: [f64; 3],
@@ -49,7 +49,7 @@ pub struct MagSample {
 #[derive(
     Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema,
 )]
-#[type_name("shmfusion/v2/ClimateSample")]
+#[type_name("shmfusion/v3/ClimateSample")]
 pub struct ClimateSample {
     pub header: Header,
     pub temperature_c: f64,
@@ -63,7 +63,7 @@ pub struct ClimateSample {
 #[derive(
     Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema,
 )]
-#[type_name("shmfusion/v2/RangeSample")]
+#[type_name("shmfusion/v3/RangeSample")]
 pub struct RangeSample {
     pub header: Header,
     /// Counter value between emission and echo (round trip), in counter periods.
@@ -96,7 +96,7 @@ pub enum FixKind {
 #[derive(
     Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema,
 )]
-#[type_name("shmfusion/v2/GnssFix")]
+#[type_name("shmfusion/v3/GnssFix")]
 pub struct GnssFix {
     pub header: Header,
     pub latitude_rad: f64,

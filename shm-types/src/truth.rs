@@ -11,7 +11,7 @@ use crate::Header;
 #[derive(
     Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema,
 )]
-#[type_name("shmfusion/v2/TruthSample")]
+#[type_name("shmfusion/v3/TruthSample")]
 pub struct TruthSample {
     pub header: Header,
     /// Attitude, body to navigation frame, unit quaternion (w, x, y, z).

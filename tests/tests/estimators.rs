@@ -95,16 +95,34 @@ kind = "logger"
             .topics
             .get(&format!("/fused/{estimator}"))
             .unwrap_or_else(|| panic!("no service of {estimator}: {:?}", log.topics.keys()));
-        // Each state refers to its own tick: consecutive ones are one period apart (or a whole
-        // number of periods, where a tick had no estimate yet).
+        // Each state refers to its own tick: consecutive ones are as many periods apart as
+        // their tick numbers, except where the loop moved its phase to follow the IMU's (by
+        // less than half a loop period; rarely, as the IMU's wake-up times wander with the
+        // machine's load).
         let period_ns = 1e9 / rate;
+        let loop_period_ns = 1e9 / 200.0;
+        let mut phase_moves = 0;
         for pair in states.windows(2) {
-            let gap = (pair[1].log_time - pair[0].log_time) as f64 / period_ns;
-            assert!(
-                (gap - gap.round()).abs() < 1e-3 && gap >= 1.0,
-                "{estimator}: {gap} periods"
-            );
+            let gap = (pair[1].log_time - pair[0].log_time) as f64;
+            let ticks =
+                pair[1].json["tick"].as_u64().unwrap() - pair[0].json["tick"].as_u64().unwrap();
+            assert!(ticks >= 1, "{estimator}: tick numbers go up");
+            let moved = gap - ticks as f64 * period_ns;
+            if moved.abs() > 1e3 {
+                phase_moves += 1;
+                assert!(
+                    moved.abs() <= loop_period_ns / 2.0 + 1.0,
+                    "{estimator}: moved by {moved} ns between ticks {} and {}",
+                    pair[0].json["tick"],
+                    pair[1].json["tick"]
+                );
+            }
         }
+        assert!(
+            phase_moves * 10 <= states.len(),
+            "{estimator}: the phase moved {phase_moves} times in {} states",
+            states.len()
+        );
         let span_s = (states.last().unwrap().log_time - states[0].log_time) as f64 * 1e-9;
         let expected = rate * span_s + 1.0;
         assert!(

@@ -12,6 +12,7 @@ pub fn compute(state: Option<&FusedState>, now_ns: u64, max_age_ns: u64) -> Cont
     let mut cmd = ControllerCommand::default();
     let Some(state) = state else { return cmd };
     cmd.state_seq = state.header.seq;
+    cmd.imu_sample_ns = state.imu_sample_ns;
     cmd.state_age_ns = now_ns.saturating_sub(state.header.sample_ns);
     let angles = [state.roll_rad, state.pitch_rad, state.yaw_rad];
     let usable = cmd.state_age_ns <= max_age_ns && angles.iter().all(|a| a.is_finite());

@@ -9,6 +9,7 @@
 
 mod liveness;
 mod monitor;
+mod rate_window;
 
 use std::process::ExitCode;
 
@@ -66,11 +67,9 @@ fn run(context: ProcessContext) -> anyhow::Result<()> {
     let mut next_report = monotonic_ns() + report_period_ns;
     let mut next_detection = monotonic_ns();
     let mut listing: Option<(u64, Option<_>)> = None;
+    context.ready();
     while !context.should_stop() {
-        let deadline = context
-            .stop_at_ns
-            .map_or(next_report, |s| next_report.min(s))
-            .min(next_detection);
+        let deadline = context.bounded(next_report).min(next_detection);
         inbox.wait_until(deadline)?;
         for (index, s) in subscribers.iter().enumerate() {
             s.drain_screened(&mut orders[index], &mut |header, fault| {

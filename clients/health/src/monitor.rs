@@ -4,7 +4,7 @@
 //! only when it reports: a kill is seen within one detection period of iceoryx2 listing the node
 //! dead, a silence within one detection period of passing its stale deadline.
 
-use std::collections::{HashMap, VecDeque};
+use std::collections::HashMap;
 
 use shm_types::{
     CorruptCounts, FixedName, Header, HealthEntry, HealthReport, HealthState, ReportTrigger,
@@ -14,6 +14,7 @@ use shmfusion_runtime::screen::{self, Fault};
 use shmfusion_runtime::topology::PublishedChannel;
 
 use crate::liveness::NodeLiveness;
+use crate::rate_window::RateWindow;
 
 /// A publisher faster than this multiple of its nominal rate is flooding.
 const FLOOD_FACTOR: f64 = 2.0;
@@ -22,11 +23,12 @@ const FLOOD_FACTOR: f64 = 2.0;
 const LISTING_SLACK_NS: u64 = 2_000_000;
 /// The shortest silence that counts as stale.
 const MIN_STALE_NS: u64 = 50_000_000;
-/// The rate is measured over this sliding window (long enough for a 5 Hz channel to show a
-/// handful of samples, short enough that a flood shows within a fraction of it).
-const RATE_WINDOW_NS: u64 = 1_000_000_000;
-/// The rate is not judged before this much of the window has passed.
+/// The rate is not judged before this much of its window (a second, [`RateWindow`]) has
+/// passed: a flood shows within a fifth of a second.
 const MIN_RATE_WINDOW_NS: u64 = 200_000_000;
+/// Samples a window may hold beyond [`FLOOD_FACTOR`] × nominal before it is a flood: a slow
+/// channel (5 Hz GNSS) has one or two in a short window, which is no rate yet.
+const FLOOD_SLACK_SAMPLES: f64 = 2.0;
 
 struct Track {
     label: String,
@@ -35,8 +37,10 @@ struct Track {
     nominal_rate_hz: f64,
     stale_after_ns: u64,
     received: u64,
-    /// Receive counts of the rate window, one per evaluation: (time, received so far).
-    window: VecDeque<(u64, u64)>,
+    /// Samples counted by publish time over the last second.
+    window: RateWindow,
+    /// Whether the window holds more than a flood's worth at the last evaluation.
+    flooding: bool,
     newest_publish_ns: Option<u64>,
     gaps: u64,
     corrupt: CorruptCounts,
@@ -49,22 +53,13 @@ struct Track {
 }
 
 impl Track {
-    /// The rate over the sliding window ending at `now_ns`, or `None` while the window is short.
-    fn measure_rate(&mut self, now_ns: u64) -> Option<f64> {
-        self.window.push_back((now_ns, self.received));
-        while self
-            .window
-            .front()
-            .is_some_and(|&(t, _)| now_ns - t > RATE_WINDOW_NS)
-        {
-            self.window.pop_front();
-        }
-        let &(oldest_ns, oldest_count) = self.window.front()?;
-        let span_ns = now_ns - oldest_ns;
-        if span_ns < MIN_RATE_WINDOW_NS {
-            return None;
-        }
-        Some((self.received - oldest_count) as f64 / (span_ns as f64 * 1e-9))
+    /// Measures the rate at `now_ns` (0 while the window is short) and whether it is a flood.
+    fn measure_rate(&mut self, now_ns: u64) {
+        let measured = self.window.measure(now_ns, MIN_RATE_WINDOW_NS);
+        self.rate_hz = measured.map_or(0.0, |m| m.rate_hz());
+        self.flooding = measured.is_some_and(|m| {
+            m.count as f64 > FLOOD_FACTOR * self.nominal_rate_hz * m.span_s + FLOOD_SLACK_SAMPLES
+        });
     }
 }
 
@@ -98,7 +93,8 @@ impl Monitor {
                 // Never below 50 ms: a scheduler hiccup on a loaded machine is not a stall.
                 stale_after_ns: ((stale_after_periods * 1e9 / c.rate_hz) as u64).max(MIN_STALE_NS),
                 received: 0,
-                window: VecDeque::new(),
+                window: RateWindow::default(),
+                flooding: false,
                 newest_publish_ns: None,
                 gaps: 0,
                 corrupt: CorruptCounts::default(),
@@ -120,6 +116,7 @@ impl Monitor {
     pub fn saw(&mut self, index: usize, header: &Header, fault: Option<Fault>) {
         let t = &mut self.tracks[index];
         t.received += 1;
+        t.window.saw(header.publish_ns);
         t.newest_publish_ns = Some(
             t.newest_publish_ns
                 .map_or(header.publish_ns, |p| p.max(header.publish_ns)),
@@ -158,12 +155,11 @@ impl Monitor {
     ) -> Vec<Transition> {
         let mut transitions = Vec::new();
         for t in &mut self.tracks {
-            let rate = t.measure_rate(now_ns);
-            t.rate_hz = rate.unwrap_or(0.0);
+            t.measure_rate(now_ns);
             let age_ns = t.newest_publish_ns.map(|p| now_ns.saturating_sub(p));
             let node = nodes.map(|n| n.get(&t.process).copied());
             t.node_alive = matches!(node, Some(Some(NodeLiveness::Alive)));
-            let state = classify(node, age_ns, t.stale_after_ns, rate, t.nominal_rate_hz);
+            let state = classify(node, age_ns, t.stale_after_ns, t.flooding);
             if state != t.state {
                 let since_start_ms = now_ns.saturating_sub(self.started_ns) as f64 * 1e-6;
                 tracing::warn!(
@@ -232,13 +228,12 @@ impl Monitor {
 }
 
 /// The verdict on one publisher. `node` is `None` when liveness is unknown, `Some(None)` when
-/// its node is not listed at all; `rate_hz` is `None` while the rate window is too short.
+/// its node is not listed at all.
 fn classify(
     node: Option<Option<NodeLiveness>>,
     age_ns: Option<u64>,
     stale_after_ns: u64,
-    rate_hz: Option<f64>,
-    nominal_rate_hz: f64,
+    flooding: bool,
 ) -> HealthState {
     match (node, age_ns) {
         (Some(Some(NodeLiveness::Dead)), _) => HealthState::Dead,
@@ -246,7 +241,7 @@ fn classify(
         (Some(None), Some(_)) => HealthState::Dead,
         (_, None) => HealthState::Waiting,
         (_, Some(age)) if age > stale_after_ns => HealthState::Stale,
-        _ if rate_hz.is_some_and(|r| r > FLOOD_FACTOR * nominal_rate_hz) => HealthState::Flood,
+        _ if flooding => HealthState::Flood,
         _ => HealthState::Ok,
     }
 }

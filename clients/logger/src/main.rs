@@ -57,14 +57,11 @@ fn run(context: ProcessContext) -> anyhow::Result<()> {
     // SUBSCRIBER_BUFFER samples, many batch periods even at 1 kHz.
     let mut schedule = Schedule::new(monotonic_ns(), 1e9 / DRAIN_PERIOD_NS as f64);
     let mut next_flush = monotonic_ns() + FLUSH_PERIOD_NS;
+    context.ready();
     while !context.should_stop() {
         if let Due::Wait { deadline_ns } = schedule.due(monotonic_ns()) {
             // A signal cuts the sleep short; the loop condition then sees it.
-            sleep_until_ns(
-                context
-                    .stop_at_ns
-                    .map_or(deadline_ns, |s| deadline_ns.min(s)),
-            );
+            sleep_until_ns(context.bounded(deadline_ns));
             continue;
         }
         recorder.take(&subscribers)?;

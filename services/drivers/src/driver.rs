@@ -46,6 +46,7 @@ pub fn run_fallible<T: Payload>(
             "sampling at the polling program's slots"
         );
     }
+    context.ready();
     while !context.should_stop() {
         match schedule.due(monotonic_ns()) {
             Due::Tick { .. } => {
@@ -73,7 +74,7 @@ pub fn run_fallible<T: Payload>(
             }
             Due::Wait { deadline_ns } => {
                 // A signal cuts the sleep short; the loop condition then sees it.
-                sleep_until_ns(stop_bound(&context, deadline_ns));
+                sleep_until_ns(context.bounded(deadline_ns));
             }
         }
     }
@@ -105,13 +106,6 @@ pub fn schedule(
             p.offsets_ns.clone(),
         ),
     }
-}
-
-/// Never sleeps past the end of `--duration`.
-pub(crate) fn stop_bound(context: &ProcessContext, deadline_ns: u64) -> u64 {
-    context
-        .stop_at_ns
-        .map_or(deadline_ns, |stop| deadline_ns.min(stop))
 }
 
 /// The `main` of the driver binary for `kind`: runs the configured source of that sensor.

@@ -8,7 +8,6 @@ use shmfusion_runtime::Schedule;
 pub struct Probe {
     tick_jitter: Series,
     sample_to_estimate: Series,
-    newest_used_ns: Option<u64>,
 }
 
 impl Probe {
@@ -16,7 +15,6 @@ impl Probe {
         Self {
             tick_jitter: Series::new("tick_jitter"),
             sample_to_estimate: Series::new("sample_to_estimate"),
-            newest_used_ns: None,
         }
     }
 
@@ -25,13 +23,10 @@ impl Probe {
         self.tick_jitter.record(now_ns.saturating_sub(deadline_ns));
     }
 
-    /// A state holding IMU samples up to `newest_sample_ns` (this tick's newest, if any) was
+    /// A state whose newest IMU sample was stamped `imu_sample_ns` (if it holds one) was
     /// published at `publish_ns`.
-    pub fn published(&mut self, newest_sample_ns: Option<u64>, publish_ns: u64) {
-        if let Some(t) = newest_sample_ns {
-            self.newest_used_ns = Some(self.newest_used_ns.map_or(t, |n| n.max(t)));
-        }
-        if let Some(t) = self.newest_used_ns {
+    pub fn published(&mut self, imu_sample_ns: Option<u64>, publish_ns: u64) {
+        if let Some(t) = imu_sample_ns {
             self.sample_to_estimate.record(publish_ns.saturating_sub(t));
         }
     }

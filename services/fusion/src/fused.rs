@@ -1,15 +1,20 @@
 //! An engine output as the fused-state payload.
 
-use shm_types::{sensor_status, FixedName, FusedState, SensorIndex, STATUS_DIVERGED_RESET};
+use shm_types::{
+    sensor_status, FixedName, FusedState, SensorIndex, STATUS_DIVERGED_RESET,
+    STATUS_RESTARTED_AFTER_GAP,
+};
 use shmfusion_estimators::engine::{Output, Sensor, Status};
 
 /// The payload's status bits of `status`.
 pub fn status_bits(status: &Status) -> u32 {
-    let mut bits = if status.diverged_reset {
-        STATUS_DIVERGED_RESET
-    } else {
-        0
-    };
+    let mut bits = 0;
+    if status.diverged_reset {
+        bits |= STATUS_DIVERGED_RESET;
+    }
+    if status.restarted {
+        bits |= STATUS_RESTARTED_AFTER_GAP;
+    }
     for sensor in Sensor::ALL {
         let index = match sensor {
             Sensor::Imu => SensorIndex::Imu,

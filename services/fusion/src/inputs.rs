@@ -96,6 +96,8 @@ trait AnyInput {
     fn freshness(&self) -> Freshness;
     fn refusals(&self) -> Refusals;
     fn logged(&self) -> &Cell<(u64, u64)>;
+    fn first_seq(&self) -> Option<u64>;
+    fn gaps(&self) -> u64;
 }
 
 impl<T: Payload> AnyInput for Input<T> {
@@ -113,6 +115,12 @@ impl<T: Payload> AnyInput for Input<T> {
     }
     fn logged(&self) -> &Cell<(u64, u64)> {
         &self.logged
+    }
+    fn first_seq(&self) -> Option<u64> {
+        self.subscriber.first_seq()
+    }
+    fn gaps(&self) -> u64 {
+        self.subscriber.gaps()
     }
 }
 
@@ -217,6 +225,18 @@ impl Inputs {
                 input.logged().set((refusals.total(), now_ns));
             }
         }
+    }
+
+    /// What every sensor's subscriber received: the first sequence number (0 when nothing was
+    /// lost before this daemon read it) and the sequence gaps since, for the daemon's summary.
+    pub fn reception_json(&self) -> serde_json::Value {
+        self.all()
+            .map(|i| {
+                let v = serde_json::json!({"first_seq": i.first_seq(), "gaps": i.gaps()});
+                (i.owner().to_string(), v)
+            })
+            .collect::<serde_json::Map<_, _>>()
+            .into()
     }
 
     /// Every sensor's refusals by reason, for the daemon's summary.

@@ -72,6 +72,8 @@ pub struct ProcessContext {
     pub output: Option<PathBuf>,
     /// `--duration` in nanoseconds, if given.
     pub duration_ns: Option<u64>,
+    /// Where [`ProcessContext::ready`] reports to.
+    readiness: crate::readiness::Notifier,
 }
 
 impl ProcessContext {
@@ -83,6 +85,19 @@ impl ProcessContext {
     /// starts its schedule after connecting runs for exactly the duration.
     pub fn count_duration_from(&mut self, start_ns: u64) {
         self.stop_at_ns = self.duration_ns.map(|d| start_ns + d);
+    }
+
+    /// Tells the supervisor that this process is subscribed to everything it reads and about
+    /// to enter its loop ([`crate::readiness`]); `shmfusion up` starts the publishers a reader
+    /// depends on only after this. Only the first call counts.
+    pub fn ready(&self) {
+        self.readiness.notify();
+    }
+
+    /// `deadline_ns`, or the end of `--duration` if that comes first: what a loop sleeps to.
+    pub fn bounded(&self, deadline_ns: u64) -> u64 {
+        self.stop_at_ns
+            .map_or(deadline_ns, |stop| deadline_ns.min(stop))
     }
 
     /// Whether the loop should end: a signal came, or `--duration` is over.
@@ -236,6 +251,7 @@ fn start(kind: &str, args: ProcessArgs) -> anyhow::Result<ProcessContext> {
     let bus = Bus::open(&prefix, &process.name)?;
     let now = monotonic_ns();
     Ok(ProcessContext {
+        readiness: crate::readiness::Notifier::from_env(),
         stop_at_ns: args.duration.map(|d| now + (d * 1e9) as u64),
         epoch_ns: args.epoch_ns.unwrap_or(now),
         output: args.output,

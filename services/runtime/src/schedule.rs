@@ -3,7 +3,10 @@
 //! Tick `k` is due at `start + k·period`, computed from `k` rather than from the previous wake-up,
 //! so lateness never accumulates: after 60 s at 200 Hz a loop has run 12 000 ticks. A loop that
 //! falls far behind (the process was stopped, the machine stalled) skips the ticks it cannot
-//! catch up on instead of running them in a burst, and counts them.
+//! catch up on instead of running them in a burst, and counts them; a loop whose ticks are only
+//! worth their newest ([`Schedule::without_catch_up`], the fusion daemon's) skips every tick
+//! that a newer one has overtaken. A loop that follows another stream's phase moves its start
+//! ([`Schedule::shift`]) and keeps its tick count.
 //!
 //! A phased schedule ([`Schedule::phased`]) repeats a cycle with several ticks at given offsets:
 //! tick `k` is due at `start + (k / m)·cycle + offset[k mod m]`. That is how a sensor follows a
@@ -62,6 +65,28 @@ impl Schedule {
             skipped: 0,
             max_backlog: ((mean_rate_hz / 10.0).ceil() as u64).max(10),
         }
+    }
+
+    /// Runs only the newest due tick when behind: ticks overtaken by a newer one are skipped
+    /// (and counted), never run late one after another. For a loop whose tick publishes a state,
+    /// where a state already superseded when it is published is no use to anyone.
+    pub fn without_catch_up(mut self) -> Self {
+        self.max_backlog = 0;
+        self
+    }
+
+    /// Moves every tick from the next on by `delta_ns` (less than a period either way, so the
+    /// next tick still comes after the last one run). For a loop that follows the phase of
+    /// another stream ([`crate::phase_lock`]).
+    pub fn shift(&mut self, delta_ns: i64) {
+        let bound = self.period_ns() as i64 / 2;
+        let delta = delta_ns.clamp(-bound, bound);
+        self.start_ns = (self.start_ns as i64 + delta).max(0) as u64;
+    }
+
+    /// The deadline of the next tick, without consuming it.
+    pub fn next_deadline(&self) -> u64 {
+        self.deadline_of(self.next_tick)
     }
 
     /// The first cycle start at or after `now_ns` of a cycle that started at `epoch_ns`: where a
@@ -209,6 +234,39 @@ mod tests {
         assert_eq!(Schedule::cycle_start_after(100, 10, 100), 100);
         assert_eq!(Schedule::cycle_start_after(100, 10, 101), 110);
         assert_eq!(Schedule::cycle_start_after(100, 10, 110), 110);
+    }
+
+    #[test]
+    fn without_catch_up_only_the_newest_due_tick_runs() {
+        let mut s = Schedule::new(0, 100.0).without_catch_up();
+        assert!(matches!(s.due(0), Due::Tick { tick: 0, .. }));
+        // 25 ms late: tick 1 was overtaken by tick 2, which runs alone.
+        assert!(matches!(s.due(25_000_000), Due::Tick { tick: 2, .. }));
+        assert_eq!(s.ticks_skipped(), 1);
+        assert!(matches!(
+            s.due(25_000_001),
+            Due::Wait {
+                deadline_ns: 30_000_000
+            }
+        ));
+        // Exactly on time, nothing is skipped.
+        assert!(matches!(s.due(30_000_000), Due::Tick { tick: 3, .. }));
+        assert_eq!(s.ticks_skipped(), 1);
+    }
+
+    #[test]
+    fn a_shift_moves_the_next_ticks_and_keeps_the_count() {
+        let t0 = 1_000_000_000;
+        let mut s = Schedule::new(t0, 100.0);
+        assert!(matches!(s.due(t0), Due::Tick { tick: 0, .. }));
+        s.shift(3_000_000);
+        assert_eq!(s.next_deadline(), t0 + 13_000_000);
+        s.shift(-9_000_000); // clamped to half a period
+        assert_eq!(s.next_deadline(), t0 + 8_000_000);
+        assert!(matches!(
+            s.due(t0 + 8_000_000),
+            Due::Tick { tick: 1, deadline_ns } if deadline_ns == t0 + 8_000_000
+        ));
     }
 
     #[test]

@@ -18,6 +18,9 @@ use crate::wait_mode;
 #[derive(Debug, Default, Clone)]
 pub struct SequenceTracker {
     last_seq: HashMap<u32, u64>,
+    /// The first sequence number received at all: 0 when nothing was lost before the first
+    /// receipt (the reader subscribed before its publisher's first sample).
+    first_seq: Option<u64>,
     gaps: u64,
     duplicates: u64,
 }
@@ -25,6 +28,7 @@ pub struct SequenceTracker {
 impl SequenceTracker {
     /// Records `seq` from `source`; returns how many samples were skipped before it.
     pub fn record(&mut self, source: u32, seq: u64) -> u64 {
+        self.first_seq.get_or_insert(seq);
         let skipped = match self.last_seq.get(&source) {
             Some(&last) if seq > last => seq - last - 1,
             // Equal or lower: a duplicate, or the publisher restarted from 0.
@@ -47,6 +51,10 @@ impl SequenceTracker {
 
     pub fn duplicates(&self) -> u64 {
         self.duplicates
+    }
+
+    pub fn first_seq(&self) -> Option<u64> {
+        self.first_seq
     }
 }
 
@@ -199,8 +207,9 @@ impl<T: Payload> Subscriber<T> {
         self.tracker.borrow().gaps()
     }
 
-    pub fn tracker(&self) -> SequenceTracker {
-        self.tracker.borrow().clone()
+    /// The sequence number of the first sample received (`None`: none yet).
+    pub fn first_seq(&self) -> Option<u64> {
+        self.tracker.borrow().first_seq()
     }
 }
 
@@ -226,5 +235,6 @@ mod tests {
         assert_eq!(t.record(1, 0), 0); // restarted publisher
         assert_eq!(t.gaps(), 2);
         assert_eq!(t.duplicates(), 1);
+        assert_eq!(t.first_seq(), Some(0));
     }
 }

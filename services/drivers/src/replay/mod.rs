@@ -33,7 +33,6 @@ use shmfusion_runtime::clock::{monotonic_ns, sleep_until_ns};
 use shmfusion_runtime::{BusError, ProcessContext};
 
 use crate::bad_input::BadInput;
-use crate::driver::stop_bound;
 use crate::record_publisher::RecordPublisher;
 
 /// A motion epoch older than this is not the start of this run (the driver was restarted):
@@ -72,6 +71,9 @@ pub fn run(
         timing = ?settings.timing,
         "replaying"
     );
+    // Ready before the readers start: they are started after this driver (its lossless
+    // services must exist first), and it holds its first record until they subscribe.
+    context.ready();
     wait_for_subscribers(&context, &publisher, settings.wait_for_subscribers);
     let now = monotonic_ns();
     let start_ns = if now.saturating_sub(context.epoch_ns) < STALE_EPOCH_NS {
@@ -116,7 +118,7 @@ pub fn run(
         "replay finished"
     );
     while !context.should_stop() {
-        sleep_until_ns(stop_bound(&context, monotonic_ns() + 1_000_000_000));
+        sleep_until_ns(context.bounded(monotonic_ns() + 1_000_000_000));
     }
     Ok(())
 }
@@ -147,7 +149,7 @@ fn wait_until(context: &ProcessContext, deadline_ns: u64) -> bool {
         if context.should_stop() {
             return false;
         }
-        sleep_until_ns(stop_bound(context, deadline_ns));
+        sleep_until_ns(context.bounded(deadline_ns));
     }
     !context.should_stop()
 }

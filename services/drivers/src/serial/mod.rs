@@ -115,6 +115,7 @@ pub fn run(
     let mut totals = Totals::default();
     let mut backoff = FIRST_BACKOFF;
     let mut opened_before = false;
+    context.ready();
     while !context.should_stop() {
         let fd = match tty::open_raw(&settings.path, settings.baud) {
             Ok(fd) => fd,
@@ -228,7 +229,7 @@ fn read_session(
 
 fn sleep_unless_stopped(context: &ProcessContext, duration: Duration) {
     let until = monotonic_ns() + duration.as_nanos() as u64;
-    shmfusion_runtime::clock::sleep_until_ns(crate::driver::stop_bound(context, until));
+    shmfusion_runtime::clock::sleep_until_ns(context.bounded(until));
 }
 
 #[cfg(test)]

@@ -58,6 +58,12 @@ pub struct EstimatorCounts {
     pub refused: u64,
     /// Resets after a non-finite state.
     pub resets: u64,
+    /// Ticks passed over without an output ([`Engine::skip_ticks_through`]): the daemon was
+    /// held up, and a state for those instants would have been published too late to use.
+    pub skipped_ticks: u64,
+    /// Fresh starts after an IMU gap longer than the estimator bridges
+    /// ([`Estimator::max_imu_gap_s`]).
+    pub gap_restarts: u64,
 }
 
 struct Slot {
@@ -69,6 +75,7 @@ struct Slot {
     /// Each sensor's rejection count at this estimator's previous output.
     rejected_seen: [u64; 5],
     reset_pending: bool,
+    restart_pending: bool,
     counts: EstimatorCounts,
 }
 
@@ -90,6 +97,8 @@ pub struct Engine {
     origin_s: Option<f64>,
     /// Sample time already processed; older samples are late.
     processed_to_s: f64,
+    /// Time of the newest IMU sample handed to the estimators.
+    newest_imu_s: Option<f64>,
 }
 
 impl Engine {
@@ -113,6 +122,7 @@ impl Engine {
                 used: [false; 5],
                 rejected_seen: [0; 5],
                 reset_pending: false,
+                restart_pending: false,
                 counts: EstimatorCounts::default(),
             });
         }
@@ -130,6 +140,7 @@ impl Engine {
             queue: Default::default(),
             origin_s: None,
             processed_to_s: f64::NEG_INFINITY,
+            newest_imu_s: None,
         })
     }
 
@@ -138,6 +149,34 @@ impl Engine {
     pub fn start(&mut self, t_s: f64) {
         if self.origin_s.is_none() && t_s.is_finite() {
             self.origin_s = Some(t_s);
+        }
+    }
+
+    /// Moves tick 0 of every estimator (and so every tick not yet run) by `delta_s`: the daemon
+    /// follows the phase of its IMU ([`shmfusion_runtime::phase_lock`]'s caller). Tick numbers
+    /// are kept.
+    pub fn shift_origin(&mut self, delta_s: f64) {
+        if let Some(origin) = &mut self.origin_s {
+            if delta_s.is_finite() {
+                *origin += delta_s;
+            }
+        }
+    }
+
+    /// Passes over every estimator tick at or before `t_s` that has not run, without an
+    /// output, counting them ([`EstimatorCounts::skipped_ticks`]). The samples before them are
+    /// still taken in order by the next [`Self::advance_to`]; only the outputs are dropped.
+    pub fn skip_ticks_through(&mut self, t_s: f64) {
+        let Some(origin) = self.origin_s else {
+            return;
+        };
+        for slot in &mut self.slots {
+            let first_after = ((t_s - origin) / slot.period_s).floor() + 1.0;
+            if first_after.is_finite() && first_after > slot.next_tick as f64 {
+                let to = first_after as u64;
+                slot.counts.skipped_ticks += to - slot.next_tick;
+                slot.next_tick = to;
+            }
         }
     }
 
@@ -229,6 +268,17 @@ impl Engine {
                 filtered
             }
         };
+        if let Sample::Imu(imu) = &filtered {
+            let gap = self.newest_imu_s.map(|t| imu.t_s - t);
+            self.newest_imu_s = Some(imu.t_s);
+            for slot in &mut self.slots {
+                if gap.is_some_and(|g| g > slot.estimator.max_imu_gap_s()) {
+                    slot.estimator = slot.spec.method.build();
+                    slot.restart_pending = true;
+                    slot.counts.gap_restarts += 1;
+                }
+            }
+        }
         for slot in &mut self.slots {
             match slot.estimator.handle(&filtered) {
                 Handled::Used => slot.used[sensor] = true,
@@ -259,6 +309,7 @@ impl Engine {
         }
         let mut status = Status {
             diverged_reset: estimate.diverged_reset || slot.reset_pending,
+            restarted: slot.restart_pending,
             ..Default::default()
         };
         for sensor in Sensor::ALL {
@@ -275,6 +326,7 @@ impl Engine {
         slot.used = [false; 5];
         slot.rejected_seen = rejections;
         slot.reset_pending = false;
+        slot.restart_pending = false;
         slot.counts.outputs += 1;
         out.push(Output {
             estimator: index,

@@ -43,6 +43,13 @@ pub trait Estimator: Send {
     /// The estimate at `t_s` (a tick time, not earlier than the last sample handled), or `None`
     /// before the estimator has what it needs to start.
     fn estimate(&mut self, t_s: f64) -> Option<Estimate>;
+
+    /// The longest gap between IMU samples it can integrate across, s. Across a longer one the
+    /// engine starts it afresh, and says so in its next output ([`super::Status::restarted`]):
+    /// its state no longer follows the body, which is no divergence.
+    fn max_imu_gap_s(&self) -> f64 {
+        f64::INFINITY
+    }
 }
 
 /// Settings of the complementary filter (dissertation §5.3).

@@ -21,6 +21,9 @@ pub struct Status {
     pub sensors: [SensorFlags; 5],
     /// The estimator diverged (non-finite or implausible state) and was reset.
     pub diverged_reset: bool,
+    /// The IMU fell silent for longer than the estimator can integrate across (the sensor or
+    /// this process was held up), so it was started afresh from the samples after the gap.
+    pub restarted: bool,
 }
 
 impl Status {

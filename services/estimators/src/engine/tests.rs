@@ -349,3 +349,77 @@ fn gnss_fixes_map_onto_the_tangent_plane() {
     assert!((p.x - 71.03).abs() < 0.1, "{p}");
     assert!((p.z - 5.0).abs() < 1e-9);
 }
+
+#[test]
+fn ticks_skipped_after_a_stall_give_no_output_but_the_samples_are_still_taken() {
+    let mut engine = Engine::new(&settings(vec![
+        complementary("fast", 200.0),
+        complementary("slow", 50.0),
+    ]))
+    .unwrap();
+    let mut out = Vec::new();
+    engine.start(0.0);
+    for i in 0..100 {
+        engine.push(imu(i as f64 * 0.005, 0.0));
+    }
+    // Held up for half a second: the newest tick alone is wanted.
+    engine.skip_ticks_through(0.495 - 0.005);
+    engine.advance_to(0.495, &mut out);
+    let ticks: Vec<_> = out.iter().map(|o| (o.estimator, o.tick)).collect();
+    assert_eq!(
+        ticks,
+        [(0, 99)],
+        "only the fast estimator's tick at 0.495 s is due"
+    );
+    assert_eq!(engine.estimator_counts(0).unwrap().skipped_ticks, 99);
+    assert_eq!(engine.estimator_counts(1).unwrap().skipped_ticks, 25);
+    assert_eq!(engine.sample_counts()[Sensor::Imu.index()].accepted, 100);
+    // Skipping what already ran does nothing.
+    engine.skip_ticks_through(0.495);
+    assert_eq!(engine.estimator_counts(0).unwrap().skipped_ticks, 99);
+}
+
+#[test]
+fn a_shifted_origin_moves_the_ticks_and_keeps_their_numbers() {
+    let mut engine = Engine::new(&settings(vec![complementary("fast", 200.0)])).unwrap();
+    let mut out = Vec::new();
+    engine.start(0.0);
+    engine.push(imu(0.0, 0.0));
+    engine.advance_to(0.0, &mut out);
+    engine.shift_origin(0.0012);
+    engine.push(imu(0.006, 0.0));
+    engine.advance_to(0.0061, &mut out);
+    assert_eq!(out.len(), 1, "tick 1 is at 6.2 ms now");
+    engine.advance_to(0.0062, &mut out);
+    assert_eq!(out.len(), 2);
+    assert_eq!(out[1].tick, 1);
+    assert!((out[1].estimate.t_s - 0.0062).abs() < 1e-12);
+}
+
+#[test]
+fn an_imu_gap_longer_than_an_estimator_bridges_restarts_it_with_a_flag_not_a_reset() {
+    let mut engine = Engine::new(&settings(vec![complementary("c", 200.0)])).unwrap();
+    let mut out = Vec::new();
+    engine.start(0.0);
+    for i in 0..20 {
+        engine.push(imu(i as f64 * 0.005, 0.2));
+        engine.advance_to(i as f64 * 0.005, &mut out);
+    }
+    assert!(out.iter().all(|o| !o.status.restarted));
+    // Silent for 2 s, far beyond the filter's 0.5 s step: started afresh from the next sample.
+    let resumed = 0.095 + 2.0;
+    out.clear();
+    engine.skip_ticks_through(resumed - 0.005);
+    engine.push(imu(resumed, 0.2));
+    engine.advance_to(resumed, &mut out);
+    engine.push(imu(resumed + 0.005, 0.2));
+    engine.advance_to(resumed + 0.005, &mut out);
+    let flags: Vec<_> = out
+        .iter()
+        .map(|o| (o.status.restarted, o.status.diverged_reset))
+        .collect();
+    assert_eq!(flags, [(true, false), (false, false)]);
+    let counts = engine.estimator_counts(0).unwrap();
+    assert_eq!((counts.gap_restarts, counts.resets), (1, 0));
+    assert!((out[1].estimate.euler.roll - 0.2).abs() < 0.01);
+}

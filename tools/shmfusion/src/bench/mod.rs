@@ -70,6 +70,9 @@ pub struct BenchArgs {
     /// Service prefix (default: the configuration's prefix).
     #[arg(long)]
     pub prefix: Option<String>,
+    /// Exits with status 1 when a target is missed (the report is written either way).
+    #[arg(long)]
+    pub check: bool,
 }
 
 pub fn run(args: BenchArgs) -> ExitCode {
@@ -219,6 +222,10 @@ fn bench(args: BenchArgs) -> Result<ExitCode, Failure> {
     // The figures are in the report; the raw files are kept only when something failed.
     if pipeline.all_clean {
         let _ = std::fs::remove_dir_all(&env.work_dir);
+        if args.check && !report.all_met() {
+            tracing::error!("a target was missed (--check): see `targets` above");
+            return Ok(ExitCode::FAILURE);
+        }
         Ok(ExitCode::SUCCESS)
     } else {
         tracing::error!(
@@ -237,17 +244,35 @@ fn write_file(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
         .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", path.display()))
 }
 
-/// Sets every IMU driver and fusion daemon of `config` to `rate_hz` and writes the result where
-/// the children can read it; returns its path.
+/// Sets every IMU driver and fusion daemon of `config`, and the estimator every controller
+/// acts on, to `rate_hz` (the whole latency path, sample to command, runs at it), and writes the
+/// result where the children can read it; returns its path.
 fn with_fast_loop(
     config: &mut shmfusion_config::Config,
     rate_hz: f64,
     dir: &Path,
 ) -> anyhow::Result<PathBuf> {
+    let controlled: Vec<String> = config
+        .processes
+        .iter()
+        .filter_map(|p| match &p.role {
+            Role::Controller(c) => Some(c.estimator.clone()),
+            _ => None,
+        })
+        .collect();
     for process in &mut config.processes {
         match &mut process.role {
             Role::Sensor(s) if s.kind == SensorKind::Imu => s.rate_hz = rate_hz,
-            Role::Fusion(f) => f.rate_hz = rate_hz,
+            Role::Fusion(f) => {
+                f.rate_hz = rate_hz;
+                for e in f
+                    .estimators
+                    .iter_mut()
+                    .filter(|e| controlled.contains(&e.name))
+                {
+                    e.rate_hz = rate_hz;
+                }
+            }
             _ => {}
         }
     }

@@ -5,7 +5,7 @@ use std::fmt::Write;
 
 use hdrhistogram::Histogram;
 use serde_json::{json, Map, Value};
-use shmfusion_config::Role;
+use shmfusion_config::{Role, Trigger};
 use shmfusion_runtime::bench::RecordedSeries;
 use shmfusion_runtime::topology::published_channels;
 use shmfusion_runtime::WaitMode;
@@ -16,12 +16,13 @@ use super::pipeline_phase::PipelineRun;
 use super::scale::Cell;
 use super::{BenchArgs, Env};
 
-/// Targets of issue 6, in nanoseconds or plain numbers.
+/// Targets (issues 6 and 11), in nanoseconds or plain numbers.
 const EVENT_P50_RATIO: f64 = 1.5;
-const EVENT_P99_NS: u64 = 100_000;
+const EVENT_P99_RATIO: f64 = 2.5;
 const SPIN_P50_RATIO: f64 = 2.0;
-const TICK_JITTER_P99_NS: u64 = 100_000;
-const SAMPLE_AGE_MARGIN_NS: u64 = 50_000;
+const SAMPLE_TO_ESTIMATE_P50_NS: u64 = 500_000;
+const SAMPLE_TO_COMMAND_P50_RATIO: f64 = 6.0;
+const SAMPLE_TO_COMMAND_P99_NS: u64 = 1_000_000;
 const PIPELINE_CPU_PERCENT: f64 = 25.0;
 
 pub struct Report<'a> {
@@ -37,9 +38,20 @@ pub struct Report<'a> {
 struct Hop<'a> {
     series: &'a RecordedSeries,
     /// Whether the reader is woken by the sample (false: it reads on its own schedule, as the
-    /// controller and the logger do, so the hop includes up to one of its periods of waiting).
+    /// logger and the health monitor do, so the hop includes up to one of its periods of
+    /// waiting).
     woken: bool,
     rate_hz: Option<f64>,
+}
+
+impl Hop<'_> {
+    /// Whether the hop is compared with the raw baseline: a woken hop of a channel at least
+    /// as fast as the baseline's pings. A reader that sleeps longer between samples (a 5 Hz
+    /// GNSS) wakes from deeper idle, colder, so the baseline at the IMU's rate is no measure
+    /// for it; its ratio is shown, not judged.
+    fn judged(&self, baseline_rate_hz: f64) -> bool {
+        self.woken && self.rate_hz.is_some_and(|r| r >= baseline_rate_hz * 0.999)
+    }
 }
 
 impl<'a> Report<'a> {
@@ -55,13 +67,16 @@ impl<'a> Report<'a> {
             for series in recorded.series.iter().filter(|s| s.name() == "hop") {
                 let to = series.label("to").unwrap_or("");
                 let from = series.label("from").unwrap_or("");
-                let woken = !config.process(to).is_some_and(|p| {
-                    matches!(
-                        p.role,
-                        Role::Controller(_) | Role::Logger(_) | Role::Health(_)
-                    )
+                let woken = config.process(to).is_some_and(|p| match &p.role {
+                    Role::Controller(c) => c.trigger == Trigger::State,
+                    Role::Logger(_) | Role::Health(_) => false,
+                    _ => true,
                 });
-                let rate_hz = channels.iter().find(|c| c.owner == from).map(|c| c.rate_hz);
+                let channel = series.label("channel");
+                let rate_hz = channels
+                    .iter()
+                    .find(|c| c.owner == from && Some(c.channel.name()) == channel)
+                    .map(|c| c.rate_hz);
                 hops.push(Hop {
                     series,
                     woken,
@@ -109,34 +124,35 @@ impl<'a> Report<'a> {
             .sum()
     }
 
-    /// Every target of the issue that applies to this run's mode: name, target, measured, met.
-    fn targets(&self) -> Vec<(String, String, String, bool)> {
+    /// Every target that applies to this run's mode: name, target, measured, met.
+    pub fn targets(&self) -> Vec<(String, String, String, bool)> {
         let mode = self.env.mode;
         let raw = Quantiles::of(&self.raw(mode));
-        let woken: Vec<Quantiles> = self
+        let judged: Vec<Quantiles> = self
             .hops()
             .iter()
-            .filter(|h| h.woken)
+            .filter(|h| h.judged(self.env.imu_rate_hz))
             .map(|h| Quantiles::of(&h.series.histogram))
             .collect();
-        let worst_p50 = woken.iter().map(|q| q.p50).max().unwrap_or(0);
-        let worst_p99 = woken.iter().map(|q| q.p99).max().unwrap_or(0);
+        let worst_p50 = judged.iter().map(|q| q.p50).max().unwrap_or(0);
+        let worst_p99 = judged.iter().map(|q| q.p99).max().unwrap_or(0);
         let mut t = Vec::new();
         let x = |v: Option<f64>| v.map_or("n/a".to_string(), |r| format!("{r:.2}×"));
+        let p50_ratio = ratio(worst_p50, raw.p50);
         match mode {
             WaitMode::Event => {
-                let r = ratio(worst_p50, raw.p50);
                 t.push((
-                    "worst woken hop p50 / raw event hop p50".into(),
+                    "worst woken hop p50 / raw event p50".into(),
                     format!("≤ {EVENT_P50_RATIO}×"),
-                    x(r),
-                    r.is_some_and(|r| r <= EVENT_P50_RATIO),
+                    x(p50_ratio),
+                    p50_ratio.is_some_and(|r| r <= EVENT_P50_RATIO),
                 ));
+                let p99_ratio = ratio(worst_p99, raw.p99);
                 t.push((
-                    "worst woken hop p99".into(),
-                    format!("≤ {}", human_ns(EVENT_P99_NS)),
-                    human_ns(worst_p99),
-                    worst_p99 <= EVENT_P99_NS,
+                    "worst woken hop p99 / raw event p99".into(),
+                    format!("≤ {EVENT_P99_RATIO}×"),
+                    x(p99_ratio),
+                    p99_ratio.is_some_and(|r| r <= EVENT_P99_RATIO),
                 ));
                 let cpu = self.pipeline_cpu_percent();
                 t.push((
@@ -147,30 +163,14 @@ impl<'a> Report<'a> {
                 ));
             }
             WaitMode::Spin => {
-                let r = ratio(worst_p50, raw.p50);
                 t.push((
-                    "worst woken hop p50 / raw spin hop p50".into(),
+                    "worst woken hop p50 / raw spin p50".into(),
                     format!("≤ {SPIN_P50_RATIO}×"),
-                    x(r),
-                    r.is_some_and(|r| r <= SPIN_P50_RATIO),
+                    x(p50_ratio),
+                    p50_ratio.is_some_and(|r| r <= SPIN_P50_RATIO),
                 ));
             }
         }
-        let jitter =
-            Self::quantiles(self.series_of(|r| matches!(r, Role::Fusion(_)), "tick_jitter"));
-        t.push((
-            "fusion tick jitter p99".into(),
-            format!("≤ {}", human_ns(TICK_JITTER_P99_NS)),
-            human_ns(jitter.p99),
-            jitter.count > 0 && jitter.p99 <= TICK_JITTER_P99_NS,
-        ));
-        let drift = self.fusion_value("tick_drift").and_then(Value::as_i64);
-        t.push((
-            "fusion tick drift (expected − run)".into(),
-            "0".into(),
-            drift.map_or("n/a".into(), |d| d.to_string()),
-            drift == Some(0),
-        ));
         let period = self
             .fusion_value("period_ns")
             .and_then(Value::as_u64)
@@ -178,13 +178,32 @@ impl<'a> Report<'a> {
         let age =
             Self::quantiles(self.series_of(|r| matches!(r, Role::Fusion(_)), "sample_to_estimate"));
         t.push((
-            "sample-to-estimate age p99".into(),
-            format!(
-                "≤ period + 50 µs = {}",
-                human_ns(period + SAMPLE_AGE_MARGIN_NS)
-            ),
+            "sample-to-estimate p50".into(),
+            format!("≤ {}", human_ns(SAMPLE_TO_ESTIMATE_P50_NS)),
+            human_ns(age.p50),
+            age.count > 0 && age.p50 <= SAMPLE_TO_ESTIMATE_P50_NS,
+        ));
+        t.push((
+            "sample-to-estimate p99".into(),
+            format!("≤ one loop period = {}", human_ns(period)),
             human_ns(age.p99),
-            age.count > 0 && age.p99 <= period + SAMPLE_AGE_MARGIN_NS,
+            age.count > 0 && age.p99 <= period,
+        ));
+        let command = Self::quantiles(
+            self.series_of(|r| matches!(r, Role::Controller(_)), "sample_to_command"),
+        );
+        let command_ratio = ratio(command.p50, raw.p50);
+        t.push((
+            "sample-to-command p50 / raw p50".into(),
+            format!("≤ {SAMPLE_TO_COMMAND_P50_RATIO}×"),
+            x(command_ratio),
+            command.count > 0 && command_ratio.is_some_and(|r| r <= SAMPLE_TO_COMMAND_P50_RATIO),
+        ));
+        t.push((
+            "sample-to-command p99".into(),
+            format!("≤ {}", human_ns(SAMPLE_TO_COMMAND_P99_NS)),
+            human_ns(command.p99),
+            command.count > 0 && command.p99 <= SAMPLE_TO_COMMAND_P99_NS,
         ));
         let gaps: u64 = self
             .hops()
@@ -210,6 +229,11 @@ impl<'a> Report<'a> {
             ));
         }
         t
+    }
+
+    /// Whether every target was met.
+    pub fn all_met(&self) -> bool {
+        self.targets().iter().all(|(_, _, _, met)| *met)
     }
 
     pub fn json(&self) -> Value {
@@ -238,6 +262,7 @@ impl<'a> Report<'a> {
                     "reader".into(),
                     if h.woken { "woken" } else { "own schedule" }.into(),
                 );
+                m.insert("judged".into(), h.judged(self.env.imu_rate_hz).into());
                 m.insert("p50_ratio_to_raw".into(), ratio(q.p50, raw_now.p50).into());
                 m.insert("p99_ratio_to_raw".into(), ratio(q.p99, raw_now.p99).into());
                 Value::Object(m)
@@ -317,6 +342,10 @@ impl<'a> Report<'a> {
             "state_age_ns": Self::quantiles(
                 self.series_of(|r| matches!(r, Role::Controller(_)), "state_age")
             ).json(),
+            "sample_to_command_ns": Self::quantiles(
+                self.series_of(|r| matches!(r, Role::Controller(_)), "sample_to_command")
+            ).json(),
+            "all_targets_met": self.all_met(),
             "processes": processes,
             "pipeline_cpu_percent": (self.pipeline_cpu_percent() * 10.0).round() / 10.0,
             "scale": scale,
@@ -388,7 +417,13 @@ impl<'a> Report<'a> {
             let name = format!(
                 "{from} → {}{}",
                 h.series.label("to").unwrap_or("?"),
-                if h.woken { "" } else { " (polls)" }
+                if !h.woken {
+                    " (polls)"
+                } else if !h.judged(self.env.imu_rate_hz) {
+                    " (slow)"
+                } else {
+                    ""
+                }
             );
             let x = |r: Option<f64>| r.map_or("-".to_string(), |r| format!("{r:.2}"));
             let _ = writeln!(
@@ -414,9 +449,20 @@ impl<'a> Report<'a> {
             "sample-to-estimate age",
             row(&fusion("sample_to_estimate"))
         );
-        let ctrl =
-            Self::quantiles(self.series_of(|r| matches!(r, Role::Controller(_)), "state_age"));
-        let _ = writeln!(out, "  {:<32} {}", "controller state age", row(&ctrl));
+        let controller =
+            |name| Self::quantiles(self.series_of(|r| matches!(r, Role::Controller(_)), name));
+        let _ = writeln!(
+            out,
+            "  {:<32} {}",
+            "controller state age",
+            row(&controller("state_age"))
+        );
+        let _ = writeln!(
+            out,
+            "  {:<32} {}",
+            "sample-to-command (IMU → cmd)",
+            row(&controller("sample_to_command"))
+        );
         let v = |k| {
             self.fusion_value(k)
                 .map_or("?".to_string(), |v| v.to_string())
@@ -462,6 +508,13 @@ impl<'a> Report<'a> {
                 format!("{}/{}", c.received, c.expected)
             );
         }
+        let _ = writeln!(
+            out,
+            "\n(polls): the reader drains on its own schedule (logger, health), so the hop \
+             includes its waiting; (slow): a channel slower than the raw baseline's {} Hz, whose \
+             reader wakes from a longer sleep: shown, not held to the targets.",
+            self.env.imu_rate_hz
+        );
         let _ = writeln!(out, "\ntargets");
         for (name, target, measured, met) in self.targets() {
             let _ = writeln!(

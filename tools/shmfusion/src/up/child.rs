@@ -1,11 +1,18 @@
 //! One supervised child process.
 
 use std::fs::File;
+use std::os::fd::AsRawFd;
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
+use shmfusion_runtime::clock::monotonic_ns;
+use shmfusion_runtime::readiness::{self, Pipe};
+
 use super::plan::ChildSpec;
+
+/// How long a child may take from its start to reporting ready ([`readiness`]).
+pub const READY_TIMEOUT: Duration = Duration::from_secs(10);
 
 /// First restart delay; it doubles with every crash in a row, up to [`MAX_BACKOFF`].
 const FIRST_BACKOFF: Duration = Duration::from_millis(200);
@@ -13,9 +20,32 @@ const MAX_BACKOFF: Duration = Duration::from_secs(5);
 /// A child that ran this long before crashing starts over at the first delay.
 const STABLE_AFTER: Duration = Duration::from_secs(10);
 
+/// One run of a child: when it started, when it reported ready, how it ended
+/// (`CLOCK_MONOTONIC` ns), for the run summary.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct RunRecord {
+    pub pid: u32,
+    pub started_ns: u64,
+    pub ready_ns: Option<u64>,
+    pub ended_ns: Option<u64>,
+    /// "exit 0", "signal 9" ([`describe`]).
+    pub exit: Option<String>,
+}
+
+/// Where a child's current run stands on readiness.
+#[derive(Debug)]
+enum Readiness {
+    /// Started; its report has not come yet.
+    Waiting(readiness::Watch),
+    Ready,
+}
+
 pub struct Supervised {
     pub spec: ChildSpec,
     child: Option<Child>,
+    readiness: Option<Readiness>,
+    /// Every run so far, the current one last.
+    pub runs: Vec<RunRecord>,
     started_at: Instant,
     restart_at: Option<Instant>,
     backoff: Duration,
@@ -29,6 +59,8 @@ impl Supervised {
         let mut s = Self {
             spec,
             child: None,
+            readiness: None,
+            runs: Vec::new(),
             started_at: Instant::now(),
             restart_at: None,
             backoff: FIRST_BACKOFF,
@@ -59,23 +91,70 @@ impl Supervised {
         // Its own process group, so a Ctrl-C in the terminal reaches only `up`, which then stops
         // the children in order; and SIGTERM if `up` itself dies, so no child is orphaned.
         command.process_group(0);
-        // SAFETY: prctl is async-signal-safe and touches only the child being started.
+        let pipe = Pipe::new().map_err(|e| anyhow::anyhow!("cannot create a pipe: {e}"))?;
+        let ready_fd = pipe.child_end.as_raw_fd();
+        command.env(readiness::READY_FD_ENV, ready_fd.to_string());
+        // SAFETY: prctl and fcntl are async-signal-safe and touch only the child being started.
         unsafe {
-            command.pre_exec(|| {
+            command.pre_exec(move || {
                 if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM) != 0 {
                     return Err(std::io::Error::last_os_error());
                 }
-                Ok(())
+                Pipe::inherit_in_child(ready_fd)
             });
         }
         let child = command
             .spawn()
             .map_err(|e| anyhow::anyhow!("cannot start {}: {e}", self.spec.program.display()))?;
-        tracing::info!(process = %self.spec.name, pid = child.id(), "started");
+        // Only the child holds the write end now: its exit closes the pipe.
+        drop(pipe.child_end);
+        tracing::debug!(process = %self.spec.name, pid = child.id(), "started");
+        self.runs.push(RunRecord {
+            pid: child.id(),
+            started_ns: monotonic_ns(),
+            ..Default::default()
+        });
         self.pid = Some(child.id());
         self.child = Some(child);
+        self.readiness = Some(Readiness::Waiting(pipe.watch));
         self.started_at = Instant::now();
         Ok(())
+    }
+
+    /// Whether the current run has reported ready. Notes the time of the report, once.
+    pub fn poll_ready(&mut self) -> bool {
+        match &mut self.readiness {
+            Some(Readiness::Ready) => true,
+            Some(Readiness::Waiting(watch)) => {
+                if watch.poll() != readiness::State::Ready {
+                    return false;
+                }
+                self.readiness = Some(Readiness::Ready);
+                if let Some(run) = self.runs.last_mut() {
+                    run.ready_ns = Some(monotonic_ns());
+                }
+                let after_ms = self.started_at.elapsed().as_secs_f64() * 1e3;
+                tracing::info!(
+                    process = %self.spec.name,
+                    pid = self.pid,
+                    after = %format!("{after_ms:.0} ms"),
+                    "ready"
+                );
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// Records the end of the current run.
+    fn ended(&mut self, status: ExitStatus) {
+        self.child = None;
+        self.readiness = None;
+        self.last_status = Some(status);
+        if let Some(run) = self.runs.last_mut() {
+            run.ended_ns = Some(monotonic_ns());
+            run.exit = Some(describe(status));
+        }
     }
 
     /// Process id of the current run, `None` while it waits for a restart.
@@ -87,10 +166,20 @@ impl Supervised {
     /// Returns whether anything changed (an exit or a restart).
     pub fn supervise(&mut self) -> anyhow::Result<bool> {
         let mut changed = false;
+        if self.child.is_some() && !self.poll_ready() && self.started_at.elapsed() > READY_TIMEOUT {
+            // Hung before its loop (a restart that cannot subscribe, say): a crash like any
+            // other, restarted with the same backoff.
+            tracing::error!(
+                process = %self.spec.name,
+                "did not report ready within {READY_TIMEOUT:?} of its start; killing it"
+            );
+            if let Some(child) = &mut self.child {
+                let _ = child.kill();
+            }
+        }
         if let Some(child) = &mut self.child {
             if let Some(status) = child.try_wait()? {
-                self.child = None;
-                self.last_status = Some(status);
+                self.ended(status);
                 if self.started_at.elapsed() >= STABLE_AFTER {
                     self.backoff = FIRST_BACKOFF;
                 }
@@ -142,8 +231,7 @@ impl Supervised {
             std::thread::sleep(Duration::from_millis(5));
         };
         tracing::debug!(process = %self.spec.name, status = %describe(status), "stopped");
-        self.last_status = Some(status);
-        self.child = None;
+        self.ended(status);
         Ok(())
     }
 }
@@ -162,8 +250,7 @@ impl Supervised {
     pub fn supervise_once_for_start(&mut self) -> anyhow::Result<()> {
         if let Some(child) = &mut self.child {
             if let Some(status) = child.try_wait()? {
-                self.last_status = Some(status);
-                self.child = None;
+                self.ended(status);
                 anyhow::bail!(
                     "`{}` exited during start-up ({})",
                     self.spec.name,

@@ -18,10 +18,8 @@ use shmfusion_runtime::process::EXIT_CONFIG;
 use shmfusion_runtime::Shutdown;
 
 use crate::UpArgs;
-pub use child::{describe, Supervised};
+pub use child::{describe, Supervised, READY_TIMEOUT};
 
-/// How long a child may take to create its iceoryx2 node.
-const JOIN_TIMEOUT: Duration = Duration::from_secs(10);
 /// How long a child may take to stop after SIGTERM before it is killed.
 const STOP_TIMEOUT: Duration = Duration::from_secs(5);
 const SUPERVISE_PERIOD: Duration = Duration::from_millis(20);
@@ -198,7 +196,6 @@ impl Pipeline {
         let result = match specs {
             Ok(specs) => start_all(
                 specs,
-                &setup.iox_config,
                 shutdown,
                 &mut pipeline.children,
                 &mut pipeline.record,
@@ -272,10 +269,11 @@ fn up(args: UpArgs) -> Result<ExitCode, Failure> {
     })
 }
 
-/// Starts the children one by one, each after the previous has joined the bus.
+/// Starts the children one by one in [`plan`]'s order, each after the previous reported ready
+/// (subscribed and inside its loop, [`shmfusion_runtime::readiness`]): every reader waits
+/// before its publishers start.
 fn start_all(
     specs: Vec<plan::ChildSpec>,
-    iox_config: &iceoryx2::config::Config,
     shutdown: &Shutdown,
     children: &mut Vec<Supervised>,
     record: &mut StateRecord,
@@ -285,19 +283,19 @@ fn start_all(
         children.push(Supervised::start(spec)?);
         record.update(children);
         let child = children.last_mut().expect("just pushed");
-        let deadline = Instant::now() + JOIN_TIMEOUT;
-        loop {
+        let deadline = Instant::now() + READY_TIMEOUT;
+        while !child.poll_ready() {
             if shutdown.requested() {
                 return Ok(());
             }
-            if nodes::alive(iox_config)?.contains(&name) {
-                break;
-            }
             child.supervise_once_for_start()?;
             if Instant::now() >= deadline {
-                anyhow::bail!("`{name}` did not join the bus within {JOIN_TIMEOUT:?}");
+                anyhow::bail!(
+                    "`{name}` did not report ready within {READY_TIMEOUT:?} of its start (it \
+                     never subscribed and entered its loop; its log says why)"
+                );
             }
-            std::thread::sleep(Duration::from_millis(5));
+            std::thread::sleep(Duration::from_millis(1));
         }
     }
     tracing::info!(processes = children.len(), "pipeline up");
@@ -384,6 +382,7 @@ fn summary(
                 "exit": c.last_status.map(describe),
                 "success": c.last_status.is_some_and(|s| s.success()),
                 "restarts": c.restarts,
+                "runs": c.runs,
                 "report": report,
             })
         })

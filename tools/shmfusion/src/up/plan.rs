@@ -18,8 +18,10 @@ pub struct ChildSpec {
     pub stdout: Option<PathBuf>,
 }
 
-/// Start order (and reverse stop order): the logger first so it records from the start, the
-/// drivers last so nothing they publish goes unheard. Replay drivers come before everything:
+/// Start order (and reverse stop order): the readers first, each started when the one before
+/// reported ready, then the drivers, so no sample is queued before its reader runs and none is
+/// lost to a late subscription. The logger comes first so it records from the start; the fusion
+/// daemon before the controller that reads its states. Replay drivers come before everything:
 /// their services must be created lossless before a subscriber opens them, and they hold their
 /// first sample until their subscribers are there (`wait_for_subscribers`).
 fn start_rank(role: &Role) -> u8 {

@@ -39,6 +39,10 @@ impl Estimator for Complementary {
         "complementary"
     }
 
+    fn max_imu_gap_s(&self) -> f64 {
+        self.filter.settings().max_step_s
+    }
+
     fn handle(&mut self, sample: &Sample) -> Handled {
         match sample {
             Sample::Imu(imu) => {

@@ -31,6 +31,10 @@ impl Estimator for GravityKfAdapter {
         "gravity_kf"
     }
 
+    fn max_imu_gap_s(&self) -> f64 {
+        self.filter.settings().max_step_s
+    }
+
     fn handle(&mut self, sample: &Sample) -> Handled {
         let Sample::Imu(imu) = sample else {
             return Handled::Ignored;
