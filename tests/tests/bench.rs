@@ -49,13 +49,23 @@ fn a_short_bench_run_reports_every_figure_and_cleans_up() {
             json_path.to_str().unwrap(),
             "--plot",
             plot_path.to_str().unwrap(),
+            "--check",
         ],
     );
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        out.status.success(),
-        "bench failed: {:?}\n{stderr}",
+    // With --check the status says whether every target was met (which this short debug run
+    // on a shared machine need not): 0 if so, 1 if not, nothing else.
+    let report: Value = serde_json::from_str(
+        &std::fs::read_to_string(&json_path)
+            .unwrap_or_else(|e| panic!("no report ({e}): {:?}\n{stderr}", out.status)),
+    )
+    .unwrap();
+    let met = report["all_targets_met"].as_bool().unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(if met { 0 } else { 1 }),
+        "bench --check: all targets met = {met}: {:?}\n{stderr}",
         out.status
     );
     assert!(
@@ -66,9 +76,13 @@ fn a_short_bench_run_reports_every_figure_and_cleans_up() {
         .unwrap()
         .starts_with("<svg"));
 
-    let report: Value =
-        serde_json::from_str(&std::fs::read_to_string(&json_path).unwrap()).unwrap();
     assert!(report["machine"].is_object());
+    let missed = report["targets"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|t| t["met"] == false);
+    assert_eq!(missed, !met, "{}", report["targets"]);
 
     // The raw baseline ran in both modes, before and after: one one-way hop per ping.
     for mode in ["event_hop_ns", "spin_hop_ns"] {
@@ -121,6 +135,12 @@ fn a_short_bench_run_reports_every_figure_and_cleans_up() {
     quantiles(&report["tick_jitter_ns"], "tick_jitter_ns");
     quantiles(&report["sample_to_estimate_ns"], "sample_to_estimate_ns");
     quantiles(&report["state_age_ns"], "state_age_ns");
+    // The controller is woken by every state (trigger = "state"): a woken hop, and every
+    // command it computed from a fresh state traces back to an IMU sample.
+    quantiles(&report["sample_to_command_ns"], "sample_to_command_ns");
+    assert!(number(&report["sample_to_command_ns"], "count") > 0.0);
+    assert_eq!(hop("complementary", "controller")["reader"], "woken");
+    assert_eq!(hop("imu", "logger")["reader"], "own schedule");
     let ticks = &report["ticks"];
     assert_eq!(
         number(&report["tick_jitter_ns"], "count"),

@@ -8,19 +8,33 @@ use shmfusion_runtime::{ProcessContext, Publisher, Schedule};
 use crate::sim::{truth_sample, SimSource};
 use crate::stall::StallSwitch;
 
-/// Publishes `acquire(t_ns)` at the process's configured rate until shutdown. `acquire` gets the
-/// acquisition time (`CLOCK_MONOTONIC` ns), which becomes the sample's `header.sample_ns`.
+/// Which instant a sample is stamped with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stamp {
+    /// The schedule's tick: a sensor that samples on its own clock at exact instants, as the
+    /// simulated ones do (the simulator computes the measurement at that instant). Whatever
+    /// the driver's wake-up is late by then shows as the sample's age, not as its time.
+    Scheduled,
+    /// The moment the driver read the device: a polled chip, whose own sampling instant the
+    /// driver cannot know any better.
+    Read,
+}
+
+/// Publishes `acquire(t_ns)` at the process's configured rate until shutdown, stamped at the
+/// scheduled instants ([`Stamp::Scheduled`]). `acquire` gets that time (`CLOCK_MONOTONIC` ns),
+/// which becomes the sample's `header.sample_ns`.
 pub fn run<T: Payload>(
     context: ProcessContext,
     mut acquire: impl FnMut(u64) -> T,
 ) -> anyhow::Result<()> {
-    run_fallible(context, move |t_ns| Some(acquire(t_ns)))
+    run_fallible(context, Stamp::Scheduled, move |t_ns| Some(acquire(t_ns)))
 }
 
-/// [`run`] for a source that can fail: a tick whose `acquire` gives `None` publishes nothing
-/// (the source has counted and logged why).
+/// [`run`] for a source that can fail (a tick whose `acquire` gives `None` publishes nothing:
+/// the source has counted and logged why), stamped as `stamp` says.
 pub fn run_fallible<T: Payload>(
     context: ProcessContext,
+    stamp: Stamp,
     mut acquire: impl FnMut(u64) -> Option<T>,
 ) -> anyhow::Result<()> {
     let rate_hz = context
@@ -49,7 +63,7 @@ pub fn run_fallible<T: Payload>(
     context.ready();
     while !context.should_stop() {
         match schedule.due(monotonic_ns()) {
-            Due::Tick { .. } => {
+            Due::Tick { deadline_ns, .. } => {
                 if stall.stalled() != stalled {
                     stalled = !stalled;
                     tracing::warn!(
@@ -66,7 +80,10 @@ pub fn run_fallible<T: Payload>(
                     stalled_ticks += 1;
                     continue;
                 }
-                let t_ns = monotonic_ns();
+                let t_ns = match stamp {
+                    Stamp::Scheduled => deadline_ns,
+                    Stamp::Read => monotonic_ns(),
+                };
                 if let Some(mut sample) = acquire(t_ns) {
                     sample.header_mut().sample_ns = t_ns;
                     publisher.publish(sample)?;

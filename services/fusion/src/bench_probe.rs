@@ -8,6 +8,9 @@ use shmfusion_runtime::Schedule;
 pub struct Probe {
     tick_jitter: Series,
     sample_to_estimate: Series,
+    /// From a tick's start to its first state's publication: the daemon's own work on the path.
+    tick_to_state: Series,
+    tick_started_ns: Option<u64>,
 }
 
 impl Probe {
@@ -15,17 +18,23 @@ impl Probe {
         Self {
             tick_jitter: Series::new("tick_jitter"),
             sample_to_estimate: Series::new("sample_to_estimate"),
+            tick_to_state: Series::new("tick_to_state"),
+            tick_started_ns: None,
         }
     }
 
     /// A tick due at `deadline_ns` starts at `now_ns`.
     pub fn tick(&mut self, deadline_ns: u64, now_ns: u64) {
         self.tick_jitter.record(now_ns.saturating_sub(deadline_ns));
+        self.tick_started_ns = Some(now_ns);
     }
 
     /// A state whose newest IMU sample was stamped `imu_sample_ns` (if it holds one) was
     /// published at `publish_ns`.
     pub fn published(&mut self, imu_sample_ns: Option<u64>, publish_ns: u64) {
+        if let Some(start) = self.tick_started_ns.take() {
+            self.tick_to_state.record(publish_ns.saturating_sub(start));
+        }
         if let Some(t) = imu_sample_ns {
             self.sample_to_estimate.record(publish_ns.saturating_sub(t));
         }

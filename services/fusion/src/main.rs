@@ -174,9 +174,9 @@ fn run(mut context: ProcessContext) -> anyhow::Result<()> {
                 }
                 // Estimator ticks of earlier loop ticks that did not run (the daemon was
                 // stopped or starved) are passed over: only this tick's states are published.
-                engine.skip_ticks_through(samples::seconds(deadline_ns - loop_period_ns));
+                engine.skip_ticks_through(tick_time_s(deadline_ns - loop_period_ns));
                 produced.clear();
-                engine.advance_to(samples::seconds(deadline_ns), &mut produced);
+                engine.advance_to(tick_time_s(deadline_ns), &mut produced);
                 last_tick_ns = deadline_ns;
                 // What the inputs know beyond the engine: a sensor silent on the bus, or
                 // samples refused before they were samples at all.
@@ -256,6 +256,15 @@ fn run(mut context: ProcessContext) -> anyhow::Result<()> {
     });
     println!("{summary}");
     Ok(())
+}
+
+/// The engine's time of the loop tick at `deadline_ns`. The estimators' ticks are the engine's
+/// origin plus whole periods in f64 seconds, which land within a few picoseconds of the loop's
+/// integer deadlines, on either side: half a nanosecond more makes every estimator tick of this
+/// loop tick fall due at it, and takes no sample early (sample times are whole nanoseconds, and
+/// the IMU samples handed over are those up to the deadline itself).
+fn tick_time_s(deadline_ns: u64) -> f64 {
+    samples::seconds(deadline_ns) + 0.5e-9
 }
 
 /// The sample times of the IMU samples handed to the engine, for the states' `imu_sample_ns`:

@@ -34,7 +34,7 @@ impl Default for PhaseLockSettings {
         Self {
             window: 256,
             min_samples: 16,
-            quantile: 0.95,
+            quantile: 0.99,
             max_spread: 0.25,
             guard_ns: 20_000,
         }

@@ -23,6 +23,10 @@ const SPIN_P50_RATIO: f64 = 2.0;
 const SAMPLE_TO_ESTIMATE_P50_NS: u64 = 500_000;
 const SAMPLE_TO_COMMAND_P50_RATIO: f64 = 6.0;
 const SAMPLE_TO_COMMAND_P99_NS: u64 = 1_000_000;
+/// The sample-to-command targets are set for a 1 kHz path (the IMU, the loop and the
+/// controller's estimator at 1 kHz, `--imu-fusion-rate 1000`); slower, each hop's reader sleeps
+/// longer between samples and the figure is shown, not judged.
+const SAMPLE_TO_COMMAND_TARGET_RATE_HZ: f64 = 1000.0;
 const PIPELINE_CPU_PERCENT: f64 = 25.0;
 
 pub struct Report<'a> {
@@ -193,18 +197,22 @@ impl<'a> Report<'a> {
             self.series_of(|r| matches!(r, Role::Controller(_)), "sample_to_command"),
         );
         let command_ratio = ratio(command.p50, raw.p50);
-        t.push((
-            "sample-to-command p50 / raw p50".into(),
-            format!("≤ {SAMPLE_TO_COMMAND_P50_RATIO}×"),
-            x(command_ratio),
-            command.count > 0 && command_ratio.is_some_and(|r| r <= SAMPLE_TO_COMMAND_P50_RATIO),
-        ));
-        t.push((
-            "sample-to-command p99".into(),
-            format!("≤ {}", human_ns(SAMPLE_TO_COMMAND_P99_NS)),
-            human_ns(command.p99),
-            command.count > 0 && command.p99 <= SAMPLE_TO_COMMAND_P99_NS,
-        ));
+        let judge_command = self.env.imu_rate_hz >= SAMPLE_TO_COMMAND_TARGET_RATE_HZ;
+        if judge_command {
+            t.push((
+                "sample-to-command p50 / raw p50".into(),
+                format!("≤ {SAMPLE_TO_COMMAND_P50_RATIO}×"),
+                x(command_ratio),
+                command.count > 0
+                    && command_ratio.is_some_and(|r| r <= SAMPLE_TO_COMMAND_P50_RATIO),
+            ));
+            t.push((
+                "sample-to-command p99".into(),
+                format!("≤ {}", human_ns(SAMPLE_TO_COMMAND_P99_NS)),
+                human_ns(command.p99),
+                command.count > 0 && command.p99 <= SAMPLE_TO_COMMAND_P99_NS,
+            ));
+        }
         let gaps: u64 = self
             .hops()
             .iter()
@@ -332,6 +340,7 @@ impl<'a> Report<'a> {
             "hops": hops,
             "sample_to_estimate_ns": fusion("sample_to_estimate"),
             "tick_jitter_ns": fusion("tick_jitter"),
+            "tick_to_state_ns": fusion("tick_to_state"),
             "tick_drift": self.fusion_value("tick_drift").cloned().unwrap_or(Value::Null),
             "ticks": {
                 "expected": self.fusion_value("ticks_expected").cloned().unwrap_or(Value::Null),
@@ -442,6 +451,12 @@ impl<'a> Report<'a> {
             "  {:<32} {}",
             "tick jitter (start − deadline)",
             row(&fusion("tick_jitter"))
+        );
+        let _ = writeln!(
+            out,
+            "  {:<32} {}",
+            "tick start → its first state",
+            row(&fusion("tick_to_state"))
         );
         let _ = writeln!(
             out,
