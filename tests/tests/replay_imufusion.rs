@@ -101,7 +101,7 @@ fn replay_roll_and_pitch_agree_with_imufusion() {
     let (header, rows) = read_csv(&ours);
     assert_eq!(
         header.join(","),
-        "t_s,estimator,roll_deg,pitch_deg,yaw_deg,vx,vy,vz,px,py,pz"
+        "t_s,estimator,roll_deg,pitch_deg,yaw_deg,vx,vy,vz,px,py,pz,status"
     );
     // Each estimator's outputs, in time order: (t, roll, pitch).
     let mut estimates: BTreeMap<String, Vec<(f64, f64, f64)>> = BTreeMap::new();

@@ -6,6 +6,7 @@ mod analysis_input;
 mod bench;
 mod calibrate;
 mod chaos;
+mod eval;
 mod plan_rates;
 mod replay;
 mod sim;
@@ -36,6 +37,9 @@ enum Command {
     Chaos(chaos::ChaosArgs),
     /// Run the configured estimators over a recorded file (no IPC) and write their outputs as CSV.
     Replay(replay::ReplayArgs),
+    /// Run the configured estimators over a simulator file and measure them against its truth:
+    /// attitude RMS/max, position and velocity error over time, growth c of err = c·t².
+    Eval(eval::EvalArgs),
     /// Simulate the configured sensors offline on a trajectory and write samples and truth as
     /// CSV (no IPC; the same seed gives the same bytes).
     Sim(sim::SimArgs),
@@ -78,6 +82,7 @@ fn main() -> ExitCode {
         Command::Up(args) => up::run(args),
         Command::Chaos(args) => chaos::run(args),
         Command::Replay(args) => replay::run(args),
+        Command::Eval(args) => eval::run(args),
         Command::Sim(args) => sim::run(args),
         Command::Calibrate(args) => calibrate::run(args),
         Command::Allan(args) => allan::run(args),

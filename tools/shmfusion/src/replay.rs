@@ -20,6 +20,7 @@ use shmfusion_config::Config;
 use shmfusion_estimators::attitude::wrap_pi;
 use shmfusion_estimators::engine::{Engine, Output, Sample};
 use shmfusion_formats::{open, open_time_ordered, DeviceScale, Format, Record};
+use shmfusion_fusion::fused::status_bits;
 use shmfusion_fusion::{samples, setup};
 use shmfusion_sim::csv::SimCsvReader;
 use shmfusion_sim::Measurement;
@@ -48,13 +49,14 @@ pub struct ReplayArgs {
     /// Configuration whose (first) fusion process's estimators run (default: the embedded one).
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// The CSV to write: `t_s,estimator,roll_deg,pitch_deg,yaw_deg,vx,vy,vz,px,py,pz`.
+    /// The CSV to write: `t_s,estimator,roll_deg,pitch_deg,yaw_deg,vx,vy,vz,px,py,pz,status`.
     #[arg(long)]
     pub output: PathBuf,
 }
 
-/// The output's header line.
-pub const CSV_HEADER: &str = "t_s,estimator,roll_deg,pitch_deg,yaw_deg,vx,vy,vz,px,py,pz";
+/// The output's header line. `status` is the estimator's status bits, as in the fused-state
+/// payload (`shm_types::sensor_status`, `STATUS_DIVERGED_RESET`), as a decimal integer.
+pub const CSV_HEADER: &str = "t_s,estimator,roll_deg,pitch_deg,yaw_deg,vx,vy,vz,px,py,pz,status";
 
 pub fn run(args: ReplayArgs) -> ExitCode {
     match replay(&args) {
@@ -121,60 +123,23 @@ fn replay(args: &ReplayArgs) -> Result<serde_json::Value, Failure> {
     let mut csv = std::io::BufWriter::new(file);
     writeln!(csv, "{CSV_HEADER}")?;
 
-    let progress = indicatif::ProgressBar::new_spinner();
-    progress.set_style(
-        indicatif::ProgressStyle::with_template("{spinner} {pos} records {msg} ({elapsed})")
-            .expect("a valid template"),
-    );
-    let mut out: Vec<Output> = Vec::new();
     let mut rows = 0u64;
-    let mut bad = 0u64;
-    let mut records_read = 0u64;
-    let mut last_t: Option<f64> = None;
-    let mut write_outputs = |out: &mut Vec<Output>, csv: &mut dyn Write| -> std::io::Result<()> {
-        for o in out.drain(..) {
-            write_row(csv, &names[o.estimator], &o, convention)?;
+    let stats = drive(&mut engine, records, |outputs| {
+        for o in outputs {
+            write_row(&mut csv, &names[o.estimator], o, convention)?;
             rows += 1;
         }
         Ok(())
-    };
-    for item in records {
-        let sample = match item {
-            Ok(sample) => sample,
-            Err(e) => {
-                // One bad line is reported and skipped; what was read stays.
-                progress.suspend(|| eprintln!("warning: {e}"));
-                bad += 1;
-                continue;
-            }
-        };
-        let t = sample.t_s();
-        if let Some(last) = last_t.filter(|&last| t > last) {
-            engine.advance_to(last, &mut out);
-            write_outputs(&mut out, &mut csv)?;
-        }
-        last_t = Some(last_t.map_or(t, |l: f64| l.max(t)));
-        engine.push(sample);
-        records_read += 1;
-        if records_read.is_multiple_of(4096) {
-            progress.set_position(records_read);
-            progress.set_message(format!("t = {t:.1} s"));
-        }
-    }
-    if let Some(last) = last_t {
-        engine.advance_to(last, &mut out);
-        write_outputs(&mut out, &mut csv)?;
-    }
+    })?;
     csv.flush()?;
-    progress.finish_and_clear();
     let counts = engine.sample_counts();
     Ok(serde_json::json!({
         "input": args.input.display().to_string(),
         "output": args.output.display().to_string(),
         "fusion": fusion_name,
         "estimators": names,
-        "records": records_read,
-        "bad_records": bad,
+        "records": stats.records,
+        "bad_records": stats.bad_records,
         "rows": rows,
         "rejected": counts.iter().map(|c| c.rejected).sum::<u64>(),
         "filtered": counts.iter().map(|c| c.filtered).sum::<u64>(),
@@ -182,9 +147,67 @@ fn replay(args: &ReplayArgs) -> Result<serde_json::Value, Failure> {
     }))
 }
 
+/// What [`drive`] went through.
+pub struct DriveStats {
+    pub records: u64,
+    pub bad_records: u64,
+}
+
+/// Hands `records` to `engine` in file time order, advancing it before each newer time (so
+/// every tick sees exactly the samples up to its time, the daemon's rule), and gives every
+/// batch of outputs to `on_outputs`. A bad record is reported on stderr and skipped. Progress
+/// on stderr. Replay and eval share it, so both see what the daemon would.
+pub fn drive(
+    engine: &mut Engine,
+    records: impl Iterator<Item = anyhow::Result<Sample>>,
+    mut on_outputs: impl FnMut(&[Output]) -> std::io::Result<()>,
+) -> anyhow::Result<DriveStats> {
+    let progress = indicatif::ProgressBar::new_spinner();
+    progress.set_style(
+        indicatif::ProgressStyle::with_template("{spinner} {pos} records {msg} ({elapsed})")
+            .expect("a valid template"),
+    );
+    let mut out: Vec<Output> = Vec::new();
+    let mut stats = DriveStats {
+        records: 0,
+        bad_records: 0,
+    };
+    let mut last_t: Option<f64> = None;
+    for item in records {
+        let sample = match item {
+            Ok(sample) => sample,
+            Err(e) => {
+                // One bad line is reported and skipped; what was read stays.
+                progress.suspend(|| eprintln!("warning: {e}"));
+                stats.bad_records += 1;
+                continue;
+            }
+        };
+        let t = sample.t_s();
+        if let Some(last) = last_t.filter(|&last| t > last) {
+            engine.advance_to(last, &mut out);
+            on_outputs(&out)?;
+            out.clear();
+        }
+        last_t = Some(last_t.map_or(t, |l: f64| l.max(t)));
+        engine.push(sample);
+        stats.records += 1;
+        if stats.records.is_multiple_of(4096) {
+            progress.set_position(stats.records);
+            progress.set_message(format!("t = {t:.1} s"));
+        }
+    }
+    if let Some(last) = last_t {
+        engine.advance_to(last, &mut out);
+        on_outputs(&out)?;
+    }
+    progress.finish_and_clear();
+    Ok(stats)
+}
+
 /// The file's samples in time order; a bad record is an `Err` naming file and line, and the
 /// reading goes on.
-fn read(
+pub fn read(
     path: &std::path::Path,
     format: ReplayFormat,
 ) -> anyhow::Result<Box<dyn Iterator<Item = anyhow::Result<Sample>>>> {
@@ -241,12 +264,13 @@ fn write_row(
     };
     writeln!(
         csv,
-        "{:.6},{name},{:.6},{:.6},{:.6},{},{}",
+        "{:.6},{name},{:.6},{:.6},{:.6},{},{},{}",
         e.t_s,
         e.euler.roll.to_degrees(),
         e.euler.pitch.to_degrees(),
         yaw.to_degrees(),
         vector(e.velocity),
         vector(e.position),
+        status_bits(&output.status),
     )
 }
