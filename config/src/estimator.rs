@@ -5,7 +5,8 @@ use toml::de::DeValue;
 
 use crate::fields::{with_article, Field, Result, Section};
 use crate::model::{
-    ComplementarySettings, ErrorStateSettings, EstimatorMethod, EstimatorSettings, NoiseSettings,
+    ComplementarySettings, ErrorStateSettings, EstimatorMethod, EstimatorSettings, LnsModel,
+    LnsSettings, NoiseSettings,
 };
 use crate::validate::{is_positive, is_valid_name, NAME_RULE, RATE_RULE};
 
@@ -15,6 +16,7 @@ pub(crate) const ESTIMATOR_KINDS: [&str; 4] = ["complementary", "gravity_kf", "l
 const COMMON_KEYS: [&str; 3] = ["name", "kind", "rate_hz"];
 const COMPLEMENTARY_KEYS: [&str; 3] = ["tau_s", "accel_vrw", "gyro_arw"];
 const NOISE_KEYS: [&str; 2] = ["gyro_noise", "accel_noise"];
+const LNS_KEYS: [&str; 3] = ["gyro_noise", "accel_noise", "model"];
 const ERROR_STATE_KEYS: [&str; 3] = ["gyro_noise", "accel_noise", "magnetic_declination_rad"];
 
 /// Why a complementary table must hold one of the two forms.
@@ -106,8 +108,23 @@ fn decode_one(table: &Section<'_>, name: &str, process_rate_hz: f64) -> Result<E
             EstimatorMethod::GravityKf(noise_settings(table)?)
         }
         "lns" => {
-            table.deny_unknown(&allowed(&NOISE_KEYS), "an lns estimator")?;
-            EstimatorMethod::Lns(noise_settings(table)?)
+            table.deny_unknown(&allowed(&LNS_KEYS), "an lns estimator")?;
+            let model = match table.string("model")? {
+                None => None,
+                Some((field, name)) => Some(LnsModel::from_name(name).ok_or_else(|| {
+                    field.error(
+                        &table.doc,
+                        format!(
+                            "unknown lns model `{name}` (expected one of {})",
+                            LnsModel::NAMES.join(", ")
+                        ),
+                    )
+                })?),
+            };
+            EstimatorMethod::Lns(LnsSettings {
+                model,
+                noise: noise_settings(table)?,
+            })
         }
         "error_state" => {
             table.deny_unknown(&allowed(&ERROR_STATE_KEYS), "an error_state estimator")?;

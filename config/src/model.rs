@@ -346,8 +346,9 @@ pub enum EstimatorMethod {
     Complementary(ComplementarySettings),
     /// The gravity-vector Kalman attitude filter, §5.4.4.
     GravityKf(NoiseSettings),
-    /// The LNS 21-state EKF, §6.5.
-    Lns(NoiseSettings),
+    /// The local navigation system, §6.5: a ground robot's strapdown navigation
+    /// (`model = "ground"`, the default) or the dissertation's 21-state EKF (`"dissertation"`).
+    Lns(LnsSettings),
     /// The quaternion error-state EKF (beyond the dissertation).
     ErrorState(ErrorStateSettings),
 }
@@ -375,6 +376,39 @@ pub struct NoiseSettings {
     /// lns: white-noise density, m/s²/sqrt(Hz)).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub accel_noise: Option<f64>,
+}
+
+/// Which formulation an `lns` estimator runs.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LnsModel {
+    /// Strapdown navigation with what a ground robot knows: zero-velocity and zero-rate updates
+    /// at rest, gravity-aided tilt at rest, no lateral or vertical body velocity.
+    #[default]
+    Ground,
+    /// The dissertation's 21-state EKF as printed (§6.5), for reproducing its figures.
+    Dissertation,
+}
+
+impl LnsModel {
+    pub const NAMES: [&'static str; 2] = ["ground", "dissertation"];
+
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "ground" => Some(LnsModel::Ground),
+            "dissertation" => Some(LnsModel::Dissertation),
+            _ => None,
+        }
+    }
+}
+
+/// Settings of an `lns` estimator; absent ones keep the estimator's defaults.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct LnsSettings {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub model: Option<LnsModel>,
+    #[serde(flatten)]
+    pub noise: NoiseSettings,
 }
 
 /// Settings of the error-state EKF; absent ones keep the estimator's defaults.

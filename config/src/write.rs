@@ -9,8 +9,8 @@ use serde::Serialize;
 use crate::calibration::CalibrationTable;
 use crate::device_source::{DeviceSource, SourceTable};
 use crate::model::{
-    ComplementarySettings, Compression, Config, ErrorStateSettings, EstimatorMethod, NoiseSettings,
-    Role, Source,
+    ComplementarySettings, Compression, Config, ErrorStateSettings, EstimatorMethod, LnsSettings,
+    NoiseSettings, Role, Source,
 };
 
 /// The file's top level, in the order people expect to read it.
@@ -77,6 +77,8 @@ struct EstimatorTable<'a> {
     noise: Option<&'a NoiseSettings>,
     #[serde(flatten)]
     error_state: Option<&'a ErrorStateSettings>,
+    #[serde(flatten)]
+    lns: Option<&'a LnsSettings>,
 }
 
 /// A `[process.sim]` table.
@@ -139,6 +141,7 @@ impl<'a> ProcessTable<'a> {
                         complementary: None,
                         noise: None,
                         error_state: None,
+                        lns: None,
                     };
                     match &e.method {
                         EstimatorMethod::Complementary(c) => {
@@ -149,9 +152,8 @@ impl<'a> ProcessTable<'a> {
                             table.complementary =
                                 Some(if empty { Default::default() } else { c.clone() });
                         }
-                        EstimatorMethod::GravityKf(n) | EstimatorMethod::Lns(n) => {
-                            table.noise = Some(n)
-                        }
+                        EstimatorMethod::GravityKf(n) => table.noise = Some(n),
+                        EstimatorMethod::Lns(l) => table.lns = Some(l),
                         EstimatorMethod::ErrorState(e) => table.error_state = Some(e),
                     }
                     table

@@ -870,9 +870,12 @@ fn kalman_estimator_settings_are_checked() {
     let (_, k) = config.estimator("k").unwrap();
     assert_eq!(
         k.method,
-        shmfusion_config::EstimatorMethod::Lns(shmfusion_config::NoiseSettings {
-            gyro_noise: Some(2e-4),
-            accel_noise: Some(4e-3),
+        shmfusion_config::EstimatorMethod::Lns(shmfusion_config::LnsSettings {
+            model: None,
+            noise: shmfusion_config::NoiseSettings {
+                gyro_noise: Some(2e-4),
+                accel_noise: Some(4e-3),
+            }
         })
     );
     assert_eq!(Config::parse(&config.to_toml(), ORIGIN).unwrap(), config);

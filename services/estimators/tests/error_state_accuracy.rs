@@ -3,7 +3,7 @@
 mod support;
 
 use shmfusion_estimators::attitude::wrap_pi;
-use shmfusion_estimators::error_state::{ErrorStateEkf, ErrorStateSettings, Rejected};
+use shmfusion_estimators::error_state::{ErrorStateEkf, ErrorStateSettings, Rejected, VELOCITY};
 use support::{Mpu6050, Noise, Stop, Trajectory};
 
 const RATE_HZ: f64 = 100.0;
@@ -25,6 +25,8 @@ struct Errors {
     gnss_updates: u64,
     gated_rest_updates: u64,
     resets: u32,
+    /// Sum of the velocity error's normalised squares (NEES, 3 degrees of freedom).
+    velocity_nees_sum: f64,
 }
 
 impl Errors {
@@ -63,6 +65,7 @@ fn run(scenario: &Scenario) -> Errors {
     let trajectory = Trajectory::new(scenario.initial_rest_s, &scenario.stops);
     let mut imu = Mpu6050::calibrated();
     let mut noise = Noise::new(scenario.seed);
+    let mut gnss_error = nalgebra::Vector3::zeros();
     let dt = 1.0 / RATE_HZ;
     let steps = (scenario.duration_s * RATE_HZ) as usize;
     let mut filter = ErrorStateEkf::new(ErrorStateSettings::default());
@@ -104,7 +107,7 @@ fn run(scenario: &Scenario) -> Errors {
         }
         if let Some(every) = scenario.gnss_every {
             if k % every == 0 {
-                let (p, v) = support::gnss(&truth, &mut noise);
+                let (p, v) = support::gnss(&truth, &mut noise, &mut gnss_error, every as f64 * dt);
                 match filter.update_gnss(&p, Some(&v)) {
                     Ok(update) if !update.adopted => {
                         errors.gnss_nis_sum += update.nis;
@@ -138,6 +141,14 @@ fn run(scenario: &Scenario) -> Errors {
             errors.position_square_sum += d * d;
             errors.position_count += 1;
             errors.max_position_m = errors.max_position_m.max(d);
+            let v = filter.velocity() - truth.velocity;
+            let p = filter
+                .covariance()
+                .fixed_view::<3, 3>(VELOCITY, VELOCITY)
+                .into_owned();
+            if let Some(inverse) = p.try_inverse() {
+                errors.velocity_nees_sum += (v.transpose() * inverse * v)[(0, 0)];
+            }
         }
     }
     errors.resets = filter.status().resets;
@@ -191,7 +202,7 @@ fn attitude_over_60_s_with_magnetometer_stays_within_0_3_deg_tilt_and_3_deg_yaw(
 }
 
 #[test]
-fn position_over_10_min_with_5_hz_gnss_stays_within_3_m_rms() {
+fn position_over_10_min_with_5_hz_gnss_stays_within_3_m_rms_and_is_consistent() {
     let errors = run(&Scenario {
         duration_s: 600.0,
         initial_rest_s: 5.0,
@@ -204,9 +215,10 @@ fn position_over_10_min_with_5_hz_gnss_stays_within_3_m_rms() {
         seed: 2,
     });
     let mean_nis = errors.gnss_nis_sum / errors.gnss_updates as f64;
+    let mean_nees = errors.velocity_nees_sum / errors.position_count as f64;
     println!(
         "position RMS {:.2} m max {:.2} m, tilt RMS {:.3}° max {:.3}°, yaw RMS {:.3}° max {:.3}°, \
-         mean GNSS NIS {mean_nis:.2} over {} updates",
+         mean GNSS NIS {mean_nis:.2} over {} updates, mean velocity NEES {mean_nees:.2}",
         errors.position_rms_m(),
         errors.max_position_m,
         errors.tilt_rms_deg(),
@@ -219,6 +231,14 @@ fn position_over_10_min_with_5_hz_gnss_stays_within_3_m_rms() {
     assert!(errors.tilt_rms_deg() <= 0.3, "{errors:?}");
     assert!(errors.max_yaw_deg <= 3.0, "{errors:?}");
     // A consistent filter's NIS averages the measurement's dimension (6).
+    // With the receiver's correlated error modelled (a Markov state, `error_state/gnss.rs`):
+    // as independent 6.3 m fixes the NIS was 13 and the filter reset itself 24 times.
     assert!((5.0..7.0).contains(&mean_nis), "mean NIS {mean_nis}");
+    // And the velocity error is as large as the filter believes: its NEES averages the state's
+    // dimension, 3 (within a factor of two either way: one seed, correlated samples).
+    assert!(
+        (1.5..6.0).contains(&mean_nees),
+        "mean velocity NEES {mean_nees}"
+    );
     assert_eq!(errors.resets, 0);
 }

@@ -15,6 +15,9 @@ fn run(samples: &[Sample], kinematics: Kinematics) -> (f64, f64, f64) {
     let mut lns = LnsFilter::new(LnsSettings {
         initial_heading_rad: samples[0].euler.2,
         kinematics,
+        // The printed model's speed drifts without bound; over 60 s it passes the default
+        // 10 m/s limit, which resets it. Its attitude, not that drift, is what is measured here.
+        max_speed_m_s: 1e3,
         ..Default::default()
     });
     let mut worst_tilt: f64 = 0.0;

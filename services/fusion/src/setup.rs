@@ -2,8 +2,8 @@
 //! staleness limits of the configured sensors.
 
 use shmfusion_config::{
-    ChannelFilter, Config, EstimatorMethod, Extrapolation, FusionSettings, PrefilterConfig,
-    SensorCalibration, SensorKind,
+    ChannelFilter, Config, EstimatorMethod, Extrapolation, FusionSettings,
+    LnsModel as LnsModelName, PrefilterConfig, SensorCalibration, SensorKind,
 };
 use shmfusion_estimators::calibration::{seed, CalibrationError, LinearSensorModel};
 use shmfusion_estimators::complementary::filtered_sigma;
@@ -13,7 +13,8 @@ use shmfusion_estimators::engine::{
 };
 use shmfusion_estimators::error_state::ErrorStateSettings;
 use shmfusion_estimators::gravity_kf::GravityKfSettings;
-use shmfusion_estimators::lns::LnsSettings;
+use shmfusion_estimators::lns::ground::GroundLnsSettings;
+use shmfusion_estimators::lns::{LnsModel, LnsSettings};
 use shmfusion_estimators::prefilter::{
     DiagnosticSettings, Extrapolation as FilterExtrapolation, PrefilterSettings as Filter,
 };
@@ -141,11 +142,24 @@ fn estimator_spec(configured: &shmfusion_config::EstimatorSettings) -> Estimator
             set(&mut s.accel_noise_m_s2, noise.accel_noise);
             Method::GravityKf(s)
         }
-        EstimatorMethod::Lns(noise) => {
-            let mut s = LnsSettings::default();
-            set(&mut s.gyro_noise_rad_sqrt_s, noise.gyro_noise);
-            set(&mut s.accel_noise_m_s2_sqrt_hz, noise.accel_noise);
-            Method::Lns(s)
+        EstimatorMethod::Lns(lns) => {
+            let noise = &lns.noise;
+            match lns.model.unwrap_or_default() {
+                LnsModelName::Dissertation => {
+                    let mut s = LnsSettings::default();
+                    set(&mut s.gyro_noise_rad_sqrt_s, noise.gyro_noise);
+                    set(&mut s.accel_noise_m_s2_sqrt_hz, noise.accel_noise);
+                    Method::Lns(LnsModel::Dissertation(s))
+                }
+                LnsModelName::Ground => {
+                    let mut base = ErrorStateSettings::default();
+                    set(&mut base.imu_noise.gyro_noise_density, noise.gyro_noise);
+                    set(&mut base.imu_noise.accel_noise_density, noise.accel_noise);
+                    Method::Lns(LnsModel::Ground(
+                        GroundLnsSettings::default().filter_settings(base),
+                    ))
+                }
+            }
         }
         EstimatorMethod::ErrorState(e) => {
             let mut s = ErrorStateSettings::default();

@@ -59,7 +59,7 @@ pub struct ComplementaryConfig {
 pub enum Method {
     Complementary(ComplementaryConfig),
     GravityKf(crate::gravity_kf::GravityKfSettings),
-    Lns(crate::lns::LnsSettings),
+    Lns(crate::lns::LnsModel),
     ErrorState(crate::error_state::ErrorStateSettings),
     /// An estimator made by a function, for the engine's own tests.
     #[cfg(test)]
@@ -72,7 +72,12 @@ impl Method {
         match self {
             Method::Complementary(c) => Box::new(adapters::complementary::Complementary::new(c)),
             Method::GravityKf(s) => Box::new(adapters::gravity_kf::GravityKfAdapter::new(s)),
-            Method::Lns(s) => Box::new(adapters::lns::LnsAdapter::new(s)),
+            Method::Lns(crate::lns::LnsModel::Dissertation(s)) => {
+                Box::new(adapters::lns::LnsAdapter::new(s))
+            }
+            Method::Lns(crate::lns::LnsModel::Ground(s)) => {
+                Box::new(adapters::error_state::ErrorStateAdapter::ground_lns(s))
+            }
             Method::ErrorState(s) => Box::new(adapters::error_state::ErrorStateAdapter::new(s)),
             #[cfg(test)]
             Method::Test(make) => make(),

@@ -281,7 +281,11 @@ fn every_method_runs_side_by_side_and_finds_the_tilt() {
             "gravity_kf",
             Method::GravityKf(gravity_kf::GravityKfSettings::default()),
         ),
-        spec("lns", Method::Lns(lns::LnsSettings::default())),
+        spec("lns", Method::Lns(lns::LnsModel::default())),
+        spec(
+            "lns_dissertation",
+            Method::Lns(lns::LnsModel::Dissertation(lns::LnsSettings::default())),
+        ),
         spec(
             "error_state",
             Method::ErrorState(error_state::ErrorStateSettings::default()),
@@ -302,7 +306,7 @@ fn every_method_runs_side_by_side_and_finds_the_tilt() {
         }
         v
     });
-    for index in 0..4 {
+    for index in 0..5 {
         let mine: Vec<_> = out.iter().filter(|o| o.estimator == index).collect();
         // (The LNS filter first averages its initialisation samples at rest, so it starts later.)
         assert!(
@@ -322,7 +326,7 @@ fn every_method_runs_side_by_side_and_finds_the_tilt() {
     // The error-state filter estimates velocity and position; the complementary filter does not.
     assert!(out
         .iter()
-        .any(|o| o.estimator == 3 && o.estimate.velocity.is_some()));
+        .any(|o| o.estimator == 4 && o.estimate.velocity.is_some()));
     assert!(out
         .iter()
         .all(|o| o.estimator != 0 || o.estimate.position.is_none()));

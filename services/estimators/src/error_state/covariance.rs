@@ -9,12 +9,15 @@
 //! | 6–8 | position δp | ENU |
 //! | 9–11 | gyro bias δb_g | body |
 //! | 12–14 | accelerometer bias δb_a | body |
+//! | 15–17 | GNSS position error δb_p (the receiver's slowly changing error) | ENU |
 //!
 //! Continuous error dynamics for the local attitude error (Solà, "Quaternion kinematics for the
 //! error-state Kalman filter", 2017, §5.3.3), with ω = ω_m − b_g and f = f_m − b_a:
 //!
 //! `δθ̇ = −[ω]×δθ − δb_g − n_g`, `δv̇ = −R[f]×δθ − R·δb_a − R·n_a`, `δṗ = δv`,
-//! `δḃ_g = n_bg`, `δḃ_a = n_ba`.
+//! `δḃ_g = n_bg`, `δḃ_a = n_ba`, and the GNSS position error a first-order Gauss–Markov
+//! process, `δḃ_p = −δb_p/τ + n_p` (its atmosphere terms change over minutes, not from fix to
+//! fix: taken as white, 5 fixes a second of it would be read as the body's motion).
 //!
 //! Discretised over a step with the exact attitude block `Exp(−ω·dt) = R(ω·dt)ᵀ` and first order
 //! elsewhere. F is mostly identity and zeros, so `F·P·Fᵀ` is done by 3×3 blocks (about a tenth
@@ -26,13 +29,16 @@ use super::nominal::CorrectedImu;
 use super::settings::{ImuNoise, InitialSigma};
 
 /// Number of error states.
-pub const N: usize = 15;
+pub const N: usize = 18;
 /// First index of each block.
 pub const ATTITUDE: usize = 0;
 pub const VELOCITY: usize = 3;
 pub const POSITION: usize = 6;
 pub const GYRO_BIAS: usize = 9;
 pub const ACCEL_BIAS: usize = 12;
+pub const GNSS_BIAS: usize = 15;
+/// The states a fused state reports (`shm_types::COVARIANCE_STATES`): all but the GNSS error.
+pub const REPORTED: usize = 15;
 
 pub type ErrorVector = SVector<f64, N>;
 pub type ErrorCovariance = SMatrix<f64, N, N>;
@@ -53,17 +59,26 @@ pub struct Transition {
     velocity_accel_bias: Matrix3<f64>,
     /// ∂δθ⁺/∂δb_g = ∂δp⁺/∂δv = ±dt (as scalars times identity).
     dt_s: f64,
+    /// ∂δb_p⁺/∂δb_p = exp(−dt/τ).
+    gnss_decay: f64,
 }
 
 impl Transition {
     /// F for a step of `dt_s` from attitude `attitude` with the corrected sample `imu`.
-    pub fn new(dt_s: f64, attitude: &UnitQuaternion<f64>, imu: &CorrectedImu) -> Self {
+    /// `gnss_correlation_s` is τ of the GNSS position error.
+    pub fn new(
+        dt_s: f64,
+        attitude: &UnitQuaternion<f64>,
+        imu: &CorrectedImu,
+        gnss_correlation_s: f64,
+    ) -> Self {
         let r = attitude.to_rotation_matrix().into_inner();
         Self {
             attitude: Rotation3::from_scaled_axis(-imu.angular_rate * dt_s).into_inner(),
             velocity_attitude: -(r * skew(&imu.specific_force)) * dt_s,
             velocity_accel_bias: -r * dt_s,
             dt_s,
+            gnss_decay: markov_decay(dt_s, gnss_correlation_s),
         }
     }
 
@@ -80,6 +95,8 @@ impl Transition {
         );
         out.fixed_rows_mut::<3>(POSITION)
             .copy_from(&(row(POSITION) + row(VELOCITY) * self.dt_s));
+        out.fixed_rows_mut::<3>(GNSS_BIAS)
+            .copy_from(&(row(GNSS_BIAS) * self.gnss_decay));
         out
     }
 
@@ -95,10 +112,25 @@ impl Transition {
     }
 }
 
+/// `exp(−dt/τ)`, 0 for τ = 0 (white).
+pub fn markov_decay(dt_s: f64, correlation_s: f64) -> f64 {
+    if correlation_s > 0.0 {
+        (-dt_s / correlation_s).exp()
+    } else {
+        0.0
+    }
+}
+
 /// Adds the process noise of a step of `dt_s`: white gyro and accelerometer noise enter the
-/// attitude and velocity errors, the bias walks enter the biases. (The accelerometer noise is
-/// rotated into ENU by R, which leaves an isotropic covariance unchanged.)
-pub fn add_process_noise(p: &mut ErrorCovariance, noise: &ImuNoise, dt_s: f64) {
+/// attitude and velocity errors, the bias walks enter the biases, and the GNSS error of
+/// stationary deviation `gnss.0` and correlation time `gnss.1` its exact discrete variance
+/// `σ²(1 − e^{−2dt/τ})`. (The accelerometer noise is rotated into ENU by R, which leaves an
+/// isotropic covariance unchanged.)
+pub fn add_process_noise(p: &mut ErrorCovariance, noise: &ImuNoise, dt_s: f64, gnss: (f64, f64)) {
+    let decay = markov_decay(dt_s, gnss.1);
+    for i in GNSS_BIAS..GNSS_BIAS + 3 {
+        p[(i, i)] += gnss.0 * gnss.0 * (1.0 - decay * decay);
+    }
     let blocks = [
         (ATTITUDE, noise.gyro_noise_density),
         (VELOCITY, noise.accel_noise_density),
@@ -112,7 +144,8 @@ pub fn add_process_noise(p: &mut ErrorCovariance, noise: &ImuNoise, dt_s: f64) {
     }
 }
 
-/// The covariance a fresh (or reset) filter starts from.
+/// The covariance a fresh (or reset) filter starts from. The GNSS error starts at zero: the ENU
+/// frame is anchored at the first fix, so the receiver's error is measured from that fix's.
 pub fn initial_covariance(sigma: &InitialSigma) -> ErrorCovariance {
     let mut d = ErrorVector::zeros();
     let blocks = [
@@ -190,7 +223,7 @@ mod tests {
             angular_rate: Vector3::new(0.5, -0.4, 0.9),
             specific_force: Vector3::new(1.0, -2.0, 9.5),
         };
-        Transition::new(0.01, &attitude, &imu)
+        Transition::new(0.01, &attitude, &imu, 100.0)
     }
 
     fn sample_covariance() -> ErrorCovariance {
@@ -210,6 +243,7 @@ mod tests {
         assert_eq!(dense[(6, 3)], 0.01);
         assert_eq!(dense[(9, 9)], 1.0);
         assert_eq!(dense[(6, 0)], 0.0);
+        assert!((dense[(15, 15)] - (-0.01f64 / 100.0).exp()).abs() < 1e-15);
     }
 
     #[test]
@@ -230,8 +264,8 @@ mod tests {
         let before = p;
         reset_after_injection(&mut p, &Vector3::new(0.01, -0.02, 0.03));
         assert_eq!(
-            p.fixed_view::<12, 12>(3, 3),
-            before.fixed_view::<12, 12>(3, 3)
+            p.fixed_view::<15, 15>(3, 3),
+            before.fixed_view::<15, 15>(3, 3)
         );
         assert!(p.fixed_view::<3, 3>(0, 0) != before.fixed_view::<3, 3>(0, 0));
         let g = {

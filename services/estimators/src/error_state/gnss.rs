@@ -3,10 +3,16 @@
 //! The caller converts the fix into ENU metres from the filter's reference point (and the
 //! receiver's north-east-down velocity into ENU). The antenna is taken to be at the IMU: a lever
 //! arm is not modelled. The first fix initialises position (and velocity) directly.
+//!
+//! The position is measured as `p + b_p + n`: the receiver's error b_p is a state (first-order
+//! Markov, `covariance.rs`), only the fix-to-fix part n is measurement noise. Taking the whole
+//! 6.3 m as independent at 5 Hz made the filter believe the fixes to centimetres within a
+//! minute, so their slow wander (correlated over ~100 s) was read as the body's acceleration and
+//! tilted it (pitch 0.26° RMS with GNSS against 0.04° without, on the straight drive).
 
 use nalgebra::{SMatrix, SVector, Vector3};
 
-use super::covariance::{POSITION, VELOCITY};
+use super::covariance::{GNSS_BIAS, POSITION, VELOCITY};
 use super::kalman::{Gain, Measurement};
 use super::rejection::check_vector;
 use super::{Aid, ErrorStateEkf, Rejected, Update};
@@ -16,6 +22,9 @@ use super::{Aid, ErrorStateEkf, Rejected, Update};
 const MAX_DISTANCE_M: f64 = 1e6;
 /// Fastest plausible GNSS velocity per axis, m/s: the export limit of receivers (1000 knots).
 const MAX_VELOCITY_M_S: f64 = 515.0;
+/// Slowest horizontal GNSS velocity whose direction shows the heading, m/s (its noise is
+/// 0.09 m/s per axis: at 1 m/s the direction is good to about 7°).
+const MIN_HEADING_SPEED_M_S: f64 = 1.0;
 
 impl ErrorStateEkf {
     /// Updates with a GNSS fix: `position_m` in ENU from the reference point and, when the
@@ -33,9 +42,14 @@ impl ErrorStateEkf {
         self.refuse_bad(checked)?;
         let noise = self.settings.aiding_noise;
         let (position, velocity) = (*position_m, velocity_m_s.copied());
+        let white = noise.gnss_position_white_m.powi(2);
         let adopt = move |filter: &mut Self| {
             filter.nominal.position = position;
-            filter.reset_block(POSITION, [noise.gnss_position_m.powi(2); 3]);
+            filter.reset_block(POSITION, [white; 3]);
+            // The frame's origin is the first fix, so its error is zero by definition; a
+            // reset afterwards starts a fresh receiver error.
+            filter.nominal.gnss_bias = Vector3::zeros();
+            filter.reset_block(GNSS_BIAS, [0.0; 3]);
             if let Some(v) = velocity {
                 filter.nominal.velocity = v;
                 filter.reset_block(VELOCITY, [noise.gnss_velocity_m_s.powi(2); 3]);
@@ -49,13 +63,17 @@ impl ErrorStateEkf {
                 adopted: true,
             });
         }
-        let position_residual = position - self.nominal.position;
-        match velocity {
+        // A velocity while moving shows which way the body goes: the heading is observed.
+        let heading_seen = velocity.is_some_and(|v| v.xy().norm() > MIN_HEADING_SPEED_M_S);
+        let position_residual = position - (self.nominal.position + self.nominal.gnss_bias);
+        let update = match velocity {
             None => {
+                let mut jacobian = Self::select::<3>(&[POSITION]);
+                jacobian += Self::select::<3>(&[GNSS_BIAS]);
                 let measurement = Measurement::<3> {
-                    jacobian: Self::select(&[POSITION]),
+                    jacobian,
                     residual: position_residual,
-                    noise: SMatrix::<f64, 3, 3>::identity() * noise.gnss_position_m.powi(2),
+                    noise: SMatrix::<f64, 3, 3>::identity() * white,
                     gain: Gain::OPTIMAL,
                 };
                 self.correct(Aid::Gnss, &measurement, Some(adopt))
@@ -64,18 +82,26 @@ impl ErrorStateEkf {
                 let dv = v - self.nominal.velocity;
                 let dp = position_residual;
                 let residual = SVector::<f64, 6>::new(dp.x, dp.y, dp.z, dv.x, dv.y, dv.z);
-                let mut variances = SVector::<f64, 6>::repeat(noise.gnss_position_m.powi(2));
+                let mut variances = SVector::<f64, 6>::repeat(white);
                 variances
                     .fixed_rows_mut::<3>(3)
                     .fill(noise.gnss_velocity_m_s.powi(2));
+                let mut jacobian = Self::select::<6>(&[POSITION, VELOCITY]);
+                for i in 0..3 {
+                    jacobian[(i, GNSS_BIAS + i)] = 1.0;
+                }
                 let measurement = Measurement::<6> {
-                    jacobian: Self::select::<6>(&[POSITION, VELOCITY]),
+                    jacobian,
                     residual,
                     noise: SMatrix::<f64, 6, 6>::from_diagonal(&variances),
                     gain: Gain::OPTIMAL,
                 };
                 self.correct(Aid::Gnss, &measurement, Some(adopt))
             }
+        }?;
+        if heading_seen {
+            self.heading_aided();
         }
+        Ok(update)
     }
 }

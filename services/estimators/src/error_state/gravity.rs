@@ -29,7 +29,13 @@ impl ErrorStateEkf {
         let g = self.settings.gravity_m_s2;
         let at_rest = self.is_stationary();
         let (sigma, gain) = match self.settings.gravity_in_motion {
-            _ if at_rest => (self.settings.aiding_noise.gravity_m_s2, Gain::OPTIMAL),
+            _ if at_rest => (
+                self.settings.aiding_noise.gravity_m_s2,
+                Gain {
+                    level_only: self.level_only(),
+                    ..Gain::OPTIMAL
+                },
+            ),
             Some(motion)
                 if self.status.tilt_aligned
                     && ((accel - self.nominal.accel_bias).norm() - g).abs()
@@ -42,6 +48,7 @@ impl ErrorStateEkf {
                     Gain {
                         attitude_about: None,
                         frozen: &[ACCEL_BIAS],
+                        level_only: self.level_only(),
                     },
                 )
             }

@@ -4,7 +4,7 @@
 
 use nalgebra::{Cholesky, SMatrix, SVector, Vector3};
 
-use super::covariance::{ErrorCovariance, ErrorVector, ATTITUDE, N};
+use super::covariance::{ErrorCovariance, ErrorVector, ATTITUDE, GYRO_BIAS, N};
 
 /// A linearised measurement: `residual = z − h(x̂) ≈ H·δx + noise`, noise covariance `noise`.
 pub struct Measurement<const M: usize> {
@@ -28,6 +28,12 @@ pub struct Gain {
     /// measurement's noise model is too crude to learn (an accelerometer bias from a specific
     /// force that includes the body's own acceleration, or from a distorted heading).
     pub frozen: &'static [usize],
+    /// When given (a unit body-frame axis, the vertical), the correction may neither turn the
+    /// body about it nor change the gyro bias along it: rows `K_θ` and `K_bg` become
+    /// `(I − u·uᵀ)·K`. A measurement that cannot see the heading (zero velocity, gravity, the
+    /// non-holonomic constraint) would otherwise move it through the correlations that turns and
+    /// accelerations build, which is a jump, not information, while nothing observes the heading.
+    pub level_only: Option<Vector3<f64>>,
 }
 
 impl Gain {
@@ -35,6 +41,7 @@ impl Gain {
     pub const OPTIMAL: Gain = Gain {
         attitude_about: None,
         frozen: &[],
+        level_only: None,
     };
 }
 
@@ -85,6 +92,13 @@ pub fn update<const M: usize>(
     if let Some(axis) = measurement.gain.attitude_about {
         let along = axis * (axis.transpose() * gain.fixed_rows::<3>(ATTITUDE));
         gain.fixed_rows_mut::<3>(ATTITUDE).copy_from(&along);
+    }
+    if let Some(axis) = measurement.gain.level_only {
+        let across = nalgebra::Matrix3::identity() - axis * axis.transpose();
+        for block in [ATTITUDE, GYRO_BIAS] {
+            let rows = across * gain.fixed_rows::<3>(block);
+            gain.fixed_rows_mut::<3>(block).copy_from(&rows);
+        }
     }
     for &block in measurement.gain.frozen {
         gain.fixed_rows_mut::<3>(block).fill(0.0);

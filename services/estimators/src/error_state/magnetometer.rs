@@ -56,6 +56,7 @@ impl ErrorStateEkf {
         };
         if !self.status.heading_aligned {
             adopt(self);
+            self.heading_aided();
             return Ok(Update {
                 nis: 0.0,
                 adopted: true,
@@ -76,9 +77,12 @@ impl ErrorStateEkf {
             gain: Gain {
                 attitude_about: Some(self.nominal.attitude.inverse() * Vector3::z()),
                 frozen: &[ACCEL_BIAS],
+                level_only: None,
             },
         };
-        self.correct(Aid::Magnetometer, &measurement, Some(adopt))
+        let update = self.correct(Aid::Magnetometer, &measurement, Some(adopt))?;
+        self.heading_aided();
+        Ok(update)
     }
 
     /// Heading (rad, ENU, declination applied) of the field `field_ut` for a body at `roll` and

@@ -26,23 +26,25 @@
 mod covariance;
 mod gnss;
 mod gravity;
+mod ground;
 mod kalman;
 mod magnetometer;
 mod nominal;
 mod rejection;
 mod settings;
-mod stationarity;
+pub(crate) mod stationarity;
+mod zero_rate;
 mod zero_velocity;
 
 pub use covariance::{
-    CovarianceFault, ErrorCovariance, ErrorVector, ACCEL_BIAS, ATTITUDE, GYRO_BIAS, N, POSITION,
-    VELOCITY,
+    CovarianceFault, ErrorCovariance, ErrorVector, ACCEL_BIAS, ATTITUDE, GNSS_BIAS, GYRO_BIAS, N,
+    POSITION, REPORTED, VELOCITY,
 };
 pub use nominal::NominalState;
 pub use rejection::{Aid, Rejected, ResetCause, Status};
 pub use settings::{
-    AidingNoise, DivergenceLimits, ErrorStateSettings, GateProbability, GravityInMotion, ImuNoise,
-    InitialSigma, StationaritySettings,
+    AidingNoise, DivergenceLimits, ErrorStateSettings, GateProbability, GravityInMotion,
+    GroundConstraints, ImuNoise, InitialSigma, StationaritySettings,
 };
 
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
@@ -75,8 +77,13 @@ pub struct ErrorStateEkf {
     nominal: NominalState,
     covariance: ErrorCovariance,
     detector: StationarityDetector,
-    /// The latest accepted raw specific force, for the gravity update.
+    /// The latest accepted raw specific force and rate, for the gravity and zero-rate updates,
+    /// and the step they were held over, s.
     last_accel: Option<Vector3<f64>>,
+    last_gyro: Option<Vector3<f64>>,
+    last_dt_s: f64,
+    /// Time since a measurement last observed the heading, s.
+    since_heading_aid_s: f64,
     gated_in_a_row: [u32; Aid::ALL.len()],
     status: Status,
 }
@@ -91,6 +98,9 @@ impl ErrorStateEkf {
             covariance: covariance::initial_covariance(&settings.initial_sigma),
             detector: StationarityDetector::new(settings.stationarity),
             last_accel: None,
+            last_gyro: None,
+            last_dt_s: 0.0,
+            since_heading_aid_s: f64::INFINITY,
             gated_in_a_row: [0; Aid::ALL.len()],
             status: Status::default(),
             settings,
@@ -169,11 +179,25 @@ impl ErrorStateEkf {
 
         let previous = self.nominal;
         let imu = self.nominal.correct(gyro, accel);
-        let transition = Transition::new(dt_s, &self.nominal.attitude, &imu);
+        let aiding = self.settings.aiding_noise;
+        let transition = Transition::new(
+            dt_s,
+            &self.nominal.attitude,
+            &imu,
+            aiding.gnss_position_correlation_s,
+        );
         self.nominal
             .propagate(dt_s, &imu, self.settings.gravity_m_s2);
+        // The receiver's error decays toward zero mean between fixes.
+        self.nominal.gnss_bias *=
+            covariance::markov_decay(dt_s, aiding.gnss_position_correlation_s);
         self.covariance = transition.propagate(&self.covariance);
-        covariance::add_process_noise(&mut self.covariance, &self.settings.imu_noise, dt_s);
+        covariance::add_process_noise(
+            &mut self.covariance,
+            &self.settings.imu_noise,
+            dt_s,
+            (aiding.gnss_position_m, aiding.gnss_position_correlation_s),
+        );
         covariance::symmetrise(&mut self.covariance);
         let gravity = self.settings.gravity_m_s2;
         let at_rest = self.nominal.attitude.inverse() * Vector3::new(0.0, 0.0, gravity);
@@ -184,6 +208,9 @@ impl ErrorStateEkf {
         self.detector.observe(dt_s, &imu, known_tilt, gravity);
         self.status.stationary = self.detector.is_stationary();
         self.last_accel = Some(*accel);
+        self.last_gyro = Some(*gyro);
+        self.last_dt_s = dt_s;
+        self.since_heading_aid_s += dt_s;
         self.check_health(previous);
         Ok(())
     }
@@ -232,7 +259,7 @@ impl ErrorStateEkf {
     /// Variances in the order of `shm_types::COVARIANCE_STATES`: roll, pitch, yaw (rad², mapped
     /// from the local attitude error through the Euler-rate matrix, first order), velocity,
     /// position, gyro bias, accelerometer bias.
-    pub fn covariance_diagonal(&self) -> [f64; N] {
+    pub fn covariance_diagonal(&self) -> [f64; REPORTED] {
         let e = self.euler();
         let euler_of = |v: Vector3<f64>| euler_rates(e.roll, e.pitch, &v);
         let jacobian = Matrix3::from_columns(&[
@@ -242,7 +269,10 @@ impl ErrorStateEkf {
         ]);
         let attitude =
             jacobian * self.covariance.fixed_view::<3, 3>(ATT, ATT) * jacobian.transpose();
-        let mut out: [f64; N] = self.covariance.diagonal().into();
+        let mut out = [0.0; REPORTED];
+        for (i, slot) in out.iter_mut().enumerate() {
+            *slot = self.covariance[(i, i)];
+        }
         for (i, slot) in out.iter_mut().take(3).enumerate() {
             *slot = attitude[(i, i)];
         }
@@ -255,6 +285,23 @@ impl ErrorStateEkf {
 
     pub fn is_stationary(&self) -> bool {
         self.status.stationary
+    }
+
+    /// Whether a magnetometer heading or a GNSS velocity in motion observed the heading within
+    /// the settings' `heading_aid_memory_s`.
+    pub fn heading_observed(&self) -> bool {
+        self.since_heading_aid_s <= self.settings.heading_aid_memory_s
+    }
+
+    /// The restriction of updates that cannot see the heading: while nothing observes it, they
+    /// may not turn the body or its gyro bias about the vertical (`Gain::level_only`).
+    fn level_only(&self) -> Option<Vector3<f64>> {
+        (!self.heading_observed()).then(|| self.nominal.attitude.inverse() * Vector3::z())
+    }
+
+    /// A measurement just observed the heading.
+    fn heading_aided(&mut self) {
+        self.since_heading_aid_s = 0.0;
     }
 
     /// Counts a refused input; passes `result` through.
@@ -348,6 +395,11 @@ impl ErrorStateEkf {
             ResetCause::Speed {
                 speed_m_s: self.nominal.velocity.norm(),
             }
+        } else if {
+            let e = self.euler();
+            e.roll.abs().max(e.pitch.abs()) > limits.max_tilt_rad
+        } {
+            ResetCause::Tilt
         } else if beyond(&self.nominal.gyro_bias, limits.max_gyro_bias_rad_s) {
             ResetCause::GyroBias
         } else if beyond(&self.nominal.accel_bias, limits.max_accel_bias_m_s2) {
@@ -369,6 +421,14 @@ impl ErrorStateEkf {
             || self.nominal.velocity.norm() > limits.max_speed_m_s
         {
             self.nominal.velocity = Vector3::zeros();
+        }
+        // Likewise a tilt past the limit: the attitude restarts level, keeping its heading, and
+        // the next rest's gravity update levels it.
+        if matches!(cause, ResetCause::Tilt) {
+            let yaw = self.euler().yaw;
+            self.nominal.attitude = quaternion_from_euler(0.0, 0.0, yaw);
+            self.nominal.velocity = Vector3::zeros();
+            self.status.tilt_aligned = false;
         }
         if beyond(&self.nominal.gyro_bias, limits.max_gyro_bias_rad_s) {
             self.nominal.gyro_bias = Vector3::zeros();

@@ -22,6 +22,9 @@ pub struct NominalState {
     pub gyro_bias: Vector3<f64>,
     /// Accelerometer bias, m/s²: the accelerometer reads the true specific force plus this.
     pub accel_bias: Vector3<f64>,
+    /// The GNSS receiver's slowly changing position error, ENU, m: a fix reads the position
+    /// plus this (relative to the first fix, which anchors the frame).
+    pub gnss_bias: Vector3<f64>,
 }
 
 impl Default for NominalState {
@@ -32,6 +35,7 @@ impl Default for NominalState {
             position: Vector3::zeros(),
             gyro_bias: Vector3::zeros(),
             accel_bias: Vector3::zeros(),
+            gnss_bias: Vector3::zeros(),
         }
     }
 }
@@ -79,6 +83,7 @@ impl NominalState {
         self.position += dx.fixed_rows::<3>(6);
         self.gyro_bias += dx.fixed_rows::<3>(9);
         self.accel_bias += dx.fixed_rows::<3>(12);
+        self.gnss_bias += dx.fixed_rows::<3>(15);
     }
 
     /// Whether every number of the state is finite.

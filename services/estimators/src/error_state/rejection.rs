@@ -9,14 +9,18 @@ pub enum Aid {
     Magnetometer,
     ZeroVelocity,
     Gravity,
+    ZeroRate,
+    NonHolonomic,
 }
 
 impl Aid {
-    pub const ALL: [Aid; 4] = [
+    pub const ALL: [Aid; 6] = [
         Aid::Gnss,
         Aid::Magnetometer,
         Aid::ZeroVelocity,
         Aid::Gravity,
+        Aid::ZeroRate,
+        Aid::NonHolonomic,
     ];
 
     pub(crate) fn index(self) -> usize {
@@ -68,6 +72,8 @@ pub enum ResetCause {
     Speed {
         speed_m_s: f64,
     },
+    /// Roll or pitch beyond what the body can take.
+    Tilt,
     /// An estimated bias exceeded its limit.
     GyroBias,
     AccelBias,

@@ -75,8 +75,16 @@ impl Default for InitialSigma {
 /// Measurement noise of the aiding sensors, one sigma.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AidingNoise {
-    /// GNSS position per ENU axis, m: the dissertation's pseudorange budget, Table 2.1 (6.3 m).
+    /// GNSS position error per ENU axis, m: the dissertation's pseudorange budget, Table 2.1
+    /// (6.3 m), as the stationary deviation of a first-order Markov error (the filter's
+    /// `GNSS_BIAS` states) of correlation time `gnss_position_correlation_s`.
     pub gnss_position_m: f64,
+    /// Correlation time of the GNSS position error, s: the budget's largest terms, ionosphere
+    /// and troposphere residuals, change over minutes (the simulator's receiver: 100 s).
+    pub gnss_position_correlation_s: f64,
+    /// The fix-to-fix (white) part of the GNSS position error per axis, m: receiver noise and
+    /// multipath, a few decimetres.
+    pub gnss_position_white_m: f64,
     /// GNSS velocity per ENU axis, m/s: Table 2.1 (0.09 m/s).
     pub gnss_velocity_m_s: f64,
     /// Heading from the tilt-compensated magnetometer, rad.
@@ -86,6 +94,9 @@ pub struct AidingNoise {
     /// Specific force per axis during a gravity update, m/s²: the accelerometer's noise plus the
     /// small accelerations the stationarity detector lets through.
     pub gravity_m_s2: f64,
+    /// Body rate at rest during a zero-angular-rate update, rad/s, added (in variance) to the
+    /// gyro's own white noise over the step: the rotation the stationarity detector lets through.
+    pub zero_rate_rad_s: f64,
 }
 
 impl Default for AidingNoise {
@@ -96,6 +107,9 @@ impl Default for AidingNoise {
             magnetic_yaw_rad: 3f64.to_radians(),
             zero_velocity_m_s: 0.01,
             gravity_m_s2: 0.1,
+            gnss_position_correlation_s: 100.0,
+            gnss_position_white_m: 0.5,
+            zero_rate_rad_s: 0.05f64.to_radians(),
         }
     }
 }
@@ -122,6 +136,23 @@ impl Default for GravityInMotion {
         Self {
             noise_m_s2: MOTION_NOISE,
             max_deviation_m_s2: MOTION_DEVIATION,
+        }
+    }
+}
+
+/// What a wheeled ground robot knows about its own motion (the non-holonomic constraint): its
+/// body moves along its forward axis only, so the lateral and vertical body velocities are zero
+/// up to wheel slip and suspension travel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GroundConstraints {
+    /// Lateral and vertical body velocity, one sigma per update, m/s.
+    pub velocity_sigma_m_s: f64,
+}
+
+impl Default for GroundConstraints {
+    fn default() -> Self {
+        Self {
+            velocity_sigma_m_s: 0.1,
         }
     }
 }
@@ -163,6 +194,8 @@ pub struct DivergenceLimits {
     pub max_accel_bias_m_s2: f64,
     /// Largest position standard deviation before the covariance counts as blown up, m.
     pub max_position_sigma_m: f64,
+    /// Largest plausible roll or pitch, rad (unbounded for a body that may turn over).
+    pub max_tilt_rad: f64,
 }
 
 impl Default for DivergenceLimits {
@@ -175,6 +208,7 @@ impl Default for DivergenceLimits {
             // MPU-6050 zero-g offset is about ±0.08 g before calibration.
             max_accel_bias_m_s2: 1.5,
             max_position_sigma_m: 1e5,
+            max_tilt_rad: f64::INFINITY,
         }
     }
 }
@@ -189,6 +223,13 @@ pub struct ErrorStateSettings {
     pub divergence: DivergenceLimits,
     /// Gravity updates while moving; `None` (the default) restricts them to rest.
     pub gravity_in_motion: Option<GravityInMotion>,
+    /// The non-holonomic constraint of a ground robot, applied with every IMU sample; `None`
+    /// (the default) for a body that may move in any direction.
+    pub ground: Option<GroundConstraints>,
+    /// How long a magnetometer heading or a GNSS velocity in motion keeps the heading
+    /// observed, s. Past it, the heading is unobservable: zero-velocity, gravity and ground
+    /// updates may then not change it (see `Gain::level_only`).
+    pub heading_aid_memory_s: f64,
     /// Plausible IMU input; anything beyond is rejected before it reaches the filter.
     pub imu_limits: ImuLimits,
     /// Longest IMU step the filter integrates, s. A longer gap is rejected: the caller should
@@ -212,6 +253,8 @@ impl Default for ErrorStateSettings {
             stationarity: StationaritySettings::default(),
             divergence: DivergenceLimits::default(),
             gravity_in_motion: None,
+            ground: None,
+            heading_aid_memory_s: 30.0,
             imu_limits: ImuLimits::default(),
             max_step_s: 0.1,
             gravity_m_s2: crate::STANDARD_GRAVITY,

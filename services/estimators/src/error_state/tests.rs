@@ -54,7 +54,7 @@ fn at_rest_the_state_holds_and_the_uncertainty_grows() {
     }
     assert!(f.velocity().norm() < 1e-12 && f.position().norm() < 1e-12);
     let after = f.covariance_diagonal();
-    for i in 0..N {
+    for i in 0..after.len() {
         assert!(
             after[i] >= before[i],
             "variance {i} shrank without a measurement"
@@ -73,7 +73,8 @@ fn gnss_fixes_initialise_then_correct_position_and_velocity() {
     let update = f.update_gnss(&fix, Some(&Vector3::zeros())).unwrap();
     assert!(update.adopted);
     assert_eq!(f.position(), fix);
-    assert!((f.covariance()[(POSITION, POSITION)] - 6.3f64.powi(2)).abs() < 1e-12);
+    // The fix-to-fix noise only: the receiver's slow error is a state, zero at the first fix.
+    assert!((f.covariance()[(POSITION, POSITION)] - 0.5f64.powi(2)).abs() < 1e-12);
     for _ in 0..20 {
         f.predict(0.01, &Vector3::zeros(), &level).unwrap();
     }
@@ -215,7 +216,7 @@ fn the_covariance_diagonal_reports_euler_angle_variances() {
     assert!((d[0] - p[(0, 0)]).abs() < 1e-12);
     assert!((d[1] - p[(2, 2)]).abs() < 1e-9, "{} vs {}", d[1], p[(2, 2)]);
     assert!((d[2] - p[(1, 1)]).abs() < 1e-9);
-    assert_eq!(d[VELOCITY..], p.diagonal().as_slice()[VELOCITY..]);
+    assert_eq!(d[VELOCITY..], p.diagonal().as_slice()[VELOCITY..d.len()]);
 }
 
 #[test]

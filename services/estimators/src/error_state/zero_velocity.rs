@@ -1,5 +1,8 @@
 //! Zero-velocity update (ZUPT): while the stationarity detector says the body is at rest, its
-//! velocity is measured as zero with the settings' `zero_velocity_m_s` noise.
+//! velocity is measured as zero with the settings' `zero_velocity_m_s` noise. While nothing
+//! observes the heading it may not change it: the velocity error a yaw error builds in a turn or
+//! an acceleration correlates the two, and a stop then turned that correlation into a yaw jump of
+//! degrees (`Gain::level_only`).
 
 use nalgebra::Matrix3;
 
@@ -20,7 +23,10 @@ impl ErrorStateEkf {
             jacobian: Self::select(&[VELOCITY]),
             residual: -self.nominal.velocity,
             noise: Matrix3::identity() * sigma * sigma,
-            gain: Gain::OPTIMAL,
+            gain: Gain {
+                level_only: self.level_only(),
+                ..Gain::OPTIMAL
+            },
         };
         self.correct(Aid::ZeroVelocity, &measurement, None::<fn(&mut Self)>)
     }

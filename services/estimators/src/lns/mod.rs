@@ -16,6 +16,7 @@
 //! outputs are shmfusion's Z-Y-X angles: roll φ = χ, pitch θ = −β, yaw ψ = α, with the position in
 //! ENU (east, north) taking ψ = 0 as east.
 
+pub mod ground;
 pub mod model;
 
 use nalgebra::{Matrix6, SVector, Vector2, Vector3};
@@ -25,6 +26,21 @@ use crate::kalman::{self, FilterStatus};
 use crate::plausibility::ImuLimits;
 use crate::rejected::{self, Rejected};
 use model::*;
+
+/// Which LNS an `lns` estimator runs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LnsModel {
+    /// The ground robot's navigation ([`ground`]): the default.
+    Ground(crate::error_state::ErrorStateSettings),
+    /// The dissertation's 21-state EKF as printed, for reproducing its figures.
+    Dissertation(LnsSettings),
+}
+
+impl Default for LnsModel {
+    fn default() -> Self {
+        LnsModel::Ground(ground::GroundLnsSettings::default().filter_settings(Default::default()))
+    }
+}
 
 /// Settings of [`LnsFilter`]. The text gives no numbers (L6254: "chosen on the physical
 /// model"); the defaults are an MPU-6050 on a small ground robot: gyro 0.009145 °/s/√Hz (the
@@ -68,6 +84,9 @@ pub struct LnsSettings {
     /// Trajectory acceleration |n| beyond which the filter counts as diverged, m/s² (a ground
     /// robot at low speed, L6188; an upside-down accelerometer otherwise reads as −2 g of n_z).
     pub max_acceleration_m_s2: f64,
+    /// Integrated speed beyond which the filter counts as diverged, m/s (a robot at low speed;
+    /// standing still, the printed model's speed reached −63 m/s in 270 s).
+    pub max_speed_m_s: f64,
     pub limits: ImuLimits,
 }
 
@@ -108,6 +127,7 @@ impl Default for LnsSettings {
             max_rejections_in_a_row: 50,
             max_tilt_rad: 70f64.to_radians(),
             max_acceleration_m_s2: 1.5 * crate::STANDARD_GRAVITY,
+            max_speed_m_s: 10.0,
             limits: ImuLimits::default(),
         }
     }
@@ -345,9 +365,16 @@ impl LnsFilter {
         let norm = n.norm();
         let too_fast =
             norm.is_nan() || s.max_acceleration_m_s2.is_nan() || norm > s.max_acceleration_m_s2;
+        let speed = self.odometry.speed_m_s.abs();
+        let runaway = speed.is_nan() || speed > s.max_speed_m_s;
+        if runaway {
+            // What diverged is the speed: it restarts from rest, the track so far is kept.
+            self.odometry.speed_m_s = 0.0;
+        }
         if self.status.rejections_in_a_row > s.max_rejections_in_a_row
             || tilted
             || too_fast
+            || runaway
             || !self.x.iter().all(|v| v.is_finite())
             || !kalman::covariance_healthy(&self.p, MAX_VARIANCE)
         {

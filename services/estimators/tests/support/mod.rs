@@ -206,10 +206,19 @@ pub fn magnetometer(truth: &Truth, noise: &mut Noise) -> Vector3<f64> {
     truth.attitude.inverse() * EARTH_FIELD_UT + noise.vector(0.3)
 }
 
-/// A GNSS fix of `truth` with the dissertation's Table 2.1 budget: 6.3 m and 0.09 m/s per axis.
-pub fn gnss(truth: &Truth, noise: &mut Noise) -> (Vector3<f64>, Vector3<f64>) {
+/// A GNSS fix of `truth` with the dissertation's Table 2.1 budget, 6.3 m and 0.09 m/s per
+/// axis, the position error a first-order Markov process of 100 s correlation time (advanced by
+/// `dt_s` in `error`, as a receiver's atmosphere terms change) plus 0.5 m of fix-to-fix noise.
+pub fn gnss(
+    truth: &Truth,
+    noise: &mut Noise,
+    error: &mut Vector3<f64>,
+    dt_s: f64,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let phi = (-dt_s / 100.0).exp();
+    *error = *error * phi + noise.vector(6.3 * (1.0 - phi * phi).sqrt());
     (
-        truth.position + noise.vector(6.3),
+        truth.position + *error + noise.vector(0.5),
         truth.velocity + noise.vector(0.09),
     )
 }

@@ -1,7 +1,8 @@
 //! The quaternion error-state EKF behind the engine's interface: aligned from the first IMU
 //! sample (with the magnetometer's heading if a field has arrived), then every IMU sample is a
-//! prediction, followed by a zero-velocity update while the body is at rest and a gravity update
-//! (at rest, or in moderate motion with wide noise); each
+//! prediction, followed by zero-velocity and zero-angular-rate updates while the body is at rest,
+//! a gravity update (at rest, or in moderate motion with wide noise) and, for a ground robot, the
+//! non-holonomic constraint; each
 //! magnetometer sample updates the heading and each GNSS fix position and velocity, in ENU
 //! metres from the first fix.
 
@@ -27,6 +28,9 @@ pub struct ErrorStateAdapter {
     /// The first fix: the origin of the ENU frame.
     reference: Option<GnssSample>,
     resets_seen: u32,
+    /// The ground robot's LNS: the same filter on the IMU alone (the dissertation's autonomous
+    /// mode), reported as kind `lns`.
+    imu_only: bool,
 }
 
 impl ErrorStateAdapter {
@@ -37,6 +41,16 @@ impl ErrorStateAdapter {
             newest_mag: None,
             reference: None,
             resets_seen: 0,
+            imu_only: false,
+        }
+    }
+
+    /// The ground robot's LNS (`crate::lns::ground`): `settings` with its ground constraints,
+    /// fed the IMU alone.
+    pub fn ground_lns(settings: &ErrorStateSettings) -> Self {
+        Self {
+            imu_only: true,
+            ..Self::new(settings)
         }
     }
 
@@ -70,8 +84,11 @@ impl ErrorStateAdapter {
         // update runs in motion too (with wide noise, while the specific force is about g).
         if self.filter.is_stationary() {
             let _ = self.filter.update_zero_velocity();
+            let _ = self.filter.update_zero_rate();
         }
         let _ = self.filter.update_gravity();
+        // A ground robot's constraint (refused, harmlessly, when the settings have none).
+        let _ = self.filter.update_non_holonomic();
         Handled::Used
     }
 
@@ -108,10 +125,17 @@ pub fn enu_from(reference: &GnssSample, fix: &GnssSample) -> Vector3<f64> {
 
 impl Estimator for ErrorStateAdapter {
     fn kind(&self) -> &'static str {
-        "error_state"
+        if self.imu_only {
+            "lns"
+        } else {
+            "error_state"
+        }
     }
 
     fn handle(&mut self, sample: &Sample) -> Handled {
+        if self.imu_only && !matches!(sample, Sample::Imu(_)) {
+            return Handled::Ignored;
+        }
         match sample {
             Sample::Imu(imu) => self.imu(imu),
             Sample::Magnetometer(m) => {

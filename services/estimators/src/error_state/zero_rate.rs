@@ -1,0 +1,32 @@
+//! Zero-angular-rate update (ZARU): while the stationarity detector says the body is at rest,
+//! the gyro reads its bias alone, `ω_m = b_g + n`, which observes the bias on every axis,
+//! the vertical one included, which nothing else sees without a magnetometer. The attitude is
+//! not touched (the gain is the optimal one, but the measurement has no attitude column).
+//!
+//! The noise is the gyro's white noise over the step, `N²/dt`, plus the settings'
+//! `zero_rate_rad_s` for the slow rotation the detector lets through.
+
+use nalgebra::Matrix3;
+
+use super::covariance::GYRO_BIAS;
+use super::kalman::{Gain, Measurement};
+use super::{Aid, ErrorStateEkf, Rejected, Update};
+
+impl ErrorStateEkf {
+    /// Applies a zero-angular-rate update with the latest IMU sample if the body is stationary;
+    /// otherwise refuses with [`Rejected::NotStationary`] and leaves the state unchanged.
+    pub fn update_zero_rate(&mut self) -> Result<Update, Rejected> {
+        let (Some(gyro), true) = (self.last_gyro, self.is_stationary()) else {
+            return Err(Rejected::NotStationary);
+        };
+        let white = self.settings.imu_noise.gyro_noise_density.powi(2) / self.last_dt_s.max(1e-4);
+        let variance = white + self.settings.aiding_noise.zero_rate_rad_s.powi(2);
+        let measurement = Measurement::<3> {
+            jacobian: Self::select(&[GYRO_BIAS]),
+            residual: gyro - self.nominal.gyro_bias,
+            noise: Matrix3::identity() * variance,
+            gain: Gain::OPTIMAL,
+        };
+        self.correct(Aid::ZeroRate, &measurement, None::<fn(&mut Self)>)
+    }
+}
