@@ -48,6 +48,14 @@ pub struct ComplementarySettings {
     /// Steps longer than this (a gap in the IMU stream) re-initialise from the references
     /// instead of integrating a rate over the gap, s.
     pub max_step_s: f64,
+    /// Acceleration gate: when the accelerometer's roll or pitch differs from the
+    /// gyro-propagated one by more than this, the body is accelerating and the references are
+    /// not blended in (neither tilt nor the magnetometer's heading, whose tilt compensation would
+    /// carry the tilt error times the tangent of the magnetic dip, 2.5 at Kyiv), rad.
+    pub accel_gate_rad: f64,
+    /// After this long with every sample gated the references are blended in again, whatever
+    /// they say, so a filter that drifted away recovers, s.
+    pub max_gated_s: f64,
 }
 
 impl Default for ComplementarySettings {
@@ -55,6 +63,13 @@ impl Default for ComplementarySettings {
         Self {
             tau_s: 0.5,
             max_step_s: 0.5,
+            // Eight times an MPU-6050's per-sample tilt noise at 200 Hz (0.23°): noise is never
+            // gated, an acceleration of 0.35 m/s² is.
+            accel_gate_rad: 2f64.to_radians(),
+            // Longer than a ground robot's turn (the simulator's longest is 10 s, whose 0.6 m/s² of
+            // centripetal acceleration would otherwise come back in), short against the drift of
+            // an MPU-6050's gyro (0.01 °/s: 0.2°).
+            max_gated_s: 20.0,
         }
     }
 }
@@ -73,6 +88,8 @@ pub struct ComplementaryFilter {
     settings: ComplementarySettings,
     angles: Euler,
     last_time_s: Option<f64>,
+    /// How long every sample has been gated, s.
+    gated_for_s: f64,
 }
 
 impl ComplementaryFilter {
@@ -81,6 +98,7 @@ impl ComplementaryFilter {
             settings,
             angles: Euler::default(),
             last_time_s: None,
+            gated_for_s: 0.0,
         }
     }
 
@@ -120,9 +138,20 @@ impl ComplementaryFilter {
         }
         match step {
             Some(t0) if t0 <= self.settings.max_step_s => {
-                let k = gain(self.settings.tau_s, t0);
                 let a = self.angles;
                 let rates = euler_rates(a.roll, a.pitch, w);
+                let deviation = wrap_pi(roll_a - (a.roll + t0 * rates.x))
+                    .abs()
+                    .max((pitch_a - (a.pitch + t0 * rates.y)).abs());
+                let gated = deviation > self.settings.accel_gate_rad
+                    && self.gated_for_s < self.settings.max_gated_s;
+                self.gated_for_s = if gated { self.gated_for_s + t0 } else { 0.0 };
+                // A gated sample is the gyro alone: k = 1 in eq. 5.18.
+                let k = if gated {
+                    1.0
+                } else {
+                    gain(self.settings.tau_s, t0)
+                };
                 let roll = blend(a.roll, rates.x, roll_a, t0, k);
                 let pitch = blend(a.pitch, rates.y, pitch_a, t0, k);
                 let yaw = match m.and_then(|m| yaw_from_magnetic_field(m, roll, pitch)) {
@@ -254,6 +283,32 @@ mod tests {
             "worst error {}°",
             worst.to_degrees()
         );
+    }
+
+    /// A forward acceleration of 1 m/s² for 4 s, level and heading north: the accelerometer
+    /// alone would pitch the filter by 5.8° and the tilt-compensated heading swing by 5.8° times
+    /// the dip's tangent; the gate keeps both on the gyro.
+    #[test]
+    fn an_acceleration_moves_neither_tilt_nor_heading() {
+        let field_n = Vector3::new(0.0, 18.964, -46.962);
+        let q = quaternion_from_euler(0.0, 0.0, std::f64::consts::FRAC_PI_2);
+        let m = q.inverse() * field_n;
+        let mut filter = ComplementaryFilter::new(ComplementarySettings::default());
+        let dt = 0.005;
+        let mut worst: f64 = 0.0;
+        for i in 0..2000 {
+            let t = i as f64 * dt;
+            let forward = if (2.0..6.0).contains(&t) { 1.0 } else { 0.0 };
+            let f = Vector3::new(forward, 0.0, G);
+            assert!(filter.update(t, &f, &Vector3::zeros(), Some(&m)));
+            let a = filter.angles();
+            if t > 1.0 {
+                worst = worst
+                    .max(a.pitch.abs())
+                    .max(wrap_pi(a.yaw - std::f64::consts::FRAC_PI_2).abs());
+            }
+        }
+        assert!(worst.to_degrees() < 0.2, "worst {}°", worst.to_degrees());
     }
 
     #[test]

@@ -20,6 +20,10 @@ pub struct ImuSettings {
     pub temperature_resolution_c: f64,
     /// Noise of the die thermometer per sample, °C.
     pub temperature_noise_c: f64,
+    /// When set, the packets come at random intervals uniform in (min, max) s instead of the
+    /// configured rate: a microcontroller loop whose duration varies (the dissertation's
+    /// device, 35–70 Hz, L6133). The samples are still instantaneous readings.
+    pub packet_interval_s: Option<(f64, f64)>,
 }
 
 /// One running IMU.

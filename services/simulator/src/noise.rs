@@ -33,6 +33,9 @@ pub struct NoiseFigures {
     pub turn_on_bias_sigma: f64,
     /// Standard deviation of the temperature coefficient of the bias, unit/°C, drawn per run.
     pub temperature_coefficient_sigma: f64,
+    /// Standard deviation of the scale-factor error left after calibration, as a fraction,
+    /// drawn per run (δk of eq. 3.15; 0 for an ideal scale).
+    pub scale_factor_sigma: f64,
 }
 
 impl NoiseFigures {
@@ -51,6 +54,7 @@ pub struct AxisNoise {
     temperature_coefficient: f64,
     markov: f64,
     walk: f64,
+    scale_error: f64,
 }
 
 impl AxisNoise {
@@ -59,13 +63,25 @@ impl AxisNoise {
         let turn_on_bias = figures.turn_on_bias_sigma * normal(rng);
         let temperature_coefficient = figures.temperature_coefficient_sigma * normal(rng);
         let markov = figures.markov_sigma() * normal(rng);
+        // Drawn only when there is one, so the other devices' streams stay as they were.
+        let scale_error = if figures.scale_factor_sigma > 0.0 {
+            figures.scale_factor_sigma * normal(rng)
+        } else {
+            0.0
+        };
         Self {
             figures,
             turn_on_bias,
             temperature_coefficient,
             markov,
             walk: 0.0,
+            scale_error,
         }
+    }
+
+    /// This run's scale-factor error, as a fraction of the true value.
+    pub fn scale_error(&self) -> f64 {
+        self.scale_error
     }
 
     pub fn figures(&self) -> &NoiseFigures {

@@ -30,6 +30,10 @@ pub enum Preset {
     Mpu6050,
     /// Silicon Sensing Gemini CAS211/291 accelerometer with the MPU-6050's gyro.
     Gemini,
+    /// The dissertation's experimental device: an MPU-6050 after the §6.3 calibration, with
+    /// the residual errors its own check tables show, read by a microcontroller loop at
+    /// 35–70 Hz.
+    Mpu6050Seed,
     /// Honeywell HMC5883L magnetometer (gain 1).
     Hmc5883l,
     /// Bosch BME280 temperature, pressure and humidity.
@@ -57,6 +61,7 @@ impl Preset {
         match self {
             Preset::Mpu6050 => "mpu6050",
             Preset::Gemini => "gemini",
+            Preset::Mpu6050Seed => "mpu6050-seed",
             Preset::Hmc5883l => "hmc5883l",
             Preset::Bme280 => "bme280",
             Preset::Ma40b8 => "ma40b8",
@@ -64,10 +69,11 @@ impl Preset {
         }
     }
 
-    pub fn all() -> [Preset; 6] {
+    pub fn all() -> [Preset; 7] {
         [
             Preset::Mpu6050,
             Preset::Gemini,
+            Preset::Mpu6050Seed,
             Preset::Hmc5883l,
             Preset::Bme280,
             Preset::Ma40b8,
@@ -82,7 +88,7 @@ impl Preset {
     /// The channel a sensor of this preset publishes on.
     pub fn channel(self) -> Channel {
         match self {
-            Preset::Mpu6050 | Preset::Gemini => Channel::Imu,
+            Preset::Mpu6050 | Preset::Gemini | Preset::Mpu6050Seed => Channel::Imu,
             Preset::Hmc5883l => Channel::Magnetometer,
             Preset::Bme280 => Channel::Climate,
             Preset::Ma40b8 => Channel::Ultrasonic,
@@ -111,6 +117,7 @@ impl Preset {
                 accel: gemini_accel(),
                 ..mpu6050()
             }),
+            Preset::Mpu6050Seed => SensorSettings::Imu(mpu6050_seed()),
             Preset::Hmc5883l => SensorSettings::Magnetometer(hmc5883l()),
             Preset::Bme280 => SensorSettings::Climate(bme280()),
             Preset::Ma40b8 => SensorSettings::Ultrasonic(ma40b8()),
@@ -147,6 +154,7 @@ pub fn mpu6050() -> ImuSettings {
         random_walk: 0.0,
         turn_on_bias_sigma: 0.01 * DEG,
         temperature_coefficient_sigma: 0.0,
+        scale_factor_sigma: 0.0,
     });
     ImuSettings {
         accel: TriaxialSettings {
@@ -167,7 +175,36 @@ pub fn mpu6050() -> ImuSettings {
         die_warmup_c: 5.0,
         temperature_resolution_c: 1.0 / 340.0,
         temperature_noise_c: 0.02,
+        packet_interval_s: None,
     }
+}
+
+/// The dissertation's experimental device (§6.3–6.5): the MPU-6050 as its calibration left it,
+/// sampled as its firmware sampled it. From the seed's own check tables (digest fusion-lns.md
+/// §5, §6):
+///
+/// * packets every 1/70 to 1/35 s (the loop rate "35–70 Hz", L6133), uniformly;
+/// * gyro: ARW and bias instability of the Allan run (§6.3.5, as `mpu6050`); the turn-on bias
+///   left at rest by the calibration, Table 6.8's zero-rate row (0.0136, 0.0037, 0.0074 °/s:
+///   0.01 °/s per axis); a scale residual of 0.2 % (the RMS of Table 6.8's Δ/ω over ±20–150 °/s);
+/// * accelerometer: the datasheet's 400 µg/√Hz (the seed measured none); the calibrated
+///   offsets of Table 6.5's level row (0.0042, 0.0018 and 0.0074 m/s²: 0.005 per axis);
+///   a scale residual of 0.5 % (Table 6.5's 30° and 60° rows: a_y 1.4 % and 0.4 % short of
+///   g·sin θ).
+///
+/// The residuals are drawn per run (turn-on bias, and the scale factor's deviation through the
+/// temperature-free device model), not fixed, so seeds differ as devices do.
+pub fn mpu6050_seed() -> ImuSettings {
+    let mut settings = mpu6050();
+    let scale = |triaxial: &mut TriaxialSettings, sigma: f64| {
+        for noise in &mut triaxial.noise {
+            noise.scale_factor_sigma = sigma;
+        }
+    };
+    scale(&mut settings.gyro, 0.002);
+    scale(&mut settings.accel, 0.005);
+    settings.packet_interval_s = Some((1.0 / 70.0, 1.0 / 35.0));
+    settings
 }
 
 /// Gemini CAS211/291, Table 3.2 means per axis: K [m/s²/√s], B [m/s²], N [m/s/√s].
@@ -182,6 +219,7 @@ fn gemini_figures() -> [NoiseFigures; 3] {
         random_walk: k[i],
         turn_on_bias_sigma: 0.0,
         temperature_coefficient_sigma: 0.0,
+        scale_factor_sigma: 0.0,
     })
 }
 

@@ -32,7 +32,27 @@ struct Clocked {
     name: String,
     period_ns: u64,
     next_tick: u64,
+    /// Time of the next sample and of the previous one, ns.
+    next_ns: u64,
+    last_ns: Option<u64>,
+    /// Random packet intervals (min, max), ns, with their own stream; `None`: fixed rate.
+    jitter: Option<((u64, u64), rand_chacha::ChaCha20Rng)>,
     sensor: SimSensor,
+}
+
+impl Clocked {
+    /// Moves on to the next sample time.
+    fn advance(&mut self) {
+        self.last_ns = Some(self.next_ns);
+        self.next_tick += 1;
+        self.next_ns = match &mut self.jitter {
+            None => self.next_tick * self.period_ns,
+            Some(((low, high), rng)) => {
+                use rand::Rng;
+                self.next_ns + rng.random_range(*low..=*high)
+            }
+        };
+    }
 }
 
 /// The records of `rig` on `trajectory` from t = 0 up to (excluding) `duration_s`.
@@ -53,11 +73,27 @@ impl Simulation {
     ) -> Self {
         let sensors = rig
             .into_iter()
-            .map(|s| Clocked {
-                period_ns: ((1e9 / s.rate_hz).round() as u64).max(1),
-                next_tick: 0,
-                sensor: SimSensor::new(s.settings, &s.name, seed, device_errors),
-                name: s.name,
+            .map(|s| {
+                let jitter = match &s.settings {
+                    SensorSettings::Imu(imu) => imu.packet_interval_s.map(|(low, high)| {
+                        let ns = |x: f64| ((x * 1e9).round() as u64).max(1);
+                        let range = (ns(low), ns(high).max(ns(low)));
+                        (
+                            range,
+                            crate::rng::stream(seed, &format!("{}/clock", s.name)),
+                        )
+                    }),
+                    _ => None,
+                };
+                Clocked {
+                    period_ns: ((1e9 / s.rate_hz).round() as u64).max(1),
+                    next_tick: 0,
+                    next_ns: 0,
+                    last_ns: None,
+                    jitter,
+                    sensor: SimSensor::new(s.settings, &s.name, seed, device_errors),
+                    name: s.name,
+                }
             })
             .collect();
         Self {
@@ -78,23 +114,23 @@ impl Iterator for Simulation {
 
     fn next(&mut self) -> Option<SimRecord> {
         // The earliest next sample; ties go to the sensor listed first.
-        let clocked = self
-            .sensors
-            .iter_mut()
-            .min_by_key(|c| c.next_tick * c.period_ns)?;
-        let t_ns = clocked.next_tick * clocked.period_ns;
+        let clocked = self.sensors.iter_mut().min_by_key(|c| c.next_ns)?;
+        let t_ns = clocked.next_ns;
         if t_ns >= self.end_ns {
             return None;
         }
         let truth = self.trajectory.truth(t_ns as f64 * 1e-9);
-        let mut measurement = clocked
-            .sensor
-            .sample(&truth, clocked.period_ns as f64 * 1e-9);
+        // The step the sensor's errors evolve over: the nominal period, or the packet interval.
+        let step_ns = match (&clocked.jitter, clocked.last_ns) {
+            (Some(_), Some(last)) => t_ns - last,
+            _ => clocked.period_ns,
+        };
+        let mut measurement = clocked.sensor.sample(&truth, step_ns as f64 * 1e-9);
         let header = measurement.header_mut();
         header.seq = clocked.next_tick;
         header.sample_ns = t_ns;
         header.publish_ns = t_ns;
-        clocked.next_tick += 1;
+        clocked.advance();
         Some(SimRecord {
             t_ns,
             source: clocked.name.clone(),

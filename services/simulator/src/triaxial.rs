@@ -77,14 +77,18 @@ impl Triaxial {
         let delta_t = temperature_c - self.reference_temperature_c;
         let error = Vector3::from_fn(|i, _| self.axes[i].step(dt, delta_t, rng));
         let (low, high) = self.code_range;
-        let codes = self.model.codes(&(x + error), specific_force).map(|u| {
-            let u = u.clamp(low, high);
-            if self.quantize {
-                u.round()
-            } else {
-                u
-            }
-        });
+        let scaled = Vector3::from_fn(|i, _| x[i] * (1.0 + self.axes[i].scale_error()));
+        let codes = self
+            .model
+            .codes(&(scaled + error), specific_force)
+            .map(|u| {
+                let u = u.clamp(low, high);
+                if self.quantize {
+                    u.round()
+                } else {
+                    u
+                }
+            });
         self.model.reading(&codes)
     }
 }

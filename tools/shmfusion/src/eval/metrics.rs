@@ -44,6 +44,8 @@ pub struct Window {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Checkpoint {
     pub t_s: f64,
+    /// The largest of the roll, pitch and yaw errors, degrees.
+    pub attitude_deg: Option<f64>,
     pub position_m: Option<f64>,
     pub velocity_m_s: Option<f64>,
 }
@@ -127,6 +129,13 @@ pub fn summarise(estimator: &str, series: &[ErrorSample], window: Window) -> Sum
                 .filter(|_| last_s - first_s >= t - REACHED_S);
             Checkpoint {
                 t_s: t,
+                attitude_deg: at.map(|s| {
+                    s.roll
+                        .abs()
+                        .max(s.pitch.abs())
+                        .max(s.yaw.abs())
+                        .to_degrees()
+                }),
                 position_m: at.and_then(|s| s.position),
                 velocity_m_s: at.and_then(|s| s.velocity),
             }
