@@ -231,8 +231,10 @@ fn a_pre_filter_removes_a_spike_before_the_estimators() {
         let mut v = normal(i);
         if i % 50 == 25 {
             if let Sample::Imu(imu) = &mut v[0] {
-                // A plausible but false reading: within range, so only the median catches it.
-                imu.specific_force = Vector3::new(60.0, -60.0, 0.0);
+                // A plausible but false reading: within range, and turned by only 1.4° (inside
+                // the complementary filter's 2° acceleration gate), so only the median catches it.
+                let roll = 0.2 + 0.025f64;
+                imu.specific_force = Vector3::new(0.0, 9.81 * roll.sin(), 9.81 * roll.cos());
             }
         }
         v
@@ -259,8 +261,8 @@ fn a_pre_filter_removes_a_spike_before_the_estimators() {
             .map(|(o, c)| (o.estimate.euler.roll - c.estimate.euler.roll).abs())
             .fold(0.0, f64::max)
     };
-    assert!(worst(&plain) > 2e-3, "{}", worst(&plain));
-    assert!(worst(&filtered) < 1e-4, "{}", worst(&filtered));
+    assert!(worst(&plain) > 1e-4, "{}", worst(&plain));
+    assert!(worst(&filtered) < 1e-5, "{}", worst(&filtered));
     assert_eq!(engine.sample_counts()[Sensor::Imu.index()].filtered, 8);
     assert!(filtered
         .iter()

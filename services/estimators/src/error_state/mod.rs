@@ -205,7 +205,14 @@ impl ErrorStateEkf {
             .max(self.covariance[(ATT + 1, ATT + 1)])
             .sqrt();
         let known_tilt = self.status.tilt_aligned.then_some((&at_rest, tilt_sigma));
-        self.detector.observe(dt_s, &imu, known_tilt, gravity);
+        let noise = &self.settings.imu_noise;
+        self.detector.observe(
+            dt_s,
+            &imu,
+            known_tilt,
+            gravity,
+            (noise.accel_noise_density, noise.gyro_noise_density),
+        );
         self.status.stationary = self.detector.is_stationary();
         self.last_accel = Some(*accel);
         self.last_gyro = Some(*gyro);
@@ -385,6 +392,8 @@ impl ErrorStateEkf {
             .fold(0.0, f64::max)
             .sqrt();
         let beyond = |v: &Vector3<f64>, limit: f64| v.iter().any(|x| x.abs() > limit);
+        let e = self.euler();
+        let tilt = e.roll.abs().max(e.pitch.abs());
         let cause = if !self.nominal.is_finite() {
             ResetCause::NonFiniteState
         } else if let Err(fault) = covariance::check(&self.covariance) {
@@ -395,10 +404,7 @@ impl ErrorStateEkf {
             ResetCause::Speed {
                 speed_m_s: self.nominal.velocity.norm(),
             }
-        } else if {
-            let e = self.euler();
-            e.roll.abs().max(e.pitch.abs()) > limits.max_tilt_rad
-        } {
+        } else if tilt > limits.max_tilt_rad {
             ResetCause::Tilt
         } else if beyond(&self.nominal.gyro_bias, limits.max_gyro_bias_rad_s) {
             ResetCause::GyroBias

@@ -36,14 +36,28 @@ impl StationarityDetector {
     /// body at rest at the estimated attitude with the tilt's one-sigma uncertainty (rad), or
     /// `None` when the attitude is not known yet (then the norm is compared with
     /// `gravity_m_s2`).
+    ///
+    /// `noise` is the IMU's white-noise densities (accelerometer m/s²/√Hz, gyro rad/s/√Hz):
+    /// a limit below four times a sample's noise (`4·N/√dt`, per axis) is raised to it, or at
+    /// a high sample rate the noise alone would break every hold (an MPU-6050 at 200 Hz reads
+    /// 0.055 m/s² per axis, and its 3-axis norm passes 0.15 m/s² on one sample in 16).
     pub fn observe(
         &mut self,
         dt_s: f64,
         imu: &CorrectedImu,
         at_rest: Option<(&Vector3<f64>, f64)>,
         gravity_m_s2: f64,
+        noise: (f64, f64),
     ) {
-        let limit = self.settings.max_specific_force_deviation_m_s2;
+        let per_sample = |density: f64| 4.0 * density / dt_s.max(1e-6).sqrt();
+        let limit = self
+            .settings
+            .max_specific_force_deviation_m_s2
+            .max(per_sample(noise.0));
+        let rate_limit = self
+            .settings
+            .max_angular_rate_rad_s
+            .max(per_sample(noise.1));
         let still_force = match at_rest {
             Some((expected, tilt_sigma_rad)) => {
                 (imu.specific_force - expected).norm()
@@ -51,7 +65,7 @@ impl StationarityDetector {
             }
             None => (imu.specific_force.norm() - gravity_m_s2).abs() <= limit,
         };
-        let still = still_force && imu.angular_rate.norm() <= self.settings.max_angular_rate_rad_s;
+        let still = still_force && imu.angular_rate.norm() <= rate_limit;
         self.still_for_s = if still { self.still_for_s + dt_s } else { 0.0 };
     }
 
@@ -76,34 +90,52 @@ mod tests {
         let mut d = StationarityDetector::new(StationaritySettings::default());
         let rest = sample([0.03, -0.02, 9.83], [0.001, 0.0, -0.002]);
         for _ in 0..24 {
-            d.observe(0.01, &rest, None, 9.81);
+            d.observe(0.01, &rest, None, 9.81, (0.0, 0.0));
         }
         assert!(!d.is_stationary(), "0.24 s is shorter than the hold time");
-        d.observe(0.01, &rest, None, 9.81);
-        d.observe(0.01, &rest, None, 9.81);
+        d.observe(0.01, &rest, None, 9.81, (0.0, 0.0));
+        d.observe(0.01, &rest, None, 9.81, (0.0, 0.0));
         assert!(d.is_stationary());
-        d.observe(0.01, &sample([0.0, 0.0, 9.81], [0.0, 0.0, 0.1]), None, 9.81);
+        d.observe(
+            0.01,
+            &sample([0.0, 0.0, 9.81], [0.0, 0.0, 0.1]),
+            None,
+            9.81,
+            (0.0, 0.0),
+        );
         assert!(!d.is_stationary(), "a turn at 5.7 °/s is motion");
         for _ in 0..30 {
-            d.observe(0.01, &rest, None, 9.81);
+            d.observe(0.01, &rest, None, 9.81, (0.0, 0.0));
         }
-        d.observe(0.01, &sample([0.0, 0.0, 10.0], [0.0; 3]), None, 9.81);
+        d.observe(
+            0.01,
+            &sample([0.0, 0.0, 10.0], [0.0; 3]),
+            None,
+            9.81,
+            (0.0, 0.0),
+        );
         assert!(!d.is_stationary(), "a 0.19 m/s² vertical jolt is motion");
         let level = Vector3::new(0.0, 0.0, 9.81);
         for _ in 0..30 {
-            d.observe(0.01, &rest, Some((&level, 0.0)), 9.81);
+            d.observe(0.01, &rest, Some((&level, 0.0)), 9.81, (0.0, 0.0));
         }
         assert!(d.is_stationary());
         let pulling_away = sample([1.0, 0.0, 9.81], [0.0; 3]);
-        d.observe(0.01, &pulling_away, None, 9.81);
+        d.observe(0.01, &pulling_away, None, 9.81, (0.0, 0.0));
         assert!(
             d.is_stationary(),
             "the norm test alone misses a forward pull"
         );
-        d.observe(0.01, &pulling_away, Some((&level, 0.0)), 9.81);
+        d.observe(0.01, &pulling_away, Some((&level, 0.0)), 9.81, (0.0, 0.0));
         assert!(!d.is_stationary(), "the vector test sees it");
         for _ in 0..30 {
-            d.observe(0.01, &pulling_away, Some((&level, 3f64.to_radians())), 9.81);
+            d.observe(
+                0.01,
+                &pulling_away,
+                Some((&level, 3f64.to_radians())),
+                9.81,
+                (0.0, 0.0),
+            );
         }
         assert!(
             d.is_stationary(),
