@@ -9,8 +9,8 @@ use serde::Serialize;
 use crate::calibration::CalibrationTable;
 use crate::device_source::{DeviceSource, SourceTable};
 use crate::model::{
-    ComplementarySettings, Compression, Config, ErrorStateSettings, EstimatorMethod, NoiseSettings,
-    Role, Source, Trigger,
+    ComplementarySettings, Compression, Config, ErrorStateSettings, EstimatorMethod, LnsSettings,
+    NoiseSettings, Role, Source, Trigger,
 };
 
 /// The file's top level, in the order people expect to read it.
@@ -79,6 +79,8 @@ struct EstimatorTable<'a> {
     noise: Option<&'a NoiseSettings>,
     #[serde(flatten)]
     error_state: Option<&'a ErrorStateSettings>,
+    #[serde(flatten)]
+    lns: Option<&'a LnsSettings>,
 }
 
 /// A `[process.sim]` table.
@@ -142,6 +144,7 @@ impl<'a> ProcessTable<'a> {
                         complementary: None,
                         noise: None,
                         error_state: None,
+                        lns: None,
                     };
                     match &e.method {
                         EstimatorMethod::Complementary(c) => {
@@ -152,9 +155,8 @@ impl<'a> ProcessTable<'a> {
                             table.complementary =
                                 Some(if empty { Default::default() } else { c.clone() });
                         }
-                        EstimatorMethod::GravityKf(n) | EstimatorMethod::Lns(n) => {
-                            table.noise = Some(n)
-                        }
+                        EstimatorMethod::GravityKf(n) => table.noise = Some(n),
+                        EstimatorMethod::Lns(l) => table.lns = Some(l),
                         EstimatorMethod::ErrorState(e) => table.error_state = Some(e),
                     }
                     table

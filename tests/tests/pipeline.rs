@@ -59,7 +59,8 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
         ("/fused/gravity_kf", 100.0),
         ("/fused/lns", 100.0),
         ("/fused/error_state", 100.0),
-        ("/command/controller", 100.0),
+        // A command per state of the controller's estimator (complementary, 200 Hz).
+        ("/command/controller", 200.0),
         ("/health/health", 1.0),
         ("/truth/imu", 200.0),
     ];

@@ -231,8 +231,10 @@ fn a_pre_filter_removes_a_spike_before_the_estimators() {
         let mut v = normal(i);
         if i % 50 == 25 {
             if let Sample::Imu(imu) = &mut v[0] {
-                // A plausible but false reading: within range, so only the median catches it.
-                imu.specific_force = Vector3::new(60.0, -60.0, 0.0);
+                // A plausible but false reading: within range, and turned by only 1.4° (inside
+                // the complementary filter's 2° acceleration gate), so only the median catches it.
+                let roll = 0.2 + 0.025f64;
+                imu.specific_force = Vector3::new(0.0, 9.81 * roll.sin(), 9.81 * roll.cos());
             }
         }
         v
@@ -259,8 +261,8 @@ fn a_pre_filter_removes_a_spike_before_the_estimators() {
             .map(|(o, c)| (o.estimate.euler.roll - c.estimate.euler.roll).abs())
             .fold(0.0, f64::max)
     };
-    assert!(worst(&plain) > 2e-3, "{}", worst(&plain));
-    assert!(worst(&filtered) < 1e-4, "{}", worst(&filtered));
+    assert!(worst(&plain) > 1e-4, "{}", worst(&plain));
+    assert!(worst(&filtered) < 1e-5, "{}", worst(&filtered));
     assert_eq!(engine.sample_counts()[Sensor::Imu.index()].filtered, 8);
     assert!(filtered
         .iter()
@@ -281,7 +283,11 @@ fn every_method_runs_side_by_side_and_finds_the_tilt() {
             "gravity_kf",
             Method::GravityKf(gravity_kf::GravityKfSettings::default()),
         ),
-        spec("lns", Method::Lns(lns::LnsSettings::default())),
+        spec("lns", Method::Lns(lns::LnsModel::default())),
+        spec(
+            "lns_dissertation",
+            Method::Lns(lns::LnsModel::Dissertation(lns::LnsSettings::default())),
+        ),
         spec(
             "error_state",
             Method::ErrorState(error_state::ErrorStateSettings::default()),
@@ -302,7 +308,7 @@ fn every_method_runs_side_by_side_and_finds_the_tilt() {
         }
         v
     });
-    for index in 0..4 {
+    for index in 0..5 {
         let mine: Vec<_> = out.iter().filter(|o| o.estimator == index).collect();
         // (The LNS filter first averages its initialisation samples at rest, so it starts later.)
         assert!(
@@ -322,7 +328,7 @@ fn every_method_runs_side_by_side_and_finds_the_tilt() {
     // The error-state filter estimates velocity and position; the complementary filter does not.
     assert!(out
         .iter()
-        .any(|o| o.estimator == 3 && o.estimate.velocity.is_some()));
+        .any(|o| o.estimator == 4 && o.estimate.velocity.is_some()));
     assert!(out
         .iter()
         .all(|o| o.estimator != 0 || o.estimate.position.is_none()));
