@@ -95,7 +95,10 @@ impl Drop for Started {
 pub fn leftovers(prefix: &str) -> Vec<PathBuf> {
     let start = file_prefix(prefix);
     let mut found = Vec::new();
-    let mut visit = vec![PathBuf::from("/dev/shm"), PathBuf::from("/tmp/iceoryx2")];
+    let mut visit = vec![
+        PathBuf::from("/dev/shm"),
+        shmfusion_runtime::bus::iceoryx_root(),
+    ];
     while let Some(dir) = visit.pop() {
         let Ok(entries) = std::fs::read_dir(&dir) else {
             continue;

@@ -53,6 +53,16 @@ impl Pipeline {
     /// [`Pipeline::start`] of the configuration at `config` (the default when `None`), whose
     /// processes are `processes` (it must have a health monitor).
     pub fn start_config(tag: &str, config: Option<&Path>, processes: &[&str]) -> Self {
+        Self::start_with(tag, config, processes, &[])
+    }
+
+    /// [`Pipeline::start_config`] with `extra` arguments for `up`.
+    pub fn start_with(
+        tag: &str,
+        config: Option<&Path>,
+        processes: &[&str],
+        extra: &[&str],
+    ) -> Self {
         let duration_s = 60.0;
         let prefix = unique_prefix(tag);
         let dir = tempfile::tempdir().unwrap();
@@ -70,6 +80,7 @@ impl Pipeline {
         if let Some(config) = config {
             args.extend(["--config", config.to_str().unwrap()]);
         }
+        args.extend_from_slice(extra);
         let up = Started::spawn("shmfusion", &args);
         let pipeline = Self {
             prefix,
@@ -166,6 +177,13 @@ impl Pipeline {
         *crate::children_named(up, &comm)
             .first()
             .unwrap_or_else(|| panic!("no `{name}` child of up"))
+    }
+
+    /// Waits for `up` to end by itself (it gave up, or its --duration is over), and returns
+    /// its output and the log directory.
+    pub fn wait_exit(mut self) -> (Output, tempfile::TempDir) {
+        let output = Started(self.up.0.take()).wait();
+        (output, self.dir.take().expect("finished once"))
     }
 
     /// Lets the pipeline run for `settle` more, stops it as Ctrl-C would (SIGTERM to `up`),

@@ -80,6 +80,9 @@ fn another_user_can_neither_read_nor_publish() {
             ])
             .arg(program("shmfusion-test-intruder"))
             .arg(&prefix)
+            // SAFETY: getuid cannot fail.
+            .arg(unsafe { libc::getuid() }.to_string())
+            .arg(shmfusion_runtime::bus::iceoryx_root())
             .args(&files)
             .output()
             .unwrap();

@@ -59,6 +59,7 @@ fn run(context: ProcessContext) -> anyhow::Result<()> {
     // Sample order per publisher, for the screening (kept apart from the monitor so that a
     // drain can borrow both).
     let mut orders = vec![OrderCheck::default(); subscribers.len()];
+    let mut restarts_seen = vec![0u64; subscribers.len()];
     // The monitor drains at its detection rate instead of on every sample's wake-up: one queue
     // (512 samples) holds 10 ms of even a 50 kHz flood, and a flood then costs it no more
     // wake-ups than a quiet pipeline.
@@ -76,6 +77,10 @@ fn run(context: ProcessContext) -> anyhow::Result<()> {
                 monitor.saw(index, header, fault)
             })?;
             monitor.set_gaps(index, s.gaps());
+            if orders[index].restarts() > restarts_seen[index] {
+                restarts_seen[index] = orders[index].restarts();
+                monitor.restarted(index);
+            }
         }
         if monotonic_ns() >= next_detection {
             // A killed publisher falls silent first, so a fresh listing whenever one is behind

@@ -50,6 +50,8 @@ struct Track {
     changed_ns: u64,
     rate_hz: f64,
     node_alive: bool,
+    /// Its publisher was replaced (its sequence started over) since the last evaluation.
+    restarted: bool,
 }
 
 impl Track {
@@ -104,6 +106,7 @@ impl Monitor {
                 changed_ns: 0,
                 rate_hz: 0.0,
                 node_alive: false,
+                restarted: false,
             })
             .collect();
         Self {
@@ -141,6 +144,13 @@ impl Monitor {
         })
     }
 
+    /// The publisher of `index` was replaced: its sequence started over. A restart faster than
+    /// the node listing notices the death is still one: the next evaluation reports it DEAD,
+    /// the one after that OK again.
+    pub fn restarted(&mut self, index: usize) {
+        self.tracks[index].restarted = true;
+    }
+
     pub fn set_gaps(&mut self, index: usize, gaps: u64) {
         self.tracks[index].gaps = gaps;
     }
@@ -159,7 +169,11 @@ impl Monitor {
             let age_ns = t.newest_publish_ns.map(|p| now_ns.saturating_sub(p));
             let node = nodes.map(|n| n.get(&t.process).copied());
             t.node_alive = matches!(node, Some(Some(NodeLiveness::Alive)));
-            let state = classify(node, age_ns, t.stale_after_ns, t.flooding);
+            let state = if std::mem::take(&mut t.restarted) {
+                HealthState::Dead
+            } else {
+                classify(node, age_ns, t.stale_after_ns, t.flooding)
+            };
             if state != t.state {
                 let since_start_ms = now_ns.saturating_sub(self.started_ns) as f64 * 1e-6;
                 tracing::warn!(
@@ -378,6 +392,21 @@ mod tests {
         assert_eq!(r.entries[0].previous_state, HealthState::Flood as u32);
         assert_eq!(r.entries[0].changed_ns, 1_405 * MS);
         assert!(table(&r).contains("/imu/imu"));
+    }
+
+    #[test]
+    fn a_publisher_restarted_faster_than_the_listing_is_dead_then_ok() {
+        let mut m = Monitor::new(&[channel("gnss", 5.0)], 3.0, 0);
+        let alive = HashMap::from([("gnss".to_string(), NodeLiveness::Alive)]);
+        m.saw(0, &header(0, 0), None);
+        assert_eq!(m.evaluate(MS, Some(&alive))[0].to, HealthState::Ok);
+        // Killed and back within 220 ms: the listing saw it alive throughout.
+        m.saw(0, &header(0, 220 * MS), None);
+        m.restarted(0);
+        let t = m.evaluate(221 * MS, Some(&alive));
+        assert_eq!((t[0].from, t[0].to), (HealthState::Ok, HealthState::Dead));
+        let t = m.evaluate(231 * MS, Some(&alive));
+        assert_eq!((t[0].from, t[0].to), (HealthState::Dead, HealthState::Ok));
     }
 
     #[test]

@@ -2,8 +2,12 @@
 //!
 //! Every channel is a publish-subscribe service for the samples plus an event service of the same
 //! name that wakes subscribers up, so that no process has to poll. All of them live under one
-//! iceoryx2 configuration whose file prefix is derived from the pipeline prefix: two pipelines
-//! with different prefixes share no file and cannot see each other's nodes or services.
+//! iceoryx2 configuration whose file prefix is derived from the pipeline prefix and the user:
+//! two pipelines with different prefixes, or of different users, share no file and cannot see
+//! each other's nodes or services. The static files (service and node details) are in a
+//! directory of the user's own ([`iceoryx_root`], 0700), not in iceoryx2's shared
+//! `/tmp/iceoryx2`, so one user's pipeline never locks another user out of theirs; and a file of
+//! the domain that belongs to someone else is refused at once, naming it and its owner.
 
 use iceoryx2::config::Config as IoxConfig;
 use iceoryx2::node::NodeView;
@@ -61,20 +65,121 @@ pub enum BusError {
     Port { service: String, reason: String },
     #[error("`{service}`: {reason}")]
     Io { service: String, reason: String },
+    #[error(
+        "{path}: this pipeline's {what} belongs to user {owner}, not to this one; it was made by \
+         someone else (remove it, or choose another --prefix)"
+    )]
+    Foreign {
+        path: String,
+        owner: u32,
+        what: String,
+    },
 }
 
-/// The iceoryx2 file prefix of a pipeline prefix. Every shared-memory and static file of the
-/// pipeline starts with it, which is what lets tests check that nothing was left behind.
+/// The iceoryx2 file prefix of a pipeline prefix, for this user. Every shared-memory and static
+/// file of the pipeline starts with it, which is what lets tests check that nothing was left
+/// behind.
 pub fn file_prefix(prefix: &str) -> String {
-    format!("iox2_{prefix}_")
+    file_prefix_of(prefix, current_uid())
 }
 
-/// The iceoryx2 configuration of pipeline `prefix`.
+/// [`file_prefix`] of user `uid`: the user is part of every name, so two users' pipelines of
+/// one prefix never meet in `/dev/shm`.
+pub fn file_prefix_of(prefix: &str, uid: u32) -> String {
+    format!("iox2_{prefix}_u{uid}_")
+}
+
+fn current_uid() -> u32 {
+    // SAFETY: getuid cannot fail.
+    unsafe { libc::getuid() }
+}
+
+/// The directory of this user's iceoryx2 static files: `{state_dir}/iceoryx2/`
+/// ([`crate::process::state_dir`]).
+pub fn iceoryx_root() -> std::path::PathBuf {
+    crate::process::state_dir().join("iceoryx2")
+}
+
+/// The iceoryx2 configuration of pipeline `prefix`, for this user.
 pub fn iceoryx_config(prefix: &str) -> Result<IoxConfig, BusError> {
+    iceoryx_config_of(prefix, current_uid(), &iceoryx_root())
+}
+
+/// The iceoryx2 configuration of pipeline `prefix` of user `uid`, whose static files are under
+/// `root` (for a test that plays another user trying this user's pipeline).
+pub fn iceoryx_config_of(
+    prefix: &str,
+    uid: u32,
+    root: &std::path::Path,
+) -> Result<IoxConfig, BusError> {
     let mut config = IoxConfig::default();
-    config.global.prefix = FileName::new(file_prefix(prefix).as_bytes())
+    config.global.prefix = FileName::new(file_prefix_of(prefix, uid).as_bytes())
         .map_err(|_| BusError::BadPrefix(prefix.to_string()))?;
+    // iceoryx2 joins its directories onto the root: it must end with a separator.
+    let root = format!("{}/", root.display());
+    let root = iceoryx2::prelude::Path::new(root.as_bytes()).map_err(|_| BusError::Io {
+        service: "(all)".to_string(),
+        reason: format!("{root}: not a path iceoryx2 takes"),
+    })?;
+    config.global.set_root_path(&root);
     Ok(config)
+}
+
+/// Makes sure the domain of pipeline `prefix` is this user's alone before a node joins it: its
+/// root directory exists, is ours and private (created 0700 if missing), and no shared-memory
+/// file of its name belongs to anybody else (another user who created one first would own the
+/// domain's node counter, or its samples).
+pub fn check_domain_is_ours(prefix: &str) -> Result<(), BusError> {
+    use std::os::unix::fs::{DirBuilderExt, MetadataExt};
+    let uid = current_uid();
+    let foreign = |path: &std::path::Path, owner: u32, what: &str| BusError::Foreign {
+        path: path.display().to_string(),
+        owner,
+        what: what.to_string(),
+    };
+    let root = iceoryx_root();
+    std::fs::DirBuilder::new()
+        .recursive(true)
+        .mode(0o700)
+        .create(&root)
+        .map_err(|e| BusError::Io {
+            service: "(all)".to_string(),
+            reason: format!("{}: cannot create: {e}", root.display()),
+        })?;
+    // The directory and the one it is in (`/tmp/shmfusion-{uid}` may be anybody's to create).
+    for dir in [root.parent(), Some(root.as_path())].into_iter().flatten() {
+        let meta = std::fs::metadata(dir).map_err(|e| BusError::Io {
+            service: "(all)".to_string(),
+            reason: format!("{}: {e}", dir.display()),
+        })?;
+        if meta.uid() != uid {
+            return Err(foreign(dir, meta.uid(), "directory"));
+        }
+        if meta.mode() & 0o077 != 0 {
+            return Err(BusError::Io {
+                service: "(all)".to_string(),
+                reason: format!(
+                    "{}: mode {:o} lets other users in; make it 0700 (chmod 700)",
+                    dir.display(),
+                    meta.mode() & 0o777
+                ),
+            });
+        }
+    }
+    let start = file_prefix(prefix);
+    if let Ok(entries) = std::fs::read_dir("/dev/shm") {
+        for entry in entries.flatten() {
+            if !entry.file_name().to_string_lossy().starts_with(&start) {
+                continue;
+            }
+            if let Ok(meta) = entry.metadata() {
+                if meta.uid() != uid {
+                    return Err(foreign(&entry.path(), meta.uid(), "shared-memory file"));
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// A stable 32-bit id of a process name (FNV-1a), for [`shm_types::Header::source_id`].
@@ -180,7 +285,13 @@ impl Bus {
     /// Creates the node of `process` in pipeline `prefix`. The node carries the process name,
     /// which is how the health monitor finds out whether a publisher is alive.
     pub fn open(prefix: &str, process: &str) -> Result<Self, BusError> {
-        let config = iceoryx_config(prefix)?;
+        check_domain_is_ours(prefix)?;
+        Self::open_in(iceoryx_config(prefix)?, prefix, process)
+    }
+
+    /// [`Bus::open`] in the iceoryx2 domain `config`, without the checks that it is this
+    /// user's: for a test that plays another user trying to join.
+    pub fn open_in(config: IoxConfig, prefix: &str, process: &str) -> Result<Self, BusError> {
         let node_error = |reason: String| BusError::Node {
             name: process.to_string(),
             reason,
@@ -393,7 +504,8 @@ mod tests {
 
     #[test]
     fn the_file_prefix_is_derived_from_the_pipeline_prefix() {
-        assert_eq!(file_prefix("sf-test_1"), "iox2_sf-test_1_");
+        assert_eq!(file_prefix_of("sf-test_1", 1000), "iox2_sf-test_1_u1000_");
+        assert!(file_prefix("sf-test_1").starts_with("iox2_sf-test_1_u"));
         assert!(iceoryx_config("sf-test_1").is_ok());
         assert!(matches!(iceoryx_config("a/b"), Err(BusError::BadPrefix(_))));
     }

@@ -182,6 +182,9 @@ impl Plausible for HealthReport {
 #[derive(Debug, Default, Clone)]
 pub struct OrderCheck {
     last: HashMap<u32, (u64, u64)>,
+    /// Times a source's sequence started over (a lower number than its last): the publisher
+    /// was restarted.
+    restarts: u64,
 }
 
 impl OrderCheck {
@@ -191,6 +194,10 @@ impl OrderCheck {
     pub fn check(&mut self, header: &Header) -> Option<Fault> {
         let fault = match self.last.get(&header.source_id) {
             Some(&(seq, _)) if header.seq == seq => Some(Fault::DuplicateSeq),
+            Some(&(seq, _)) if header.seq < seq => {
+                self.restarts += 1;
+                None
+            }
             Some(&(_, sample_ns)) if header.sample_ns < sample_ns => Some(Fault::TimeBackwards),
             _ => None,
         };
@@ -199,6 +206,13 @@ impl OrderCheck {
                 .insert(header.source_id, (header.seq, header.sample_ns));
         }
         fault
+    }
+}
+
+impl OrderCheck {
+    /// How often a publisher's sequence started over so far.
+    pub fn restarts(&self) -> u64 {
+        self.restarts
     }
 }
 

@@ -2,18 +2,31 @@
 //! the pipeline's shared-memory files directly, to join its bus, to read IMU samples and to
 //! publish one. Prints one JSON line saying what worked.
 //!
-//! `shmfusion-test-intruder PREFIX [FILE...]`
+//! `shmfusion-test-intruder PREFIX VICTIM_UID VICTIM_IOX_ROOT [FILE...]`: the victim's domain
+//! is named by its prefix, its user and the directory of its iceoryx2 files.
 
 use std::time::{Duration, Instant};
 
 use shm_types::ImuSample;
+use shmfusion_runtime::bus::iceoryx_config_of;
 use shmfusion_runtime::{Bus, Publisher, Subscriber};
 
 fn main() {
     let mut args = std::env::args().skip(1);
-    let Some(prefix) = args.next() else {
-        eprintln!("usage: shmfusion-test-intruder PREFIX [FILE...]");
+    let (Some(prefix), Some(uid), Some(root)) = (
+        args.next(),
+        args.next().and_then(|u| u.parse::<u32>().ok()),
+        args.next(),
+    ) else {
+        eprintln!("usage: shmfusion-test-intruder PREFIX VICTIM_UID VICTIM_IOX_ROOT [FILE...]");
         std::process::exit(2);
+    };
+    let config = match iceoryx_config_of(&prefix, uid, std::path::Path::new(&root)) {
+        Ok(config) => config,
+        Err(e) => {
+            eprintln!("{e}");
+            std::process::exit(2);
+        }
     };
     let files: Vec<String> = args.collect();
     let opened: Vec<&String> = files
@@ -29,7 +42,7 @@ fn main() {
         "files_opened": opened,
         "node": null, "subscribe": null, "received": 0, "publish": null,
     });
-    match Bus::open(&prefix, "intruder") {
+    match Bus::open_in(config, &prefix, "intruder") {
         Err(e) => report["node"] = e.to_string().into(),
         Ok(bus) => {
             report["node"] = "ok".into();

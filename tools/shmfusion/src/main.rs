@@ -55,7 +55,7 @@ enum Command {
     Bench(bench::BenchArgs),
 }
 
-#[derive(Debug, Default, clap::Args)]
+#[derive(Debug, clap::Args)]
 pub struct UpArgs {
     /// Configuration file (default: the embedded config/default.toml).
     #[arg(long)]
@@ -69,6 +69,40 @@ pub struct UpArgs {
     /// Service prefix (default: the configuration's prefix).
     #[arg(long)]
     pub prefix: Option<String>,
+    /// A child that exits more often than this within --restart-window is not restarted
+    /// again: `up` stops the pipeline with an error naming it and quoting its last lines.
+    #[arg(long, default_value_t = 5)]
+    pub restart_limit: u32,
+    /// The window of --restart-limit, seconds.
+    #[arg(long, default_value_t = 30.0, value_parser = positive_seconds)]
+    pub restart_window: f64,
+}
+
+impl Default for UpArgs {
+    fn default() -> Self {
+        let limit = up::RestartLimit::default();
+        Self {
+            config: None,
+            duration: None,
+            log_dir: None,
+            prefix: None,
+            restart_limit: limit.burst,
+            restart_window: limit.window.as_secs_f64(),
+        }
+    }
+}
+
+/// A finite, positive number of seconds no longer than a year (so that every time computed
+/// from it fits).
+fn positive_seconds(text: &str) -> Result<f64, String> {
+    let value: f64 = text.parse().map_err(|e| format!("{e}"))?;
+    if value.is_finite() && value > 0.0 && value <= 365.0 * 86_400.0 {
+        Ok(value)
+    } else {
+        Err(format!(
+            "{value}: must be a positive number of seconds, at most a year"
+        ))
+    }
 }
 
 fn main() -> ExitCode {

@@ -1,9 +1,12 @@
 //! One supervised child process.
 
+use std::collections::VecDeque;
 use std::fs::File;
+use std::io::{BufRead, Write};
 use std::os::fd::AsRawFd;
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use shmfusion_runtime::clock::monotonic_ns;
@@ -13,6 +16,26 @@ use super::plan::ChildSpec;
 
 /// How long a child may take from its start to reporting ready ([`readiness`]).
 pub const READY_TIMEOUT: Duration = Duration::from_secs(10);
+/// Lines of a child's standard error kept for the error that gives up on it.
+const KEPT_STDERR_LINES: usize = 20;
+
+/// How often a child may crash before `up` gives up on it (systemd's `StartLimitBurst` within
+/// `StartLimitIntervalSec`): a child that cannot run is an error to report, not a loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RestartLimit {
+    /// Crashes allowed within `window`; one more stops the pipeline.
+    pub burst: u32,
+    pub window: Duration,
+}
+
+impl Default for RestartLimit {
+    fn default() -> Self {
+        Self {
+            burst: 5,
+            window: Duration::from_secs(30),
+        }
+    }
+}
 
 /// First restart delay; it doubles with every crash in a row, up to [`MAX_BACKOFF`].
 const FIRST_BACKOFF: Duration = Duration::from_millis(200);
@@ -43,6 +66,10 @@ enum Readiness {
 pub struct Supervised {
     pub spec: ChildSpec,
     child: Option<Child>,
+    /// The newest lines of its standard error, over all its runs.
+    stderr_tail: Arc<Mutex<VecDeque<String>>>,
+    /// When it crashed, within the restart limit's window.
+    crashes: VecDeque<Instant>,
     readiness: Option<Readiness>,
     /// Every run so far, the current one last.
     pub runs: Vec<RunRecord>,
@@ -59,6 +86,8 @@ impl Supervised {
         let mut s = Self {
             spec,
             child: None,
+            stderr_tail: Arc::new(Mutex::new(VecDeque::new())),
+            crashes: VecDeque::new(),
             readiness: None,
             runs: Vec::new(),
             started_at: Instant::now(),
@@ -79,7 +108,10 @@ impl Supervised {
 
     fn spawn(&mut self) -> anyhow::Result<()> {
         let mut command = Command::new(&self.spec.program);
-        command.args(&self.spec.args).stdin(Stdio::null());
+        command
+            .args(&self.spec.args)
+            .stdin(Stdio::null())
+            .stderr(Stdio::piped());
         if let Some(path) = &self.spec.stdout {
             let file = File::options()
                 .create(true)
@@ -103,11 +135,14 @@ impl Supervised {
                 Pipe::inherit_in_child(ready_fd)
             });
         }
-        let child = command
+        let mut child = command
             .spawn()
             .map_err(|e| anyhow::anyhow!("cannot start {}: {e}", self.spec.program.display()))?;
         // Only the child holds the write end now: its exit closes the pipe.
         drop(pipe.child_end);
+        if let Some(stderr) = child.stderr.take() {
+            forward_stderr(&self.spec.name, stderr, Arc::clone(&self.stderr_tail));
+        }
         tracing::debug!(process = %self.spec.name, pid = child.id(), "started");
         self.runs.push(RunRecord {
             pid: child.id(),
@@ -163,8 +198,9 @@ impl Supervised {
     }
 
     /// Looks after the child: notices an exit and restarts it when its backoff has passed.
-    /// Returns whether anything changed (an exit or a restart).
-    pub fn supervise(&mut self) -> anyhow::Result<bool> {
+    /// Returns whether anything changed (an exit or a restart); an error when it crashed more
+    /// often than `limit` allows, naming it and quoting its last lines.
+    pub fn supervise(&mut self, limit: &RestartLimit) -> anyhow::Result<bool> {
         let mut changed = false;
         if self.child.is_some() && !self.poll_ready() && self.started_at.elapsed() > READY_TIMEOUT {
             // Hung before its loop (a restart that cannot subscribe, say): a crash like any
@@ -180,6 +216,26 @@ impl Supervised {
         if let Some(child) = &mut self.child {
             if let Some(status) = child.try_wait()? {
                 self.ended(status);
+                let now = Instant::now();
+                self.crashes.push_back(now);
+                while self
+                    .crashes
+                    .front()
+                    .is_some_and(|&t| now.duration_since(t) > limit.window)
+                {
+                    self.crashes.pop_front();
+                }
+                if self.crashes.len() > limit.burst as usize {
+                    anyhow::bail!(
+                        "`{}` exited {} times within {:?} (last: {}); giving up on it. Its last \
+                         lines:\n{}",
+                        self.spec.name,
+                        self.crashes.len(),
+                        limit.window,
+                        describe(status),
+                        self.last_lines()
+                    );
+                }
                 if self.started_at.elapsed() >= STABLE_AFTER {
                     self.backoff = FIRST_BACKOFF;
                 }
@@ -202,6 +258,18 @@ impl Supervised {
             changed = true;
         }
         Ok(changed)
+    }
+
+    /// The newest lines of its standard error, one per line, prefixed with its name.
+    pub fn last_lines(&self) -> String {
+        let tail = self.stderr_tail.lock().unwrap_or_else(|p| p.into_inner());
+        if tail.is_empty() {
+            return "  (nothing on its standard error)".to_string();
+        }
+        tail.iter()
+            .map(|l| format!("  [{}] {l}", self.spec.name))
+            .collect::<Vec<_>>()
+            .join("\n")
     }
 
     /// Asks the child to stop (SIGTERM).
@@ -233,6 +301,43 @@ impl Supervised {
         tracing::debug!(process = %self.spec.name, status = %describe(status), "stopped");
         self.ended(status);
         Ok(())
+    }
+}
+
+/// Copies the child's standard error to this process's, each line marked with the child's name
+/// (`[imu] …`, as `ros2 launch` does; in JSON log mode a `"process"` field is added to each line
+/// instead, so the lines stay JSON), and keeps the newest lines in `tail`.
+fn forward_stderr(
+    name: &str,
+    stderr: std::process::ChildStderr,
+    tail: Arc<Mutex<VecDeque<String>>>,
+) {
+    let json = std::env::var("SHMFUSION_LOG_FORMAT").is_ok_and(|v| v == "json");
+    let thread_name = format!("stderr-{name}");
+    let name = name.to_string();
+    let spawned = std::thread::Builder::new()
+        .name(thread_name)
+        .spawn(move || {
+            for line in std::io::BufReader::new(stderr).lines() {
+                let Ok(line) = line else { break };
+                let marked = match serde_json::from_str::<serde_json::Value>(&line) {
+                    Ok(serde_json::Value::Object(mut fields)) if json => {
+                        fields.insert("process".into(), name.clone().into());
+                        serde_json::Value::Object(fields).to_string()
+                    }
+                    _ => format!("[{name}] {line}"),
+                };
+                // One write per line: lines of different children never interleave.
+                let _ = writeln!(std::io::stderr().lock(), "{marked}");
+                let mut kept = tail.lock().unwrap_or_else(|p| p.into_inner());
+                if kept.len() == KEPT_STDERR_LINES {
+                    kept.pop_front();
+                }
+                kept.push_back(line);
+            }
+        });
+    if let Err(e) = spawned {
+        tracing::warn!("cannot forward a child's standard error: {e}");
     }
 }
 

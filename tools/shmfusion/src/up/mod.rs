@@ -4,6 +4,7 @@
 //! holds everything that was published. Prints the MCAP path and writes a run summary beside it.
 
 pub mod child;
+pub mod lock;
 mod nodes;
 pub mod plan;
 pub mod state;
@@ -18,7 +19,7 @@ use shmfusion_runtime::process::EXIT_CONFIG;
 use shmfusion_runtime::Shutdown;
 
 use crate::UpArgs;
-pub use child::{describe, Supervised, READY_TIMEOUT};
+pub use child::{describe, RestartLimit, Supervised, READY_TIMEOUT};
 
 /// How long a child may take to stop after SIGTERM before it is killed.
 const STOP_TIMEOUT: Duration = Duration::from_secs(5);
@@ -78,6 +79,8 @@ pub struct Setup {
     /// Whether every child's standard output goes to a file (see [`plan::Run::capture_stdout`]).
     pub capture_stdout: bool,
     bin_dir: PathBuf,
+    /// Held while this run lives: no other `up` of the prefix can start.
+    _lock: lock::PrefixLock,
 }
 
 impl Setup {
@@ -106,6 +109,7 @@ impl Setup {
                 log_dir.display()
             )
         })?;
+        let lock = lock::PrefixLock::acquire(&prefix).map_err(Failure::Usage)?;
         let iox_config = shmfusion_runtime::bus::iceoryx_config(&prefix)
             .map_err(|e| Failure::Usage(e.into()))?;
         let running = nodes::alive(&iox_config)?;
@@ -130,6 +134,7 @@ impl Setup {
             mcap_path,
             capture_stdout: false,
             bin_dir: bin_dir()?,
+            _lock: lock,
         })
     }
 
@@ -151,6 +156,8 @@ fn bin_dir() -> anyhow::Result<PathBuf> {
 /// A started pipeline: its children, supervised until [`Pipeline::stop`].
 pub struct Pipeline {
     pub children: Vec<Supervised>,
+    /// When `up` gives up on a child that keeps crashing.
+    pub restart_limit: RestartLimit,
     iox_config: iceoryx2::config::Config,
     /// The state file `shmfusion chaos` finds the children by.
     record: StateRecord,
@@ -168,6 +175,7 @@ impl Pipeline {
         let epoch_ns = monotonic_ns();
         let mut pipeline = Self {
             children: Vec::new(),
+            restart_limit: RestartLimit::default(),
             iox_config: setup.iox_config.clone(),
             record: StateRecord {
                 state: state::UpState {
@@ -208,7 +216,13 @@ impl Pipeline {
 
     /// Supervises until shutdown or the end of `duration`.
     pub fn supervise(&mut self, shutdown: &Shutdown, duration: Option<f64>) -> anyhow::Result<()> {
-        supervise(&mut self.children, shutdown, duration, &mut self.record)
+        supervise(
+            &mut self.children,
+            &self.restart_limit,
+            shutdown,
+            duration,
+            &mut self.record,
+        )
     }
 
     /// Stops every child in order and removes what killed ones left in shared memory.
@@ -237,6 +251,10 @@ fn up(args: UpArgs) -> Result<ExitCode, Failure> {
     let shutdown =
         Shutdown::install().map_err(|e| anyhow::anyhow!("cannot install signal handlers: {e}"))?;
     let (mut pipeline, started) = Pipeline::start(&setup, &shutdown, &[]);
+    pipeline.restart_limit = RestartLimit {
+        burst: args.restart_limit,
+        window: Duration::from_secs_f64(args.restart_window),
+    };
     let outcome = match started {
         Ok(()) => pipeline
             .supervise(&shutdown, args.duration)
@@ -305,6 +323,7 @@ fn start_all(
 /// Supervises until shutdown or the end of `duration`.
 fn supervise(
     children: &mut [Supervised],
+    limit: &RestartLimit,
     shutdown: &Shutdown,
     duration: Option<f64>,
     record: &mut StateRecord,
@@ -313,7 +332,7 @@ fn supervise(
     while !shutdown.requested() && end.is_none_or(|end| Instant::now() < end) {
         let mut changed = false;
         for child in children.iter_mut() {
-            changed |= child.supervise()?;
+            changed |= child.supervise(limit)?;
         }
         if changed {
             record.update(children);
