@@ -95,6 +95,16 @@ pub fn parse_line(line: &str, scale: &DeviceScale) -> Result<DeviceReading, Line
     })
 }
 
+/// Whether `line` is a device line or the line of its column names.
+pub fn is_device_line(line: &str) -> bool {
+    is_column_names(line) || parse_line(line, &DeviceScale::default()).is_ok()
+}
+
+/// The column names a recorded serial capture may start with (`Ax,Ay,...`).
+fn is_column_names(line: &str) -> bool {
+    line.trim_start().starts_with("Ax")
+}
+
 /// Reads device lines from a file.
 #[derive(Debug)]
 pub struct DeviceFormat {
@@ -104,7 +114,7 @@ pub struct DeviceFormat {
 impl LineFormat for DeviceFormat {
     fn parse(&mut self, line: &str, out: &mut VecDeque<Record>) -> Result<(), LineError> {
         // A recorded serial capture may start with the board's banner or the column names.
-        if line.trim_start().starts_with("Ax") {
+        if is_column_names(line) {
             return Ok(());
         }
         let reading = parse_line(line, &self.scale)?;

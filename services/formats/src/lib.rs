@@ -20,9 +20,12 @@
 //! | NMEA 0183 GGA/RMC/VTG | [`nmea`] | a GNSS fix per epoch |
 //! | shmfusion's MCAP logs | [`mcap_log`] | every logged sensor sample, headers and all |
 //!
-//! Every reader streams (memory is bounded by one line or one MCAP chunk). A bad line is one
-//! `Err` naming file, line and field, and reading goes on; a broken MCAP file ends after its
-//! `Err`. Text files come in time order; wrap an MCAP log in [`TimeOrdered`] (or use
+//! Every reader streams (memory is bounded by one line or one MCAP record, whatever lengths
+//! the file claims). A bad line is one `Err` naming file, line and field, and reading goes on;
+//! a broken MCAP file ends after its `Err`, and so does a text file that is not of its format
+//! (a wrong header, or no sample in its first lines). Sample times are checked too: a step of
+//! more than [`MAX_TIME_STEP_NS`] between consecutive samples of one stream is refused (see
+//! [`time_step`]). [`sniff`] tells the format from a file's content. Text files come in time order; wrap an MCAP log in [`TimeOrdered`] (or use
 //! [`open_time_ordered`]) for one time-ordered stream across channels.
 
 pub mod device;
@@ -32,7 +35,9 @@ pub mod mcap_log;
 pub mod nmea;
 pub mod ordered;
 pub mod record;
+pub mod sniff;
 pub mod text_file;
+pub mod time_step;
 pub mod xio;
 
 mod fields;
@@ -44,6 +49,8 @@ pub use error::{FormatError, LineError, Position, Problem};
 pub use nmea::NmeaSettings;
 pub use ordered::{TimeOrdered, DEFAULT_HORIZON_NS};
 pub use record::Record;
+pub use sniff::{sniff, Content};
+pub use time_step::MAX_TIME_STEP_NS;
 
 /// A file format with the settings it needs.
 #[derive(Debug, Clone, PartialEq)]
@@ -71,12 +78,7 @@ pub fn open(path: &Path, format: &Format) -> Result<Records, FormatError> {
             path,
             device::DeviceFormat { scale: *scale },
         )?),
-        Format::Nmea(settings) => Box::new(TextFile::open(
-            path,
-            nmea::NmeaFormat {
-                assembler: nmea::FixAssembler::new(*settings),
-            },
-        )?),
+        Format::Nmea(settings) => Box::new(TextFile::open(path, nmea::NmeaFormat::new(*settings))?),
         Format::Mcap => Box::new(mcap_log::McapLog::open(path)?),
     })
 }

@@ -10,19 +10,41 @@
 //! The file is read in order with MCAP's streaming reader, so memory stays at one chunk
 //! whatever the length of the log. Messages come in file order, which is the logger's drain
 //! order, not strictly time order across channels: see [`crate::TimeOrdered`].
+//!
+//! No length in the file is trusted:
+//! * the file is fed to the streaming reader [`READ_PIECE`] bytes at a time, so a record that
+//!   claims more bytes than the file has ends the reading at the file's end, with an error,
+//!   instead of allocating what it claims, and no record may be longer than the file;
+//! * chunks are decompressed here, not by the streaming reader (whose decompression loop spins
+//!   forever on a chunk whose sizes disagree): the output grows with what the compressed data
+//!   really holds, up to the chunk's stated size and at most [`MAX_CHUNK_BYTES`], and every
+//!   record inside must fit in what is left of the chunk.
+//!
+//! Sample times go through [`crate::time_step`] per channel and publisher.
 
 use std::collections::HashMap;
 use std::fs::File;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
-use mcap::records::Record as McapRecord;
-use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader};
+use mcap::records::{op, ChunkHeader, Record as McapRecord};
+use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use serde_json::Value;
 use shm_types::{ClimateSample, GnssFix, Header, ImuSample, MagSample, RangeSample};
 
 use crate::error::{FormatError, LineError, Position, Problem};
 use crate::record::Record;
+use crate::time_step::{Step, TimeSteps};
+
+/// Bytes handed to the MCAP reader at once, whatever it asks for.
+pub const READ_PIECE: usize = 64 * 1024;
+
+/// Largest decompressed chunk: the logger's chunks are `chunk_size_bytes` (256 KiB by default;
+/// the configuration allows at most this).
+pub const MAX_CHUNK_BYTES: u64 = 64 * 1024 * 1024;
+
+/// An MCAP record's opcode and length.
+const OPCODE_LEN_SIZE: usize = 1 + 8;
 
 /// The payloads this reader decodes, by schema name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -47,32 +69,22 @@ impl SensorSchema {
     }
 }
 
-/// The sensor samples of an MCAP log, in file order.
-pub struct McapLog {
+/// A problem with the file, and whether reading can go on after it.
+struct Problematic {
+    error: FormatError,
+    fatal: bool,
+}
+
+/// What the records read so far declared, and the samples' time check.
+struct Declared {
     path: PathBuf,
-    file: File,
-    reader: LinearReader,
     schemas: HashMap<u16, Option<SensorSchema>>,
     channels: HashMap<u16, (String, Option<SensorSchema>)>,
     messages: u64,
-    done: bool,
+    steps: TimeSteps,
 }
 
-impl McapLog {
-    pub fn open(path: &Path) -> Result<Self, FormatError> {
-        let file =
-            File::open(path).map_err(|e| FormatError::file(path, format!("cannot open: {e}")))?;
-        Ok(McapLog {
-            path: path.to_path_buf(),
-            file,
-            reader: LinearReader::new(),
-            schemas: HashMap::new(),
-            channels: HashMap::new(),
-            messages: 0,
-            done: false,
-        })
-    }
-
+impl Declared {
     fn error(&self, message: impl Into<String>) -> FormatError {
         let position = match self.messages {
             0 => Position::File,
@@ -85,23 +97,197 @@ impl McapLog {
         )
     }
 
+    fn fatal(&self, message: impl Into<String>) -> Problematic {
+        Problematic {
+            error: self.error(message),
+            fatal: true,
+        }
+    }
+
+    /// One record (not a chunk): the sensor sample it is, if it is one.
+    fn handle(&mut self, record: McapRecord<'_>) -> Result<Option<Record>, Problematic> {
+        match record {
+            McapRecord::Schema { header, .. } => {
+                self.schemas
+                    .insert(header.id, SensorSchema::from_name(&header.name));
+            }
+            McapRecord::Channel(channel) => {
+                let schema = self.schemas.get(&channel.schema_id).copied().flatten();
+                self.channels.insert(channel.id, (channel.topic, schema));
+            }
+            McapRecord::Message { header, data } => {
+                self.messages += 1;
+                let Some((topic, schema)) = self.channels.get(&header.channel_id) else {
+                    return Err(self.fatal(format!(
+                        "message on channel {} that the file never declared",
+                        header.channel_id
+                    )));
+                };
+                let Some(schema) = *schema else {
+                    return Ok(None);
+                };
+                let at = |e: LineError, fatal: bool| {
+                    let mut error =
+                        FormatError::at(&self.path, Position::Message(self.messages), e);
+                    error.message = format!("{} (topic {topic})", error.message);
+                    Problematic { error, fatal }
+                };
+                let record = decode(schema, &data).map_err(|e| at(e, false))?;
+                return match self.steps.check(&record) {
+                    Step::Accept => Ok(Some(record)),
+                    Step::Refuse(e) => Err(at(e, false)),
+                    Step::Stop(e) => Err(at(e, true)),
+                };
+            }
+            _ => {}
+        }
+        Ok(None)
+    }
+}
+
+/// The records of the chunk being read, decompressed.
+#[derive(Default)]
+struct Chunk {
+    data: Vec<u8>,
+    at: usize,
+}
+
+impl Chunk {
+    /// The next record's opcode and bytes; `Err` when the rest of the chunk is not a record.
+    fn next(&mut self) -> Option<Result<(u8, &[u8]), String>> {
+        let rest = &self.data[self.at..];
+        if rest.is_empty() {
+            return None;
+        }
+        let Some((&opcode, tail)) = rest.split_first() else {
+            return None;
+        };
+        let Some(len) = tail.get(..8) else {
+            self.at = self.data.len();
+            return Some(Err("a chunk ends inside a record's header".into()));
+        };
+        let len = u64::from_le_bytes(len.try_into().expect("8 bytes"));
+        let available = (rest.len() - OPCODE_LEN_SIZE) as u64;
+        if len > available {
+            self.at = self.data.len();
+            return Some(Err(format!(
+                "a record in a chunk claims {len} bytes, the chunk has {available} left"
+            )));
+        }
+        let start = self.at + OPCODE_LEN_SIZE;
+        self.at = start + len as usize;
+        Some(Ok((opcode, &self.data[start..self.at])))
+    }
+}
+
+/// The chunk's records, decompressed: at most its stated size and [`MAX_CHUNK_BYTES`], and
+/// exactly its stated size.
+fn decompress(header: &ChunkHeader, data: &[u8]) -> Result<Vec<u8>, String> {
+    let size = header.uncompressed_size;
+    if size > MAX_CHUNK_BYTES {
+        return Err(format!(
+            "a chunk of {size} bytes uncompressed (at most {MAX_CHUNK_BYTES})"
+        ));
+    }
+    let compressed = usize::try_from(header.compressed_size)
+        .ok()
+        .and_then(|n| data.get(..n))
+        .ok_or_else(|| {
+            format!(
+                "a chunk claims {} compressed bytes, it has {}",
+                header.compressed_size,
+                data.len()
+            )
+        })?;
+    // Grows with the output, never to the stated size up front.
+    let mut out = Vec::with_capacity((size as usize).min(READ_PIECE));
+    let read = match header.compression.as_str() {
+        "" => (&compressed[..]).take(size).read_to_end(&mut out),
+        "zstd" => zstd::stream::read::Decoder::with_buffer(compressed)
+            .and_then(|d| d.take(size).read_to_end(&mut out)),
+        "lz4" => lz4::Decoder::new(compressed).and_then(|d| d.take(size).read_to_end(&mut out)),
+        other => {
+            return Err(format!(
+                "unsupported chunk compression {}",
+                crate::error::quote(other, 16)
+            ))
+        }
+    };
+    read.map_err(|e| format!("a chunk does not decompress: {e}"))?;
+    if out.len() as u64 != size {
+        return Err(format!(
+            "a chunk decompresses to {} bytes, its header says {size}",
+            out.len()
+        ));
+    }
+    Ok(out)
+}
+
+/// The sensor samples of an MCAP log, in file order.
+pub struct McapLog {
+    file: File,
+    reader: LinearReader,
+    declared: Declared,
+    chunk: Chunk,
+    done: bool,
+}
+
+impl McapLog {
+    pub fn open(path: &Path) -> Result<Self, FormatError> {
+        let file =
+            File::open(path).map_err(|e| FormatError::file(path, format!("cannot open: {e}")))?;
+        let bytes = file
+            .metadata()
+            .map_err(|e| FormatError::file(path, format!("cannot open: {e}")))?
+            .len();
+        // No record (a chunk included) is longer than the file it is in.
+        let limit = usize::try_from(bytes).unwrap_or(usize::MAX);
+        let options = LinearReaderOptions::default()
+            .with_emit_chunks(true)
+            .with_record_length_limit(limit);
+        Ok(McapLog {
+            file,
+            reader: LinearReader::new_with_options(options),
+            declared: Declared {
+                path: path.to_path_buf(),
+                schemas: HashMap::new(),
+                channels: HashMap::new(),
+                messages: 0,
+                steps: TimeSteps::default(),
+            },
+            chunk: Chunk::default(),
+            done: false,
+        })
+    }
+
     /// The next sensor sample, `Ok(None)` at the end.
-    fn step(&mut self) -> Result<Option<Record>, FormatError> {
+    fn step(&mut self) -> Result<Option<Record>, Problematic> {
         loop {
+            // The current chunk's records first.
+            while let Some(next) = self.chunk.next() {
+                let (opcode, data) = next.map_err(|e| self.declared.fatal(e))?;
+                let record = mcap::parse_record(opcode, data)
+                    .map_err(|e| self.declared.fatal(format!("bad record in a chunk: {e}")))?;
+                if let Some(sample) = self.declared.handle(record)? {
+                    return Ok(Some(sample));
+                }
+            }
             let event = match self.reader.next_event() {
                 None => return Ok(None),
-                Some(Err(e)) => return Err(self.error(format!("not a readable MCAP file: {e}"))),
+                Some(Err(e)) => {
+                    return Err(self
+                        .declared
+                        .fatal(format!("not a readable MCAP file: {e}")))
+                }
                 Some(Ok(event)) => event,
             };
             let (opcode, data) = match event {
                 LinearReadEvent::ReadRequest(need) => {
-                    let read = self.file.read(self.reader.insert(need));
-                    match read {
+                    match self.file.read(self.reader.insert(need.min(READ_PIECE))) {
                         Ok(n) => self.reader.notify_read(n),
-                        Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {
-                            self.reader.notify_read(0)
-                        }
-                        Err(e) => return Err(self.error(format!("read error: {e}"))),
+                        // Nothing was read; 0 would tell the reader the file ended.
+                        Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                        Err(e) => return Err(self.declared.fatal(format!("read error: {e}"))),
                     }
                     continue;
                 }
@@ -109,36 +295,18 @@ impl McapLog {
             };
             let record = match mcap::parse_record(opcode, data) {
                 Ok(record) => record,
-                Err(e) => return Err(self.error(format!("bad record: {e}"))),
+                Err(e) => return Err(self.declared.fatal(format!("bad record: {e}"))),
             };
-            match record {
-                McapRecord::Schema { header, .. } => {
-                    self.schemas
-                        .insert(header.id, SensorSchema::from_name(&header.name));
-                }
-                McapRecord::Channel(channel) => {
-                    let schema = self.schemas.get(&channel.schema_id).copied().flatten();
-                    self.channels.insert(channel.id, (channel.topic, schema));
-                }
-                McapRecord::Message { header, data } => {
-                    self.messages += 1;
-                    let Some((topic, schema)) = self.channels.get(&header.channel_id) else {
-                        return Err(self.error(format!(
-                            "message on channel {} that the file never declared",
-                            header.channel_id
-                        )));
-                    };
-                    let Some(schema) = *schema else { continue };
-                    let topic = topic.clone();
-                    let data = data.into_owned();
-                    return decode(schema, &data).map(Some).map_err(|e| {
-                        let mut e =
-                            FormatError::at(&self.path, Position::Message(self.messages), e);
-                        e.message = format!("{} (topic {topic})", e.message);
-                        e
-                    });
-                }
-                _ => {}
+            if let McapRecord::Chunk { header, data } = record {
+                debug_assert_eq!(opcode, op::CHUNK);
+                self.chunk = Chunk {
+                    data: decompress(&header, &data).map_err(|e| self.declared.fatal(e))?,
+                    at: 0,
+                };
+                continue;
+            }
+            if let Some(sample) = self.declared.handle(record)? {
+                return Ok(Some(sample));
             }
         }
     }
@@ -157,10 +325,11 @@ impl Iterator for McapLog {
                 self.done = true;
                 None
             }
-            Err(e) => {
-                // A broken file cannot be resynchronised: report once, then stop.
-                self.done = true;
-                Some(Err(e))
+            // A broken file cannot be resynchronised: report once, then stop. A bad message or
+            // a refused sample time leaves the records in step: reading goes on.
+            Err(Problematic { error, fatal }) => {
+                self.done = fatal;
+                Some(Err(error))
             }
         }
     }

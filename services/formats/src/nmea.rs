@@ -216,7 +216,9 @@ impl<'a> SentenceFields<'a> {
     fn time(&self, index: usize) -> Result<u64, LineError> {
         let text = self.text(index);
         let bad = || self.error("time", format!("not hhmmss.ss: {}", quote(text, 16)));
-        if text.len() < 6 || !text.is_char_boundary(6) {
+        // Digits only where the fields are cut: a multi-byte character there would not fall on
+        // a character boundary.
+        if text.len() < 6 || !text.as_bytes()[..6].iter().all(u8::is_ascii_digit) {
             return Err(bad());
         }
         let part = |r: std::ops::Range<usize>| text[r].parse::<u64>().map_err(|_| bad());
@@ -467,16 +469,40 @@ impl FixAssembler {
     }
 }
 
+const DAY_NS: u64 = 86_400_000_000_000;
+
 /// Reads NMEA sentences from a file: one record per fix.
+///
+/// A fix's time is UTC time of day, which starts again at midnight: a fix more than half a day
+/// before the previous one is taken as the next day's, so a recording across midnight keeps
+/// going forward (`sample_ns` then counts from the first day's midnight).
 #[derive(Debug, Default)]
 pub struct NmeaFormat {
-    pub assembler: FixAssembler,
+    assembler: FixAssembler,
+    day_offset_ns: u64,
+    last_ns: Option<u64>,
+}
+
+impl NmeaFormat {
+    pub fn new(settings: NmeaSettings) -> Self {
+        NmeaFormat {
+            assembler: FixAssembler::new(settings),
+            ..Default::default()
+        }
+    }
 }
 
 impl LineFormat for NmeaFormat {
     fn parse(&mut self, line: &str, out: &mut VecDeque<Record>) -> Result<(), LineError> {
         let sentence = parse_sentence(line)?;
-        if let Some(fix) = self.assembler.push(&sentence) {
+        if let Some(mut fix) = self.assembler.push(&sentence) {
+            let mut t = fix.header.sample_ns.saturating_add(self.day_offset_ns);
+            if self.last_ns.is_some_and(|last| t + DAY_NS / 2 < last) {
+                self.day_offset_ns = self.day_offset_ns.saturating_add(DAY_NS);
+                t = t.saturating_add(DAY_NS);
+            }
+            self.last_ns = Some(t);
+            fix.header.sample_ns = t;
             out.push_back(Record::Gnss(fix));
         }
         Ok(())

@@ -43,12 +43,16 @@ pub const COLUMNS: [&str; 10] = [
 #[derive(Debug, Default)]
 pub struct XioFormat {
     header_seen: bool,
+    /// The first line was not the header: not an x-io file, nothing more is read.
+    wrong_header: bool,
 }
 
 impl LineFormat for XioFormat {
     fn parse(&mut self, line: &str, out: &mut VecDeque<Record>) -> Result<(), LineError> {
         if !self.header_seen {
+            self.wrong_header = true;
             check_header(line)?;
+            self.wrong_header = false;
             self.header_seen = true;
             return Ok(());
         }
@@ -57,15 +61,27 @@ impl LineFormat for XioFormat {
         out.push_back(Record::Magnetometer(mag));
         Ok(())
     }
+
+    fn gave_up(&self) -> bool {
+        self.wrong_header
+    }
+}
+
+/// Whether `line` is x-io's header line.
+pub fn is_header(line: &str) -> bool {
+    line.trim_start_matches('\u{feff}')
+        .split(',')
+        .map(str::trim)
+        .eq(COLUMNS)
 }
 
 fn check_header(line: &str) -> Result<(), LineError> {
-    let found: Vec<&str> = line.split(',').map(str::trim).collect();
-    if found != COLUMNS {
+    if !is_header(line) {
         return Err(LineError::line(
             Problem::Format,
             format!(
-                "not an x-io sensor CSV header (expected `{}`)",
+                "not an x-io sensor CSV: the first line is {}, not the header `{}`",
+                crate::error::quote(line, 40),
                 COLUMNS.join(",")
             ),
         ));

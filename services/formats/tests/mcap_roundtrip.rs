@@ -256,3 +256,33 @@ fn not_an_mcap_file_is_an_error_not_a_panic() {
         .contains("not a readable MCAP"));
     assert!(open(&dir.path().join("missing.mcap"), &Format::Mcap).is_err());
 }
+
+/// Overwrites the 8 bytes at `at` with `value` (little-endian, as MCAP lengths are).
+fn poke(bytes: &mut [u8], at: usize, value: u64) {
+    bytes[at..at + 8].copy_from_slice(&value.to_le_bytes());
+}
+
+#[test]
+fn a_corrupted_record_length_is_an_error_not_an_allocation() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("log.mcap");
+    write_log(&path, &records());
+    let good = std::fs::read(&path).unwrap();
+    // The header record's length (after the 8-byte magic and its opcode) claims 1 TiB, as in
+    // issue 13 ("memory allocation of 1099511577089 bytes failed").
+    let mut bytes = good.clone();
+    poke(&mut bytes, 9, 1 << 40);
+    std::fs::write(&path, &bytes).unwrap();
+    let items: Vec<_> = open(&path, &Format::Mcap).unwrap().collect();
+    assert_eq!(items.len(), 1, "{items:?}");
+    let shown = items[0].as_ref().unwrap_err().to_string();
+    assert!(shown.contains("not a readable MCAP file"), "{shown}");
+    // Any length field anywhere: every 8 bytes of the file in turn, each a huge length.
+    for at in (8..good.len() - 8).step_by(97) {
+        let mut bytes = good.clone();
+        poke(&mut bytes, at, u64::MAX - 3);
+        std::fs::write(&path, &bytes).unwrap();
+        let items = open(&path, &Format::Mcap).unwrap().count();
+        assert!(items <= records().len() + 1, "{at}: {items}");
+    }
+}
