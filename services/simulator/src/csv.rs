@@ -27,6 +27,12 @@
 //!
 //! Numbers are written in Rust's shortest round-trip form, so reading a file back gives the
 //! exact values written, and the same records give the same bytes.
+//!
+//! The reader trusts the file no more than any other input: a line longer than
+//! [`MAX_LINE_BYTES`] ends the reading (memory stays bounded whatever the file holds), and the
+//! sample times must go forward, at most `shmfusion_formats::MAX_TIME_STEP_NS` per row (the
+//! writer's rows are in time order): a row beyond is refused, and a second one in a row ends
+//! the reading, as for every recorded format.
 
 use std::fs::File;
 use std::io::{BufReader, Read, Write};
@@ -102,6 +108,9 @@ pub const COLUMNS: [&str; 59] = [
     "true_humidity_percent",
     "true_distance_m",
 ];
+
+/// Longest line the reader takes: a row of 59 shortest-round-trip numbers is under 1.5 KB.
+pub const MAX_LINE_BYTES: usize = 4096;
 
 /// First column of each group.
 const IMU: usize = 4;
@@ -262,13 +271,57 @@ pub fn read_sim_csv(path: &Path) -> Result<Vec<SimRecord>, SimCsvError> {
 /// Reads records one row at a time; a bad row is an error naming its line and column, and the
 /// rows before it have already been returned.
 pub struct SimCsvReader<R: Read> {
-    rows: csv::StringRecordsIntoIter<R>,
+    rows: csv::StringRecordsIntoIter<BoundedLines<R>>,
     origin: String,
+    /// Time of the last row returned, and whether the row after it was refused for its time.
+    last_ns: Option<u64>,
+    refused: bool,
+    done: bool,
+}
+
+/// A reader that ends with an error at the first line longer than [`MAX_LINE_BYTES`], so that
+/// the CSV parser never buffers more.
+pub struct BoundedLines<R> {
+    inner: R,
+    line_bytes: usize,
+    failed: bool,
+}
+
+impl<R: Read> Read for BoundedLines<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        if self.failed {
+            return Ok(0);
+        }
+        // Never more than the rest of the allowed line, so the limit is checked before the
+        // parser holds the bytes.
+        let room = (MAX_LINE_BYTES + 1 - self.line_bytes).min(buf.len());
+        let n = self.inner.read(&mut buf[..room])?;
+        for &b in &buf[..n] {
+            if b == b'\n' {
+                self.line_bytes = 0;
+            } else {
+                self.line_bytes += 1;
+                if self.line_bytes > MAX_LINE_BYTES {
+                    self.failed = true;
+                    return Err(std::io::Error::new(
+                        std::io::ErrorKind::InvalidData,
+                        format!("line longer than {MAX_LINE_BYTES} bytes: not a sim file row"),
+                    ));
+                }
+            }
+        }
+        Ok(n)
+    }
 }
 
 impl<R: Read> SimCsvReader<R> {
     /// Checks the header row.
     pub fn new(input: R, origin: &str) -> Result<Self, SimCsvError> {
+        let input = BoundedLines {
+            inner: input,
+            line_bytes: 0,
+            failed: false,
+        };
         let mut reader = csv::ReaderBuilder::new()
             .has_headers(true)
             .flexible(true)
@@ -289,6 +342,47 @@ impl<R: Read> SimCsvReader<R> {
         Ok(Self {
             rows: reader.into_records(),
             origin: origin.to_string(),
+            last_ns: None,
+            refused: false,
+            done: false,
+        })
+    }
+
+    /// Refuses a row whose time goes back, or jumps ahead more than the limit.
+    fn check_time(&mut self, record: SimRecord, line: u64) -> Result<SimRecord, SimCsvError> {
+        let t = record.t_ns;
+        let limit = shmfusion_formats::MAX_TIME_STEP_NS;
+        let Some(last) = self.last_ns else {
+            self.last_ns = Some(t);
+            return Ok(record);
+        };
+        if t >= last && t - last <= limit {
+            self.last_ns = Some(t);
+            self.refused = false;
+            return Ok(record);
+        }
+        let what = if t < last {
+            format!("before the previous row's {last} ns: rows must be in time order")
+        } else {
+            format!(
+                "{} s after the previous row's {last} ns; at most {} s between rows",
+                (t - last) as f64 * 1e-9,
+                limit / 1_000_000_000
+            )
+        };
+        let message = if self.refused {
+            self.done = true;
+            format!("{what}, and so was the row before: the file jumps in time here, reading stops")
+        } else {
+            self.refused = true;
+            format!("{what}: skipped")
+        };
+        Err(SimCsvError::Field {
+            origin: self.origin.clone(),
+            line,
+            column: COLUMNS[0].to_string(),
+            value: t.to_string(),
+            message,
         })
     }
 }
@@ -305,20 +399,27 @@ impl<R: Read> Iterator for SimCsvReader<R> {
     type Item = Result<SimRecord, SimCsvError>;
 
     fn next(&mut self) -> Option<Self::Item> {
+        if self.done {
+            return None;
+        }
         let row = match self.rows.next()? {
             Ok(row) => row,
             Err(e) => {
                 let line = e.position().map_or(0, |p| p.line());
+                // A read error (the line limit included) cannot be read past.
+                if matches!(e.kind(), csv::ErrorKind::Io(_)) {
+                    self.done = true;
+                }
                 return Some(Err(row_error(&self.origin, line, e.to_string())));
             }
         };
-        Some(
-            Row {
-                row: &row,
-                origin: &self.origin,
-            }
-            .record(),
-        )
+        let line = row.position().map_or(0, |p| p.line());
+        let record = Row {
+            row: &row,
+            origin: &self.origin,
+        }
+        .record();
+        Some(record.and_then(|r| self.check_time(r, line)))
     }
 }
 
@@ -556,5 +657,53 @@ mod tests {
             not_sim.starts_with("g.csv:1: not a shmfusion sim file"),
             "{not_sim}"
         );
+    }
+
+    #[test]
+    fn times_and_line_lengths_are_not_trusted() {
+        let (records, bytes) = csv_of(5);
+        let text = String::from_utf8(bytes).unwrap();
+        let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+        // Line 10's time jumped to 1e5 s: that row alone is refused.
+        let (_, rest) = lines[9].split_once(',').unwrap();
+        lines[9] = format!("100000000000000,{rest}");
+        let read = |lines: &[String]| -> Vec<Result<SimRecord, SimCsvError>> {
+            SimCsvReader::new(lines.join("\n").as_bytes(), "f.csv")
+                .unwrap()
+                .collect()
+        };
+        let results = read(&lines);
+        assert_eq!(results.len(), records.len());
+        let errors: Vec<String> = results
+            .iter()
+            .filter_map(|r| r.as_ref().err().map(|e| e.to_string()))
+            .collect();
+        assert_eq!(errors.len(), 1, "{errors:?}");
+        assert!(
+            errors[0].starts_with("f.csv:10: t_ns = \"100000000000000\""),
+            "{}",
+            errors[0]
+        );
+        // Two in a row: the file jumps, and the reading stops there.
+        let (_, rest) = lines[10].split_once(',').unwrap();
+        lines[10] = format!("100000000000001,{rest}");
+        let results = read(&lines);
+        assert_eq!(results.len(), 10);
+        assert!(results[9]
+            .as_ref()
+            .unwrap_err()
+            .to_string()
+            .contains("reading stops"));
+        // A line without end: one error, nothing buffered beyond the limit.
+        let mut lines: Vec<String> = text.lines().take(3).map(str::to_string).collect();
+        lines.push("9".repeat(10 * MAX_LINE_BYTES));
+        lines.push(text.lines().nth(3).unwrap().to_string());
+        let results = read(&lines);
+        assert_eq!(results.len(), 3, "{:?}", results.last());
+        assert!(results[2]
+            .as_ref()
+            .unwrap_err()
+            .to_string()
+            .contains("longer than"));
     }
 }
