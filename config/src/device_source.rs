@@ -41,7 +41,9 @@ pub enum DeviceSource {
 /// `[process.replay]`: publish a recording.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReplaySettings {
-    /// The file; relative paths are taken from the working directory.
+    /// The file, absolute: a relative path in the configuration is taken from the
+    /// configuration file's directory (like `polling_program`), and the file must exist when
+    /// the configuration is read.
     pub path: PathBuf,
     pub format: ReplayFormat,
     pub timing: ReplayTiming,
@@ -302,6 +304,7 @@ fn check_kind(
 fn replay(table: &Section<'_>, kind: SensorKind) -> Result<ReplaySettings> {
     table.deny_unknown(REPLAY_KEYS, &what("replay"))?;
     let path = path(table, "path", "../shared/data/xio-fusion/sensor_data.csv")?;
+    let path_field = table.get("path").expect("path was read");
     let (field, name) = table.required_string("format", "(xio, device or mcap)")?;
     let inertial = [SensorKind::Imu, SensorKind::Magnetometer];
     let format = match name {
@@ -326,8 +329,8 @@ fn replay(table: &Section<'_>, kind: SensorKind) -> Result<ReplaySettings> {
         }
     };
     let fast_rate = match table.number("fast_rate_hz")? {
-        Some((field, x)) if !is_positive(x) => {
-            return Err(field.error(&table.doc, "rate must be a positive number of hertz"))
+        Some((field, x)) if !crate::limits::is_rate(x) => {
+            return Err(field.error(&table.doc, crate::limits::rate_rule()))
         }
         Some((field, x)) => Some((field, x)),
         None => None,
@@ -370,6 +373,25 @@ fn replay(table: &Section<'_>, kind: SensorKind) -> Result<ReplaySettings> {
             .filter(|n| *n <= 16)
             .ok_or_else(|| field.error(&table.doc, "must be a count from 0 to 16"))?,
     };
+    // Checked last, so that a mistake in the table is reported first.
+    let resolved = table.doc.resolve(&path.to_string_lossy());
+    let path = std::path::absolute(&resolved).unwrap_or(resolved);
+    match std::fs::metadata(&path) {
+        Ok(meta) if meta.is_file() => {}
+        Ok(_) => {
+            return Err(path_field.error(&table.doc, format!("{} is not a file", path.display())))
+        }
+        Err(e) => {
+            return Err(path_field.error(
+                &table.doc,
+                format!(
+                    "cannot read the recording {}: {e} (a relative path is taken from the \
+                     configuration file's directory)",
+                    path.display()
+                ),
+            ))
+        }
+    }
     Ok(ReplaySettings {
         path,
         format,

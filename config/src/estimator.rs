@@ -7,7 +7,7 @@ use crate::fields::{with_article, Field, Result, Section};
 use crate::model::{
     ComplementarySettings, ErrorStateSettings, EstimatorMethod, EstimatorSettings, NoiseSettings,
 };
-use crate::validate::{is_positive, is_valid_name, NAME_RULE, RATE_RULE};
+use crate::validate::{is_positive, is_valid_name, NAME_RULE};
 
 /// Every accepted estimator `kind`, in the order error messages list them.
 pub(crate) const ESTIMATOR_KINDS: [&str; 4] = ["complementary", "gravity_kf", "lns", "error_state"];
@@ -85,7 +85,9 @@ fn decode_one(table: &Section<'_>, name: &str, process_rate_hz: f64) -> Result<E
     let (kind_field, kind) = table.required_string("kind", "for every estimator")?;
     let rate_hz = match table.number("rate_hz")? {
         None => process_rate_hz,
-        Some((field, rate)) if !is_positive(rate) => return Err(field.error(&table.doc, RATE_RULE)),
+        Some((field, rate)) if !crate::limits::is_rate(rate) => {
+            return Err(field.error(&table.doc, crate::limits::rate_rule()))
+        }
         Some((field, rate)) if rate > process_rate_hz => {
             return Err(field.error(
                 &table.doc,

@@ -18,6 +18,7 @@ mod document;
 mod error;
 mod estimator;
 mod fields;
+pub mod limits;
 mod load;
 mod model;
 mod polling;
@@ -34,7 +35,7 @@ pub use device_source::{
     SerialSettings,
 };
 pub use error::{ConfigError, MISSING};
-pub use model::sensor_channel;
+pub use model::{publishes_truth, sensor_channel};
 pub use model::{
     ComplementarySettings, Compression, Config, ControllerSettings, ErrorStateSettings,
     EstimatorMethod, EstimatorSettings, FusionSettings, HealthSettings, LoggerSettings,

@@ -13,7 +13,8 @@ use crate::fields::{with_article, Result, Section};
 use crate::model::Config;
 use crate::process::{self, Decoded};
 use crate::validate::{
-    check_estimators, check_unique_estimators, check_unique_names, is_valid_name, NAME_RULE,
+    check_estimators, check_publisher_count, check_unique_estimators, check_unique_names,
+    is_valid_name, NAME_RULE,
 };
 use crate::{DEFAULT_TOML, EMBEDDED_ORIGIN};
 
@@ -85,6 +86,7 @@ fn decode_root(root: &Section<'_>) -> Result<Config> {
     check_unique_estimators(&root.doc, &decoded)?;
     check_estimators(&root.doc, &decoded)?;
     let polling = crate::polling::decode(root, &mut decoded)?;
+    check_publisher_count(&root.doc, &decoded)?;
     Ok(Config {
         polling,
         prefix: prefix.to_string(),

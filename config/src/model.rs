@@ -264,6 +264,12 @@ impl SimScenario {
     }
 }
 
+/// Whether a sensor process also publishes the simulated truth: a simulated IMU does, at the
+/// instant of each of its samples.
+pub fn publishes_truth(kind: SensorKind, source: Source) -> bool {
+    kind == SensorKind::Imu && source == Source::Sim
+}
+
 /// The channel a sensor kind publishes on.
 pub fn sensor_channel(kind: SensorKind) -> Channel {
     match kind {

@@ -38,6 +38,9 @@ use crate::sim_source::GNSS_RATE_HZ;
 
 pub(crate) const KEY: &str = "polling_program";
 
+/// Most ticks of a fusion loop in one polling cycle.
+const MAX_TICKS_PER_CYCLE: f64 = 1e5;
+
 /// Reads `polling_program` and applies it to the sensors in `decoded`.
 pub(crate) fn decode<'a>(
     root: &Section<'a>,
@@ -121,6 +124,15 @@ pub(crate) fn decode<'a>(
             ));
         }
         let mean_rate = program.slots_of(sensor).len() as f64 / program.cycle_s();
+        if !crate::limits::is_rate(mean_rate) {
+            return Err(field.error(
+                &root.doc,
+                format!(
+                    "the program polls `{sensor}` at {mean_rate} Hz on average: {}",
+                    crate::limits::rate_rule()
+                ),
+            ));
+        }
         let simulated_gnss = sensor_settings.source == Source::Sim
             && sensor_settings.kind == crate::SensorKind::Gnss;
         if simulated_gnss && !GNSS_RATE_HZ.contains(&mean_rate) {
@@ -133,6 +145,25 @@ pub(crate) fn decode<'a>(
             ));
         }
         polled.push((index, rate, mean_rate, settings.offsets_ns(sensor)));
+    }
+    // A fusion loop ticks a whole number of times per cycle, each tick an entry of its
+    // schedule: a long cycle with a fast loop would be a schedule of millions.
+    for entry in decoded.iter() {
+        if let Role::Fusion(fusion) = &entry.process.role {
+            let ticks = fusion.rate_hz * program.cycle_s();
+            if ticks > MAX_TICKS_PER_CYCLE {
+                return Err(field.error(
+                    &root.doc,
+                    format!(
+                        "a cycle of {} s makes the {} Hz loop of `{}` tick {ticks:.0} times per \
+                         cycle (at most {MAX_TICKS_PER_CYCLE:e}): plan a shorter cycle",
+                        program.cycle_s(),
+                        fusion.rate_hz,
+                        entry.process.name
+                    ),
+                ));
+            }
+        }
     }
     for (index, written_rate_hz, mean_rate, offsets_ns) in polled {
         if let Role::Sensor(sensor) = &mut decoded[index].process.role {

@@ -16,7 +16,11 @@ use crate::model::{
     SensorKind, SensorSettings, Source, DEFAULT_STALE_AFTER_PERIODS, MIN_CHUNK_SIZE_BYTES,
 };
 use crate::sim_source::{sim_settings, GNSS_RATE_HZ};
-use crate::validate::{is_positive, is_valid_chunk_size, is_valid_name, NAME_RULE, RATE_RULE};
+use crate::validate::{is_valid_chunk_size, is_valid_name, NAME_RULE};
+
+/// Most periods a publisher may be silent before it is stale: with the slowest rate that is
+/// 1e15 s, and its nanoseconds still fit the clock's integers.
+const MAX_STALE_AFTER_PERIODS: f64 = 1e6;
 
 /// Every accepted `kind`, in the order error messages list them.
 pub(crate) const KINDS: [&str; 9] = [
@@ -143,8 +147,8 @@ fn what(kind: &str) -> String {
 /// The required `rate_hz`.
 fn rate(section: &Section<'_>, kind: &str) -> Result<f64> {
     let (field, rate) = section.required_number("rate_hz", &format!("for {}", what(kind)))?;
-    if !is_positive(rate) {
-        return Err(field.error(&section.doc, RATE_RULE));
+    if !crate::limits::is_rate(rate) {
+        return Err(field.error(&section.doc, crate::limits::rate_rule()));
     }
     Ok(rate)
 }
@@ -227,6 +231,13 @@ fn health_settings(section: &Section<'_>) -> Result<HealthSettings> {
         "must be a positive number of periods",
     )?
     .unwrap_or(DEFAULT_STALE_AFTER_PERIODS);
+    if stale_after_periods > MAX_STALE_AFTER_PERIODS {
+        let field = section.get("stale_after_periods").expect("it was read");
+        return Err(field.error(
+            &section.doc,
+            format!("at most {MAX_STALE_AFTER_PERIODS:e} periods"),
+        ));
+    }
     Ok(HealthSettings {
         rate_hz,
         stale_after_periods,
@@ -249,7 +260,11 @@ fn logger_settings(section: &Section<'_>) -> Result<LoggerSettings> {
         if !is_valid_chunk_size(bytes) {
             return Err(field.error(
                 &section.doc,
-                format!("chunk size must be at least {MIN_CHUNK_SIZE_BYTES} bytes"),
+                format!(
+                    "chunk size must be from {MIN_CHUNK_SIZE_BYTES} bytes to {} (what a log \
+                     reader takes)",
+                    shmfusion_formats::mcap_log::MAX_CHUNK_BYTES
+                ),
             ));
         }
         // is_valid_chunk_size guarantees a positive value.

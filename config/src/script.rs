@@ -118,10 +118,10 @@ fn decode(root: &Section<'_>) -> Result<Trajectory> {
     for section in &sections {
         section.deny_unknown(SEGMENT_KEYS, "a [[segment]]")?;
         let (field, duration_s) = section.required_number("duration_s", "for every [[segment]]")?;
-        if !(duration_s.is_finite() && duration_s > 0.0) {
+        if !crate::limits::is_duration(duration_s) {
             return Err(field.error(
                 &section.doc,
-                "duration must be a positive number of seconds",
+                format!("duration {}", crate::limits::duration_rule()),
             ));
         }
         segments.push(Segment {
@@ -183,7 +183,7 @@ mod tests {
     #[test]
     fn errors_name_file_line_and_key() {
         let cases = [
-            ("[[segment]]\nduration_s = 0\n", "s.toml:2: segment[0].duration_s = 0: duration must be a positive number of seconds"),
+            ("[[segment]]\nduration_s = 0\n", "s.toml:2: segment[0].duration_s = 0: duration must be a number of seconds above 0 and at most 1e9"),
             ("[[segment]]\nduration_s = 1\n[[segment]]\nduration_s = 1\nspeed = 3\n", "s.toml:5: segment[1].speed = 3: unknown key in a [[segment]]"),
             ("repeat = true\n[[segment]]\nduration_s = 1\naccel_m_s2 = 1\n", "s.toml:1: repeat = true: a repeating trajectory must end at its start speed"),
             ("initial_yaw_deg = 0\n", "s.toml: segment = (missing): a trajectory script needs at least one [[segment]]"),

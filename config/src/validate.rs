@@ -15,8 +15,6 @@ use crate::process::Decoded;
 /// file names, so they stay short and free of separators.
 pub(crate) const NAME_RULE: &str = "1 to 32 characters of A-Z, a-z, 0-9, '_' or '-'";
 
-pub(crate) const RATE_RULE: &str = "rate must be a positive number of hertz";
-
 /// Whether `name` follows [`NAME_RULE`].
 pub(crate) fn is_valid_name(name: &str) -> bool {
     (1..=32).contains(&name.len())
@@ -31,9 +29,11 @@ pub(crate) fn is_positive(x: f64) -> bool {
     x.is_finite() && x > 0.0
 }
 
-/// Whether a logger chunk size is acceptable.
+/// Whether a logger chunk size is acceptable: at least the minimum, and no more than the
+/// log reader accepts.
 pub(crate) fn is_valid_chunk_size(bytes: i64) -> bool {
     bytes >= MIN_CHUNK_SIZE_BYTES as i64
+        && bytes <= shmfusion_formats::mcap_log::MAX_CHUNK_BYTES as i64
 }
 
 /// Process names are unique: they name services and appear in the health table.
@@ -64,6 +64,50 @@ pub(crate) fn check_unique_estimators(doc: &Document<'_>, decoded: &[Decoded<'_>
             ));
         }
         first_line.insert(name, estimator.name.line);
+    }
+    Ok(())
+}
+
+/// How many publishers process `role` has: its own channel, a simulated IMU's truth too, one
+/// fused state per estimator of a fusion process (as `shmfusion_runtime::topology` lists them).
+pub(crate) fn publishers_of(role: &Role) -> usize {
+    match role {
+        Role::Sensor(s) => 1 + usize::from(crate::publishes_truth(s.kind, s.source)),
+        Role::Fusion(f) => f.estimators.len(),
+        Role::Controller(_) | Role::Health(_) => 1,
+        Role::Logger(_) => 0,
+    }
+}
+
+/// A health monitor reports on every publisher but its own in one report, which holds at most
+/// [`crate::limits::MAX_PUBLISHERS`]: a configuration with more is refused at the process
+/// that makes one too many (nothing may go unwatched silently).
+pub(crate) fn check_publisher_count(doc: &Document<'_>, decoded: &[Decoded<'_>]) -> Result<()> {
+    let limit = crate::limits::MAX_PUBLISHERS;
+    for monitor in decoded
+        .iter()
+        .filter(|d| matches!(d.process.role, Role::Health(_)))
+    {
+        let mut watched = 0;
+        for entry in decoded {
+            if std::ptr::eq(entry, monitor) {
+                continue;
+            }
+            watched += publishers_of(&entry.process.role);
+            if watched > limit {
+                return Err(entry.name.error(
+                    doc,
+                    format!(
+                        "with this process the health monitor `{}` would watch {watched} \
+                         publishers (every sensor, a simulated IMU's truth, each estimator, \
+                         each controller and other health monitor); one health report holds at \
+                         most {limit} (shm_types::MAX_HEALTH_ENTRIES): use fewer processes or \
+                         estimators",
+                        monitor.process.name
+                    ),
+                ));
+            }
+        }
     }
     Ok(())
 }

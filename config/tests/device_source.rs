@@ -66,18 +66,22 @@ fn check(text: &str, needle: &str, key: &str, value: &str, message: &str) {
     );
 }
 
+/// A file that exists, to stand for a recording (its content is read by the driver, not by
+/// the configuration).
+const RECORDING: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/default.toml");
+
 #[test]
 fn replay_of_xio_with_defaults() {
     let s = sensor(&config(
         "imu",
         "replay",
         "replay",
-        "path = \"data/x.csv\"\nformat = \"xio\"\n",
+        &format!("path = \"{RECORDING}\"\nformat = \"xio\"\n"),
     ));
     let Some(DeviceSource::Replay(r)) = s.device else {
         panic!("{s:?}")
     };
-    assert_eq!(r.path, PathBuf::from("data/x.csv"));
+    assert_eq!(r.path, PathBuf::from(RECORDING));
     assert_eq!(r.format, ReplayFormat::Xio);
     assert_eq!(r.timing, ReplayTiming::Original);
     assert_eq!((r.process, r.wait_for_subscribers), (None, 0));
@@ -85,9 +89,11 @@ fn replay_of_xio_with_defaults() {
 
 #[test]
 fn replay_of_device_lines_fast_with_scale_factors() {
-    let body = "path = \"run.txt\"\nformat = \"device\"\ntiming = \"fast\"\nfast_rate_hz = 5000\n\
-                accel_lsb_per_m_s2 = 1690.5\ntime_unit_s = 1e-6\nwait_for_subscribers = 2\n";
-    let s = sensor(&config("magnetometer", "replay", "replay", body));
+    let body = format!(
+        "path = \"{RECORDING}\"\nformat = \"device\"\ntiming = \"fast\"\nfast_rate_hz = 5000\n\
+         accel_lsb_per_m_s2 = 1690.5\ntime_unit_s = 1e-6\nwait_for_subscribers = 2\n"
+    );
+    let s = sensor(&config("magnetometer", "replay", "replay", &body));
     let Some(DeviceSource::Replay(r)) = s.device else {
         panic!()
     };
@@ -103,8 +109,10 @@ fn replay_of_device_lines_fast_with_scale_factors() {
 
 #[test]
 fn replay_of_mcap_feeds_any_kind() {
-    let body = "path = \"a.mcap\"\nformat = \"mcap\"\ntiming = \"fast\"\nprocess = \"gnss\"\n";
-    let s = sensor(&config("gnss", "replay", "replay", body));
+    let body = format!(
+        "path = \"{RECORDING}\"\nformat = \"mcap\"\ntiming = \"fast\"\nprocess = \"gnss\"\n"
+    );
+    let s = sensor(&config("gnss", "replay", "replay", &body));
     let Some(DeviceSource::Replay(r)) = s.device else {
         panic!()
     };
@@ -470,13 +478,90 @@ fn i2c_device_of_another_kind_and_bad_address() {
     );
 }
 
+/// x-io's recording: `$SHMFUSION_DATA/xio-fusion/sensor_data.csv`, or in `shared/data` beside
+/// an ancestor of this crate.
+fn xio_recording() -> Option<PathBuf> {
+    const REL: &str = "xio-fusion/sensor_data.csv";
+    if let Some(dir) = std::env::var_os("SHMFUSION_DATA") {
+        return Some(PathBuf::from(dir).join(REL)).filter(|p| p.is_file());
+    }
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .ancestors()
+        .map(|a| a.join("shared/data").join(REL))
+        .find(|p| p.is_file())
+}
+
 #[test]
 fn the_replay_example_parses() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/xio-replay.toml");
-    let config = Config::load(Some(std::path::Path::new(path))).unwrap_or_else(|e| panic!("{e}"));
+    let text = std::fs::read_to_string(path).unwrap();
+    let written = "../../../shared/data/xio-fusion/sensor_data.csv";
+    assert!(text.contains(written));
+    let beside = std::path::Path::new(path).parent().unwrap().join(written);
+    let config = if beside.is_file() {
+        Config::load(Some(std::path::Path::new(path))).unwrap_or_else(|e| panic!("{e}"))
+    } else {
+        // A checkout that is not beside `shared/` (a worktree elsewhere): the example names a
+        // file that is not there, which is refused at its line...
+        let err = Config::load(Some(std::path::Path::new(path))).unwrap_err();
+        assert_eq!(err.line, Some(line_of(&text, written)), "{err}");
+        assert!(err.message.contains("cannot read the recording"), "{err}");
+        // ...and with the recording where it is, the example is accepted.
+        let Some(found) = xio_recording() else {
+            eprintln!("x-io's recording not found: only the refusal was checked");
+            return;
+        };
+        let text = text.replace(written, &found.display().to_string());
+        Config::parse(&text, path).unwrap_or_else(|e| panic!("{e}"))
+    };
     let replays = config
         .sensors()
         .filter(|(_, s)| matches!(s.device, Some(DeviceSource::Replay(_))))
         .count();
     assert_eq!(replays, 2);
+}
+
+#[test]
+fn a_replay_path_is_relative_to_the_configuration_and_must_exist() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("data")).unwrap();
+    std::fs::write(dir.path().join("data/x.csv"), "recorded").unwrap();
+    let text = config(
+        "imu",
+        "replay",
+        "replay",
+        "path = \"data/x.csv\"\nformat = \"xio\"\n",
+    );
+    let file = dir.path().join("pipeline.toml");
+    std::fs::write(&file, &text).unwrap();
+    // Read from elsewhere: the path is still the one beside the configuration.
+    let loaded = Config::load(Some(&file)).unwrap_or_else(|e| panic!("{e}"));
+    let Role::Sensor(SensorSettings {
+        device: Some(DeviceSource::Replay(r)),
+        ..
+    }) = &loaded.processes[0].role
+    else {
+        panic!()
+    };
+    assert_eq!(r.path, dir.path().join("data/x.csv"));
+    assert!(r.path.is_absolute());
+
+    // Issue 13: a path that does not exist was accepted, and the driver restart-looped.
+    let text = config(
+        "imu",
+        "replay",
+        "replay",
+        "path = \"data/gone.csv\"\nformat = \"xio\"\n",
+    );
+    std::fs::write(&file, &text).unwrap();
+    let err = Config::load(Some(&file)).unwrap_err();
+    assert_eq!(err.line, Some(line_of(&text, "path = ")), "{err}");
+    assert_eq!(err.key, "process[0] (s).replay.path");
+    assert!(err.message.contains("gone.csv"), "{err}");
+    assert!(err.message.contains("No such file"), "{err}");
+    assert!(
+        err.to_string()
+            .starts_with(&format!("{}:{}: ", file.display(), err.line.unwrap())),
+        "{err}"
+    );
 }

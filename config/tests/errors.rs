@@ -85,7 +85,8 @@ fn display_matches_the_documented_format() {
     assert_eq!(
         err.to_string(),
         format!(
-            "{ORIGIN}:{}: process[2] (climate).rate_hz = 0: rate must be a positive number of hertz",
+            "{ORIGIN}:{}: process[2] (climate).rate_hz = 0: rate must be a positive number of \
+             hertz, from 0.001 to 100000",
             line_of(&text, "rate_hz = 0")
         )
     );
@@ -293,8 +294,12 @@ fn process_that_is_not_an_array_of_tables() {
 }
 
 #[test]
-fn rate_that_is_zero_negative_nan_or_infinite() {
-    for bad in ["0", "0.0", "-200.0", "nan", "-nan", "inf", "+inf", "-inf"] {
+fn rate_that_is_zero_negative_nan_infinite_or_out_of_range() {
+    // Issue 13: 1e-11, 1e-300 and 1e300 were accepted, and their periods overflowed.
+    for bad in [
+        "0", "0.0", "-200.0", "nan", "-nan", "inf", "+inf", "-inf", "1e-11", "1e-300", "1e300",
+        "100001",
+    ] {
         let text = edit(
             "rate_hz = 200.0\nsource",
             &format!("rate_hz = {bad}\nsource"),
@@ -813,7 +818,7 @@ fn logger_chunk_too_small() {
             Some(line_of(&text, "chunk_size_bytes")),
             "process[8] (logger).chunk_size_bytes",
             bad,
-            "chunk size must be at least 1024 bytes",
+            "chunk size must be from 1024 bytes",
         );
     }
     let text = edit("chunk_size_bytes = 262144", "chunk_size_bytes = 1024");

@@ -107,24 +107,72 @@ fn basis(tau: f64) -> [f64; 5] {
 
 const ITERATIONS: usize = 30;
 
+/// Sweeps the SVD may take; a handful of columns converge in tens.
+const SVD_ITERATIONS: usize = 10_000;
+
 /// Fits eq. 3.81 to the points. Needs at least as many points as terms.
+///
+/// The fit runs in units where the largest deviation and the (geometric) middle cluster time
+/// are 1, and the coefficients are scaled back: so no extreme but finite input (σ = 1e-160,
+/// whose σ² is below the smallest double; a rate of 1e-300 Hz, whose τ² overflows) turns
+/// into zeros, infinities or NaN inside the least squares.
 pub fn fit(points: &[AllanPoint], terms: FitTerms) -> Result<AllanFit, String> {
     let active: Vec<usize> = [0, 1, 2]
         .into_iter()
         .chain(terms.ramp.then_some(3))
         .chain(terms.quantization.then_some(4))
         .collect();
-    let points: Vec<&AllanPoint> = points
-        .iter()
-        .filter(|p| p.adev.is_finite() && p.adev > 0.0)
-        .collect();
+    let usable = |p: &&AllanPoint| {
+        p.adev.is_finite()
+            && p.adev > 0.0
+            && p.tau_s.is_finite()
+            && p.tau_s > 0.0
+            && p.independent.is_finite()
+            && p.independent > 0.0
+    };
+    let points: Vec<&AllanPoint> = points.iter().filter(usable).collect();
+    let too_few = |usable: usize| {
+        format!(
+            "too few cluster times to fit {} noise terms: {usable} usable (need a longer input)",
+            active.len()
+        )
+    };
     if points.len() < active.len() {
-        return Err(format!(
-            "too few cluster times to fit {} noise terms: {} usable (need a longer input)",
-            active.len(),
-            points.len()
-        ));
+        return Err(too_few(points.len()));
     }
+    let sigma_ref = points.iter().map(|p| p.adev).fold(0.0, f64::max);
+    let tau_ref = (points.iter().map(|p| p.tau_s.ln()).sum::<f64>() / points.len() as f64).exp();
+    // Points more than ~150 decades below the largest would square to nothing: not usable.
+    let scaled: Vec<AllanPoint> = points
+        .iter()
+        .map(|p| AllanPoint {
+            tau_s: p.tau_s / tau_ref,
+            adev: p.adev / sigma_ref,
+            ..**p
+        })
+        .filter(|p| (p.adev * p.adev).is_normal() && p.tau_s.is_normal())
+        .collect();
+    if scaled.len() < active.len() {
+        return Err(too_few(scaled.len()));
+    }
+    let scaled: Vec<&AllanPoint> = scaled.iter().collect();
+    let [n2, b2, k2, r2, q2] = fit_unit(&scaled, &active);
+    // Back to the data's units, root first so that nothing squares out of range.
+    let (n, b, k) = (n2.sqrt(), b2.sqrt(), k2.sqrt());
+    let root_tau = tau_ref.sqrt();
+    Ok(AllanFit {
+        n: n * root_tau * sigma_ref,
+        b: b * sigma_ref,
+        k: k / root_tau * sigma_ref,
+        r: terms.ramp.then(|| r2.sqrt() / tau_ref * sigma_ref),
+        q: terms.quantization.then(|| q2.sqrt() * tau_ref * sigma_ref),
+        tau_opt_s: (k > 0.0).then(|| 3f64.sqrt() * n / k * tau_ref),
+        min_var: (2.0 * k * n / 3f64.sqrt() + b2 * FLICKER_FACTOR) * sigma_ref * sigma_ref,
+    })
+}
+
+/// The squared coefficients (N², B², K², R², Q²) fitted to points of moderate size.
+fn fit_unit(points: &[&AllanPoint], active: &[usize]) -> [f64; 5] {
     let measured: Vec<f64> = points.iter().map(|p| p.adev * p.adev).collect();
     let mut model = measured.clone();
     let mut coefficients = [0.0; 5];
@@ -135,7 +183,7 @@ pub fn fit(points: &[AllanPoint], terms: FitTerms) -> Result<AllanFit, String> {
             .zip(&measured)
             .map(|((p, m), s)| p.independent / m.max(s * 1e-6).powi(2))
             .collect();
-        let next = non_negative_least_squares(&points, &measured, &weights, &active);
+        let next = non_negative_least_squares(points, &measured, &weights, active);
         let change = next
             .iter()
             .zip(coefficients)
@@ -156,17 +204,7 @@ pub fn fit(points: &[AllanPoint], terms: FitTerms) -> Result<AllanFit, String> {
             break;
         }
     }
-    let [n2, b2, k2, r2, q2] = coefficients;
-    let (n, b, k) = (n2.sqrt(), b2.sqrt(), k2.sqrt());
-    Ok(AllanFit {
-        n,
-        b,
-        k,
-        r: terms.ramp.then(|| r2.sqrt()),
-        q: terms.quantization.then(|| q2.sqrt()),
-        tau_opt_s: (k > 0.0).then(|| 3f64.sqrt() * n / k),
-        min_var: 2.0 * k * n / 3f64.sqrt() + b2 * FLICKER_FACTOR,
-    })
+    coefficients
 }
 
 /// min Σ w (s − Σ c_j f_j)² over c ≥ 0, by trying every subset of the active terms.
@@ -201,7 +239,18 @@ fn non_negative_least_squares(
         for (col, norm) in norms.iter().enumerate() {
             design.column_mut(col).scale_mut(1.0 / norm);
         }
-        let Ok(solution) = design.clone().svd(true, true).solve(&target, 1e-14) else {
+        // Bounded: an SVD of non-finite entries would not converge (nalgebra's `svd` then
+        // iterates without end or panics).
+        if design.iter().chain(target.iter()).any(|x| !x.is_finite()) {
+            continue;
+        }
+        let Some(svd) = design
+            .clone()
+            .try_svd(true, true, f64::EPSILON * 5.0, SVD_ITERATIONS)
+        else {
+            continue;
+        };
+        let Ok(solution) = svd.solve(&target, 1e-14) else {
             continue;
         };
         if solution.iter().any(|c| *c < 0.0) {
@@ -324,6 +373,63 @@ mod tests {
         assert!((r.n_at_1s.unwrap() - 0.01).abs() < 1e-9);
         assert!((r.k_at_3s.unwrap() - 0.01 / 3f64.sqrt()).abs() < 1e-9);
         assert!((FLICKER_FACTOR.sqrt() - 0.664).abs() < 5e-4);
+    }
+
+    #[test]
+    fn extreme_but_finite_scales_fit_as_well() {
+        // Issue 13: σ = 1e-160 data and a rate of 1e-300 Hz panicked in the SVD.
+        let (k, b, n) = (6.5381e-6, 4.4749e-4, 10.5398e-4);
+        let reference = fit(
+            &points_from(|t| k * k * t / 3.0 + b * b * FLICKER_FACTOR + n * n / t),
+            FitTerms::default(),
+        )
+        .unwrap();
+        for (sigma, time) in [
+            (1e-160, 1.0),
+            (1e150, 1.0),
+            (1.0, 1e300),
+            (1.0, 1e-300),
+            (1e-160, 1e300),
+        ] {
+            let points: Vec<AllanPoint> =
+                points_from(|t| k * k * t / 3.0 + b * b * FLICKER_FACTOR + n * n / t)
+                    .into_iter()
+                    .map(|p| AllanPoint {
+                        tau_s: p.tau_s * time,
+                        adev: p.adev * sigma,
+                        ..p
+                    })
+                    .collect();
+            let fit = fit(
+                &points,
+                FitTerms {
+                    ramp: true,
+                    quantization: true,
+                },
+            )
+            .unwrap();
+            // The same fit in other units: N scales with σ·√τ, B with σ, K with σ/√τ.
+            let close = |a: f64, b: f64| (a / b - 1.0).abs() < 1e-6;
+            assert!(
+                close(fit.n, reference.n * sigma * time.sqrt()),
+                "{sigma} {time}: {fit:?}"
+            );
+            assert!(close(fit.b, reference.b * sigma), "{sigma} {time}: {fit:?}");
+            assert!(
+                close(fit.k, reference.k * sigma / time.sqrt()),
+                "{sigma} {time}: {fit:?}"
+            );
+            assert!(close(
+                fit.tau_opt_s.unwrap(),
+                reference.tau_opt_s.unwrap() * time
+            ));
+        }
+        // Non-finite points are left out, never fed to the SVD.
+        let mut points = points_from(|t| 1e-4 / t);
+        points[3].adev = f64::INFINITY;
+        points[4].tau_s = f64::NAN;
+        points[5].independent = f64::NAN;
+        assert!(fit(&points, FitTerms::default()).is_ok());
     }
 
     #[test]

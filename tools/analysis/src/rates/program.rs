@@ -32,6 +32,9 @@ pub fn slots(variant: &Variant, sensors: &[Sensor]) -> Vec<Slot> {
         .collect()
 }
 
+/// Largest plan file read: a program of tens of thousands of slots is well under it.
+pub const MAX_PLAN_BYTES: u64 = 16 * 1024 * 1024;
+
 /// A cycle of polls repeated at a fixed slot rate.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PollingProgram {
@@ -49,10 +52,22 @@ impl PollingProgram {
         Self::from_plan(&plan)
     }
 
-    /// Reads and checks a plan file; errors name the file.
+    /// Reads and checks a plan file; errors name the file. A file larger than
+    /// [`MAX_PLAN_BYTES`] is refused before it is read.
     pub fn load(path: &Path) -> Result<Self, String> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+        use std::io::Read;
+        let cannot = |e: std::io::Error| format!("{}: cannot read: {e}", path.display());
+        let file = std::fs::File::open(path).map_err(cannot)?;
+        let mut text = String::new();
+        file.take(MAX_PLAN_BYTES + 1)
+            .read_to_string(&mut text)
+            .map_err(cannot)?;
+        if text.len() as u64 > MAX_PLAN_BYTES {
+            return Err(format!(
+                "{}: larger than {MAX_PLAN_BYTES} bytes: not a plan-rates output",
+                path.display()
+            ));
+        }
         Self::from_plan_json(&text).map_err(|e| format!("{}: {e}", path.display()))
     }
 
