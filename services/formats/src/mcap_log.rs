@@ -18,7 +18,10 @@
 //! * chunks are decompressed here, not by the streaming reader (whose decompression loop spins
 //!   forever on a chunk whose sizes disagree): the output grows with what the compressed data
 //!   really holds, up to the chunk's stated size and at most [`MAX_CHUNK_BYTES`], and every
-//!   record inside must fit in what is left of the chunk.
+//!   record inside must fit in what is left of the chunk;
+//! * the records this reader needs (schema, channel, message, chunk) are parsed here with every
+//!   inner length checked against the record: `mcap::parse_record` reserves what a string's
+//!   length claims (up to 4 GiB) before reading it. The others are skipped unparsed.
 //!
 //! Sample times go through [`crate::time_step`] per channel and publisher.
 
@@ -27,7 +30,7 @@ use std::fs::File;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
-use mcap::records::{op, ChunkHeader, Record as McapRecord};
+use mcap::records::op;
 use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use serde_json::Value;
 use shm_types::{ClimateSample, GnssFix, Header, ImuSample, MagSample, RangeSample};
@@ -105,22 +108,33 @@ impl Declared {
     }
 
     /// One record (not a chunk): the sensor sample it is, if it is one.
-    fn handle(&mut self, record: McapRecord<'_>) -> Result<Option<Record>, Problematic> {
-        match record {
-            McapRecord::Schema { header, .. } => {
-                self.schemas
-                    .insert(header.id, SensorSchema::from_name(&header.name));
+    fn handle(&mut self, opcode: u8, data: &[u8]) -> Result<Option<Record>, Problematic> {
+        match opcode {
+            op::SCHEMA => {
+                let (id, name) =
+                    schema(data).map_err(|e| self.fatal(format!("bad schema record: {e}")))?;
+                self.schemas.insert(id, SensorSchema::from_name(name));
             }
-            McapRecord::Channel(channel) => {
-                let schema = self.schemas.get(&channel.schema_id).copied().flatten();
-                self.channels.insert(channel.id, (channel.topic, schema));
+            op::CHANNEL => {
+                let (id, schema_id, topic) =
+                    channel(data).map_err(|e| self.fatal(format!("bad channel record: {e}")))?;
+                let schema = self.schemas.get(&schema_id).copied().flatten();
+                self.channels.insert(id, (topic.to_string(), schema));
             }
-            McapRecord::Message { header, data } => {
+            op::MESSAGE => {
                 self.messages += 1;
-                let Some((topic, schema)) = self.channels.get(&header.channel_id) else {
+                let mut r = Fields::new(data);
+                let channel_id = r
+                    .u16()
+                    .map_err(|e| self.fatal(format!("bad message record: {e}")))?;
+                // sequence (u32), log_time and publish_time (u64), then the payload.
+                let payload = r
+                    .skip(4 + 8 + 8)
+                    .map(|()| r.rest())
+                    .map_err(|e| self.fatal(format!("bad message record: {e}")))?;
+                let Some((topic, schema)) = self.channels.get(&channel_id) else {
                     return Err(self.fatal(format!(
-                        "message on channel {} that the file never declared",
-                        header.channel_id
+                        "message on channel {channel_id} that the file never declared"
                     )));
                 };
                 let Some(schema) = *schema else {
@@ -132,17 +146,119 @@ impl Declared {
                     error.message = format!("{} (topic {topic})", error.message);
                     Problematic { error, fatal }
                 };
-                let record = decode(schema, &data).map_err(|e| at(e, false))?;
+                let record = decode(schema, payload).map_err(|e| at(e, false))?;
                 return match self.steps.check(&record) {
                     Step::Accept => Ok(Some(record)),
                     Step::Refuse(e) => Err(at(e, false)),
                     Step::Stop(e) => Err(at(e, true)),
                 };
             }
+            // Indexes, statistics, metadata, attachments: nothing a sample needs.
             _ => {}
         }
         Ok(None)
     }
+}
+
+/// Reads the fields of one record, every length checked against what the record holds (the
+/// `mcap` crate's record parser reserves whatever a string's length field claims, up to 4 GiB,
+/// before it reads: it is not used on untrusted records).
+struct Fields<'a> {
+    data: &'a [u8],
+}
+
+impl<'a> Fields<'a> {
+    fn new(data: &'a [u8]) -> Self {
+        Fields { data }
+    }
+
+    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
+        if n > self.data.len() {
+            return Err(format!(
+                "a field of {n} bytes where {} are left",
+                self.data.len()
+            ));
+        }
+        let (head, rest) = self.data.split_at(n);
+        self.data = rest;
+        Ok(head)
+    }
+
+    fn skip(&mut self, n: usize) -> Result<(), String> {
+        self.take(n).map(|_| ())
+    }
+
+    fn u16(&mut self) -> Result<u16, String> {
+        Ok(u16::from_le_bytes(
+            self.take(2)?.try_into().expect("2 bytes"),
+        ))
+    }
+
+    fn u32(&mut self) -> Result<u32, String> {
+        Ok(u32::from_le_bytes(
+            self.take(4)?.try_into().expect("4 bytes"),
+        ))
+    }
+
+    fn u64(&mut self) -> Result<u64, String> {
+        Ok(u64::from_le_bytes(
+            self.take(8)?.try_into().expect("8 bytes"),
+        ))
+    }
+
+    /// A length-prefixed (u32) UTF-8 string.
+    fn string(&mut self) -> Result<&'a str, String> {
+        let len = self.u32()? as usize;
+        std::str::from_utf8(self.take(len)?).map_err(|_| "a string that is not UTF-8".to_string())
+    }
+
+    fn rest(&mut self) -> &'a [u8] {
+        std::mem::take(&mut self.data)
+    }
+}
+
+/// A schema record's id and name.
+fn schema(data: &[u8]) -> Result<(u16, &str), String> {
+    let mut r = Fields::new(data);
+    Ok((r.u16()?, r.string()?))
+}
+
+/// A channel record's id, schema id and topic.
+fn channel(data: &[u8]) -> Result<(u16, u16, &str), String> {
+    let mut r = Fields::new(data);
+    Ok((r.u16()?, r.u16()?, r.string()?))
+}
+
+/// A chunk record's header, and its records' bytes as stored.
+struct ChunkHeader<'a> {
+    uncompressed_size: u64,
+    compression: &'a str,
+    compressed: &'a [u8],
+}
+
+fn chunk_header(data: &[u8]) -> Result<ChunkHeader<'_>, String> {
+    let mut r = Fields::new(data);
+    // message start and end time
+    r.skip(16)?;
+    let uncompressed_size = r.u64()?;
+    let _crc = r.u32()?;
+    let compression = r.string()?;
+    let compressed_size = r.u64()?;
+    let rest = r.rest();
+    let compressed = usize::try_from(compressed_size)
+        .ok()
+        .and_then(|n| rest.get(..n))
+        .ok_or_else(|| {
+            format!(
+                "a chunk claims {compressed_size} compressed bytes, it has {}",
+                rest.len()
+            )
+        })?;
+    Ok(ChunkHeader {
+        uncompressed_size,
+        compression,
+        compressed,
+    })
 }
 
 /// The records of the chunk being read, decompressed.
@@ -182,27 +298,18 @@ impl Chunk {
 
 /// The chunk's records, decompressed: at most its stated size and [`MAX_CHUNK_BYTES`], and
 /// exactly its stated size.
-fn decompress(header: &ChunkHeader, data: &[u8]) -> Result<Vec<u8>, String> {
+fn decompress(header: &ChunkHeader<'_>) -> Result<Vec<u8>, String> {
     let size = header.uncompressed_size;
     if size > MAX_CHUNK_BYTES {
         return Err(format!(
             "a chunk of {size} bytes uncompressed (at most {MAX_CHUNK_BYTES})"
         ));
     }
-    let compressed = usize::try_from(header.compressed_size)
-        .ok()
-        .and_then(|n| data.get(..n))
-        .ok_or_else(|| {
-            format!(
-                "a chunk claims {} compressed bytes, it has {}",
-                header.compressed_size,
-                data.len()
-            )
-        })?;
+    let compressed = header.compressed;
     // Grows with the output, never to the stated size up front.
     let mut out = Vec::with_capacity((size as usize).min(READ_PIECE));
-    let read = match header.compression.as_str() {
-        "" => (&compressed[..]).take(size).read_to_end(&mut out),
+    let read = match header.compression {
+        "" => compressed.take(size).read_to_end(&mut out),
         "zstd" => zstd::stream::read::Decoder::with_buffer(compressed)
             .and_then(|d| d.take(size).read_to_end(&mut out)),
         "lz4" => lz4::Decoder::new(compressed).and_then(|d| d.take(size).read_to_end(&mut out)),
@@ -266,9 +373,7 @@ impl McapLog {
             // The current chunk's records first.
             while let Some(next) = self.chunk.next() {
                 let (opcode, data) = next.map_err(|e| self.declared.fatal(e))?;
-                let record = mcap::parse_record(opcode, data)
-                    .map_err(|e| self.declared.fatal(format!("bad record in a chunk: {e}")))?;
-                if let Some(sample) = self.declared.handle(record)? {
+                if let Some(sample) = self.declared.handle(opcode, data)? {
                     return Ok(Some(sample));
                 }
             }
@@ -293,19 +398,15 @@ impl McapLog {
                 }
                 LinearReadEvent::Record { opcode, data } => (opcode, data),
             };
-            let record = match mcap::parse_record(opcode, data) {
-                Ok(record) => record,
-                Err(e) => return Err(self.declared.fatal(format!("bad record: {e}"))),
-            };
-            if let McapRecord::Chunk { header, data } = record {
-                debug_assert_eq!(opcode, op::CHUNK);
+            if opcode == op::CHUNK {
+                let records = chunk_header(data).and_then(|header| decompress(&header));
                 self.chunk = Chunk {
-                    data: decompress(&header, &data).map_err(|e| self.declared.fatal(e))?,
+                    data: records.map_err(|e| self.declared.fatal(format!("bad chunk: {e}")))?,
                     at: 0,
                 };
                 continue;
             }
-            if let Some(sample) = self.declared.handle(record)? {
+            if let Some(sample) = self.declared.handle(opcode, data)? {
                 return Ok(Some(sample));
             }
         }
