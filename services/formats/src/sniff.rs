@@ -23,7 +23,7 @@ pub enum Content {
     Device,
     /// An NMEA sentence.
     Nmea,
-    /// Another text file: its first non-empty line (at most 200 characters), for the caller
+    /// Another text file: its first non-empty line (within the first 4 KiB), for the caller
     /// to recognise or to quote.
     Text(String),
     /// Neither an MCAP log nor text.
@@ -79,7 +79,7 @@ pub fn content(head: &[u8]) -> Option<Content> {
     } else if crate::device::is_device_line(line) {
         Content::Device
     } else {
-        Content::Text(line.chars().take(200).collect())
+        Content::Text(line.to_string())
     })
 }
 
