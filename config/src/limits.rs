@@ -23,6 +23,36 @@ pub const MAX_DURATION_S: f64 = 1e9;
 /// whose health monitor would watch more is refused, rather than have some silently unwatched.
 pub const MAX_PUBLISHERS: usize = shm_types::MAX_HEALTH_ENTRIES;
 
+/// Largest configuration or trajectory script read: real ones are a few kilobytes, and a path
+/// to something endless (`/dev/zero`) must not fill the memory.
+pub const MAX_FILE_BYTES: u64 = 4 * 1024 * 1024;
+
+/// Reads the text file at `path`, refusing one larger than [`MAX_FILE_BYTES`] before it is in
+/// memory.
+pub(crate) fn read_text(path: &std::path::Path) -> std::io::Result<String> {
+    use std::io::Read;
+    let mut text = String::new();
+    std::fs::File::open(path)?
+        .take(MAX_FILE_BYTES + 1)
+        .read_to_string(&mut text)?;
+    if text.len() as u64 > MAX_FILE_BYTES {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("larger than {MAX_FILE_BYTES} bytes"),
+        ));
+    }
+    Ok(text)
+}
+
+/// `x` as a person would write it back: `1e300`, not 301 digits.
+pub fn show(x: f64) -> String {
+    if x != 0.0 && x.is_finite() && !(1e-3..1e6).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        x.to_string()
+    }
+}
+
 /// The error text of a rate out of range.
 pub fn rate_rule() -> String {
     format!("rate must be a positive number of hertz, from {MIN_RATE_HZ} to {MAX_RATE_HZ}")
@@ -50,7 +80,7 @@ pub fn duration_arg(text: &str) -> Result<f64, String> {
         .parse()
         .map_err(|_| format!("`{text}` is not a number of seconds"))?;
     if !is_duration(seconds) {
-        return Err(format!("{seconds}: {}", duration_rule()));
+        return Err(format!("{}: {}", show(seconds), duration_rule()));
     }
     Ok(seconds)
 }
@@ -62,7 +92,7 @@ pub fn rate_arg(text: &str) -> Result<f64, String> {
         .parse()
         .map_err(|_| format!("`{text}` is not a number of hertz"))?;
     if !is_rate(rate) {
-        return Err(format!("{rate}: {}", rate_rule()));
+        return Err(format!("{}: {}", show(rate), rate_rule()));
     }
     Ok(rate)
 }

@@ -30,7 +30,7 @@ impl Config {
             return Config::parse(DEFAULT_TOML, EMBEDDED_ORIGIN);
         };
         let origin = path.display().to_string();
-        match std::fs::read_to_string(path) {
+        match crate::limits::read_text(path) {
             Ok(text) => Config::parse(&text, &origin),
             Err(err) => Err(ConfigError {
                 origin: origin.clone(),

@@ -60,7 +60,7 @@ const VIBRATION_KEYS: &[&str] = &[
 /// Reads the trajectory script at `path`.
 pub fn load_script(path: &Path) -> std::result::Result<Trajectory, ConfigError> {
     let origin = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|err| ConfigError {
+    let text = crate::limits::read_text(path).map_err(|err| ConfigError {
         origin: origin.clone(),
         line: None,
         key: "(file)".to_string(),
