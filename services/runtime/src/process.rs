@@ -217,9 +217,11 @@ fn start(kind: &str, args: ProcessArgs) -> anyhow::Result<ProcessContext> {
         .into());
     }
     if let Some(d) = args.duration {
-        if !(d.is_finite() && d > 0.0) {
+        if !shmfusion_config::limits::is_duration(d) {
             return Err(StartError::Usage(format!(
-                "--duration {d}: must be a positive number of seconds"
+                "--duration {}: {}",
+                shmfusion_config::limits::show(d),
+                shmfusion_config::limits::duration_rule()
             ))
             .into());
         }

@@ -58,15 +58,18 @@ fn judge<'a>(values: impl IntoIterator<Item = &'a f64>, in_range: bool) -> Optio
 
 impl Plausible for ImuSample {
     fn value_fault(&self) -> Option<Fault> {
+        // A NaN temperature is "not measured" (an IMU without a thermometer: x-io recordings,
+        // device lines), an absent optional value, not a corrupt one; an infinite one is.
+        let measured = !self.temperature_c.is_nan();
         let values = self
             .specific_force_m_s2
             .iter()
             .chain(&self.angular_rate_rad_s)
-            .chain([&self.temperature_c]);
+            .chain(measured.then_some(&self.temperature_c));
         let in_range = ImuLimits::default().accepts(
             &Vector3::from(self.specific_force_m_s2),
             &Vector3::from(self.angular_rate_rad_s),
-        ) && (-60.0..=150.0).contains(&self.temperature_c);
+        ) && (!measured || (-60.0..=150.0).contains(&self.temperature_c));
         judge(values, in_range)
     }
 }
@@ -232,6 +235,21 @@ mod tests {
         s.header_mut().seq = seq;
         s.header_mut().sample_ns = sample_ns;
         s
+    }
+
+    #[test]
+    fn a_temperature_not_measured_is_absent_not_corrupt() {
+        // x-io recordings and device lines have no thermometer: NaN (issue 13, every IMU
+        // sample of the x-io example was refused).
+        let mut order = OrderCheck::default();
+        let mut none = imu(0, 100);
+        none.temperature_c = f64::NAN;
+        assert_eq!(screen(&none, &mut order, 1_000_000_000), None);
+        let mut hot = imu(1, 200);
+        hot.temperature_c = f64::INFINITY;
+        assert_eq!(hot.value_fault(), Some(Fault::NonFinite));
+        hot.temperature_c = 500.0;
+        assert_eq!(hot.value_fault(), Some(Fault::OutOfRange));
     }
 
     #[test]

@@ -2,7 +2,7 @@
 //! monitor watches.
 
 use shm_types::Channel;
-use shmfusion_config::{Config, Role, SensorKind, Source};
+use shmfusion_config::{Config, Role};
 
 /// One channel published by one process.
 #[derive(Debug, Clone, PartialEq)]
@@ -27,11 +27,9 @@ impl PublishedChannel {
 /// The channel a sensor kind publishes (defined with the configuration's kinds).
 pub use shmfusion_config::sensor_channel;
 
-/// Whether a sensor process also publishes the simulated truth: a simulated IMU does, at the
-/// instant of each of its samples.
-pub fn publishes_truth(kind: SensorKind, source: Source) -> bool {
-    kind == SensorKind::Imu && source == Source::Sim
-}
+/// Whether a sensor process also publishes the simulated truth (defined with the
+/// configuration, which counts the publishers a health monitor watches).
+pub use shmfusion_config::publishes_truth;
 
 /// Every channel the processes of `config` publish, in configuration order; a fusion process
 /// publishes one fused-state channel per estimator, at the estimator's rate.
