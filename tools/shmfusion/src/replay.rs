@@ -19,7 +19,9 @@ use std::process::ExitCode;
 use shmfusion_config::Config;
 use shmfusion_estimators::attitude::wrap_pi;
 use shmfusion_estimators::engine::{Engine, Output, Sample};
-use shmfusion_formats::{open, open_time_ordered, DeviceScale, Format, Record};
+use shmfusion_formats::{
+    open, open_time_ordered, sniff, Content, DeviceScale, Format, FormatError, Record,
+};
 use shmfusion_fusion::{samples, setup};
 use shmfusion_sim::csv::SimCsvReader;
 use shmfusion_sim::Measurement;
@@ -42,7 +44,8 @@ pub struct ReplayArgs {
     /// The recorded file.
     #[arg(long)]
     pub input: PathBuf,
-    /// Its format (default: from the extension, `.mcap`, or else x-io CSV).
+    /// Its format (default: told from its content: the MCAP magic, x-io's header, a device
+    /// line, the simulator's header).
     #[arg(long, value_enum)]
     pub format: Option<ReplayFormat>,
     /// Configuration whose (first) fusion process's estimators run (default: the embedded one).
@@ -56,6 +59,9 @@ pub struct ReplayArgs {
 /// The output's header line.
 pub const CSV_HEADER: &str = "t_s,estimator,roll_deg,pitch_deg,yaw_deg,vx,vy,vz,px,py,pz";
 
+/// Bad records reported one by one; the rest are counted (`bad_records` in the summary).
+const MAX_WARNINGS: u64 = 20;
+
 pub fn run(args: ReplayArgs) -> ExitCode {
     match replay(&args) {
         Ok(summary) => {
@@ -63,6 +69,10 @@ pub fn run(args: ReplayArgs) -> ExitCode {
             ExitCode::SUCCESS
         }
         Err(Failure::Config(e)) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Input(e)) => {
             eprintln!("error: {e}");
             ExitCode::from(2)
         }
@@ -75,6 +85,9 @@ pub fn run(args: ReplayArgs) -> ExitCode {
 
 enum Failure {
     Config(shmfusion_config::ConfigError),
+    /// The input is not a recording replay can read (empty, garbage, another format, no
+    /// sample in it): `file:line: what`, exit status 2.
+    Input(String),
     Other(anyhow::Error),
 }
 
@@ -84,12 +97,31 @@ impl<E: Into<anyhow::Error>> From<E> for Failure {
     }
 }
 
-fn format_of(args: &ReplayArgs) -> ReplayFormat {
-    args.format
-        .unwrap_or_else(|| match args.input.extension().and_then(|e| e.to_str()) {
-            Some("mcap") => ReplayFormat::Mcap,
-            _ => ReplayFormat::Xio,
-        })
+/// `--format`, or the format the file's content shows.
+fn format_of(args: &ReplayArgs) -> Result<ReplayFormat, Failure> {
+    if let Some(format) = args.format {
+        return Ok(format);
+    }
+    let input = |e: FormatError| Failure::Input(e.to_string());
+    Ok(match sniff(&args.input).map_err(input)? {
+        Content::Mcap => ReplayFormat::Mcap,
+        Content::Xio => ReplayFormat::Xio,
+        Content::Device => ReplayFormat::Device,
+        Content::Text(line) if is_sim_header(&line) => ReplayFormat::Sim,
+        other => {
+            return Err(input(shmfusion_formats::sniff::unknown(
+                &args.input,
+                &other,
+                "an MCAP log, an x-io CSV, device lines or a `shmfusion sim` CSV (NMEA has no \
+                 IMU samples to replay)",
+            )))
+        }
+    })
+}
+
+/// Whether `line` is the simulator CSV's header.
+fn is_sim_header(line: &str) -> bool {
+    line.split(',').eq(shmfusion_sim::csv::COLUMNS)
 }
 
 /// The angles as written: shmfusion's, or imufusion's for x-io input.
@@ -110,7 +142,7 @@ fn replay(args: &ReplayArgs) -> Result<serde_json::Value, Failure> {
     };
     let mut engine = Engine::new(&setup::engine_settings(&config, fusion)?)?;
     let names: Vec<String> = engine.estimators().map(|e| e.name.clone()).collect();
-    let format = format_of(args);
+    let format = format_of(args)?;
     let convention = match format {
         ReplayFormat::Xio => Convention::ImufusionNwu,
         _ => Convention::Enu,
@@ -129,6 +161,7 @@ fn replay(args: &ReplayArgs) -> Result<serde_json::Value, Failure> {
     let mut out: Vec<Output> = Vec::new();
     let mut rows = 0u64;
     let mut bad = 0u64;
+    let mut first_error = None;
     let mut records_read = 0u64;
     let mut last_t: Option<f64> = None;
     let mut write_outputs = |out: &mut Vec<Output>, csv: &mut dyn Write| -> std::io::Result<()> {
@@ -143,8 +176,11 @@ fn replay(args: &ReplayArgs) -> Result<serde_json::Value, Failure> {
             Ok(sample) => sample,
             Err(e) => {
                 // One bad line is reported and skipped; what was read stays.
-                progress.suspend(|| eprintln!("warning: {e}"));
                 bad += 1;
+                if bad <= MAX_WARNINGS {
+                    progress.suspend(|| eprintln!("warning: {e}"));
+                }
+                first_error.get_or_insert_with(|| e.to_string());
                 continue;
             }
         };
@@ -167,6 +203,19 @@ fn replay(args: &ReplayArgs) -> Result<serde_json::Value, Failure> {
     }
     csv.flush()?;
     progress.finish_and_clear();
+    if bad > MAX_WARNINGS {
+        eprintln!(
+            "warning: {} more bad records not shown ({bad} in all)",
+            bad - MAX_WARNINGS
+        );
+    }
+    if records_read == 0 {
+        // Nothing to replay: an empty file, or none of its lines a sample.
+        let _ = std::fs::remove_file(&args.output);
+        return Err(Failure::Input(first_error.unwrap_or_else(|| {
+            format!("{}:1: no samples in the file", args.input.display())
+        })));
+    }
     let counts = engine.sample_counts();
     Ok(serde_json::json!({
         "input": args.input.display().to_string(),
@@ -187,7 +236,8 @@ fn replay(args: &ReplayArgs) -> Result<serde_json::Value, Failure> {
 fn read(
     path: &std::path::Path,
     format: ReplayFormat,
-) -> anyhow::Result<Box<dyn Iterator<Item = anyhow::Result<Sample>>>> {
+) -> Result<Box<dyn Iterator<Item = anyhow::Result<Sample>>>, Failure> {
+    let input = |e: FormatError| Failure::Input(e.to_string());
     let of_record = |item: Result<Record, shmfusion_formats::FormatError>| {
         item.map(|record| match record {
             Record::Imu(s) => samples::imu(&s),
@@ -199,16 +249,23 @@ fn read(
         .map_err(anyhow::Error::from)
     };
     Ok(match format {
-        ReplayFormat::Xio => Box::new(open(path, &Format::Xio)?.map(of_record)),
-        ReplayFormat::Device => {
-            Box::new(open(path, &Format::Device(DeviceScale::default()))?.map(of_record))
-        }
-        ReplayFormat::Mcap => Box::new(open_time_ordered(path, &Format::Mcap)?.map(of_record)),
+        ReplayFormat::Xio => Box::new(open(path, &Format::Xio).map_err(input)?.map(of_record)),
+        ReplayFormat::Device => Box::new(
+            open(path, &Format::Device(DeviceScale::default()))
+                .map_err(input)?
+                .map(of_record),
+        ),
+        ReplayFormat::Mcap => Box::new(
+            open_time_ordered(path, &Format::Mcap)
+                .map_err(input)?
+                .map(of_record),
+        ),
         ReplayFormat::Sim => {
             let origin = path.display().to_string();
             let file = std::fs::File::open(path)
-                .map_err(|e| anyhow::anyhow!("cannot open {origin}: {e}"))?;
-            let reader = SimCsvReader::new(std::io::BufReader::new(file), &origin)?;
+                .map_err(|e| Failure::Input(format!("{origin}: cannot open: {e}")))?;
+            let reader = SimCsvReader::new(std::io::BufReader::new(file), &origin)
+                .map_err(|e| Failure::Input(e.to_string()))?;
             Box::new(reader.map(|item| {
                 let record = item?;
                 Ok(match &record.measurement {

@@ -60,10 +60,11 @@ struct Plan {
 }
 
 fn plan(args: &SimArgs) -> anyhow::Result<Plan> {
-    if !(args.duration.is_finite() && args.duration > 0.0) {
+    if !shmfusion_config::limits::is_duration(args.duration) {
         anyhow::bail!(
-            "--duration {}: must be a positive number of seconds",
-            args.duration
+            "--duration {}: {}",
+            shmfusion_config::limits::show(args.duration),
+            shmfusion_config::limits::duration_rule()
         );
     }
     let config = Config::load(args.config.as_deref())?;

@@ -98,10 +98,13 @@ pub fn run(
         if !publisher.accepts(&record) || source.is_some_and(|id| record.header().source_id != id) {
             continue;
         }
-        let sample_ns = start_ns + record.sample_ns().saturating_sub(first);
+        // Saturating: the reader bounds each step, not the sum of a file's steps.
+        let sample_ns = start_ns.saturating_add(record.sample_ns().saturating_sub(first));
         let due_ns = match settings.timing {
             ReplayTiming::Original => sample_ns,
-            ReplayTiming::Fast { rate_hz } => paced_start + (sent as f64 * 1e9 / rate_hz) as u64,
+            ReplayTiming::Fast { rate_hz } => {
+                paced_start.saturating_add((sent as f64 * 1e9 / rate_hz) as u64)
+            }
         };
         if !wait_until(&context, due_ns) {
             break;

@@ -100,25 +100,39 @@ impl Env {
     }
 }
 
-fn positive(flag: &str, value: f64) -> Result<(), Failure> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(Failure::Usage(anyhow::anyhow!(
-            "{flag} {value}: must be a positive number"
-        )))
+/// A duration flag within `shmfusion_config::limits`.
+fn seconds(flag: &str, value: f64) -> Result<(), Failure> {
+    if shmfusion_config::limits::is_duration(value) {
+        return Ok(());
     }
+    Err(Failure::Usage(anyhow::anyhow!(
+        "{flag} {}: {}",
+        shmfusion_config::limits::show(value),
+        shmfusion_config::limits::duration_rule()
+    )))
+}
+
+/// A rate flag within `shmfusion_config::limits`.
+fn hertz(flag: &str, value: f64) -> Result<(), Failure> {
+    if shmfusion_config::limits::is_rate(value) {
+        return Ok(());
+    }
+    Err(Failure::Usage(anyhow::anyhow!(
+        "{flag} {}: {}",
+        shmfusion_config::limits::show(value),
+        shmfusion_config::limits::rate_rule()
+    )))
 }
 
 fn bench(args: BenchArgs) -> Result<ExitCode, Failure> {
     check_duration(Some(args.duration))?;
-    positive("--baseline-secs", args.baseline_secs)?;
-    positive("--scale-secs", args.scale_secs)?;
+    seconds("--baseline-secs", args.baseline_secs)?;
+    seconds("--scale-secs", args.scale_secs)?;
     if let Some(rate) = args.imu_fusion_rate {
-        positive("--imu-fusion-rate", rate)?;
+        hertz("--imu-fusion-rate", rate)?;
     }
     if let Some(rate) = args.scale_rate {
-        positive("--scale-rate", rate)?;
+        hertz("--scale-rate", rate)?;
     }
     if let Some(path) = &args.plot {
         plot::format_of(path).map_err(Failure::Usage)?;

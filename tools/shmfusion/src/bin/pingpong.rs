@@ -83,12 +83,9 @@ fn main() -> ExitCode {
         Ok(args) => args,
         Err(code) => return code,
     };
-    if !(args.rate.is_finite()
-        && args.rate > 0.0
-        && args.duration.is_finite()
-        && args.duration > 0.0)
-    {
-        eprintln!("--rate and --duration must be positive numbers");
+    use shmfusion_config::limits::{is_duration, is_rate};
+    if !(is_rate(args.rate) && is_duration(args.duration)) {
+        eprintln!("--rate and --duration must be positive numbers within shmfusion_config::limits");
         return ExitCode::from(shmfusion_runtime::process::EXIT_CONFIG);
     }
     if let Some(dir) = &args.bench_out {

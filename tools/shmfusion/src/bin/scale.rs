@@ -62,13 +62,13 @@ fn main() -> ExitCode {
         Ok(args) => args,
         Err(code) => return code,
     };
-    let valid = args.publishers > 0
-        && args.rate.is_finite()
-        && args.rate > 0.0
-        && args.duration.is_finite()
-        && args.duration > 0.0;
+    use shmfusion_config::limits::{is_duration, is_rate};
+    let valid = args.publishers > 0 && is_rate(args.rate) && is_duration(args.duration);
     if !valid {
-        eprintln!("--publishers, --rate and --duration must be positive");
+        eprintln!(
+            "--publishers, --rate and --duration must be positive (rate and duration within \
+             shmfusion_config::limits)"
+        );
         return ExitCode::from(shmfusion_runtime::process::EXIT_CONFIG);
     }
     wait_mode::set(args.wait_mode);

@@ -76,14 +76,15 @@ pub struct Target<'a> {
 }
 
 fn chaos(args: &ChaosArgs) -> anyhow::Result<serde_json::Value> {
-    let positive = |what: &str, v: Option<f64>| match v {
-        Some(x) if !(x.is_finite() && x > 0.0) => {
-            anyhow::bail!("--{what} {x}: must be a positive number")
-        }
-        _ => Ok(()),
-    };
-    positive("rate", args.rate)?;
-    positive("duration", args.duration)?;
+    // In range, so that no period or end time overflows (issue 13: `--duration 1e300`
+    // overflowed the end time and returned at once, having published nothing).
+    use shmfusion_config::limits::{duration_rule, is_duration, is_rate, rate_rule, show};
+    if let Some(rate) = args.rate.filter(|r| !is_rate(*r)) {
+        anyhow::bail!("--rate {}: {}", show(rate), rate_rule());
+    }
+    if let Some(duration) = args.duration.filter(|d| !is_duration(*d)) {
+        anyhow::bail!("--duration {}: {}", show(duration), duration_rule());
+    }
     let prefix = match &args.prefix {
         Some(p) => p.clone(),
         None => Config::load(None)?.prefix,

@@ -60,9 +60,13 @@ impl From<anyhow::Error> for Failure {
 /// Checks `--duration`: absent, or a positive number of seconds.
 pub fn check_duration(duration: Option<f64>) -> Result<(), Failure> {
     match duration {
-        Some(d) if !(d.is_finite() && d > 0.0) => Err(Failure::Usage(anyhow::anyhow!(
-            "--duration {d}: must be a positive number of seconds"
-        ))),
+        Some(d) if !shmfusion_config::limits::is_duration(d) => {
+            Err(Failure::Usage(anyhow::anyhow!(
+                "--duration {}: {}",
+                shmfusion_config::limits::show(d),
+                shmfusion_config::limits::duration_rule()
+            )))
+        }
         _ => Ok(()),
     }
 }
