@@ -272,12 +272,7 @@ impl Chunk {
     /// The next record's opcode and bytes; `Err` when the rest of the chunk is not a record.
     fn next(&mut self) -> Option<Result<(u8, &[u8]), String>> {
         let rest = &self.data[self.at..];
-        if rest.is_empty() {
-            return None;
-        }
-        let Some((&opcode, tail)) = rest.split_first() else {
-            return None;
-        };
+        let (&opcode, tail) = rest.split_first()?;
         let Some(len) = tail.get(..8) else {
             self.at = self.data.len();
             return Some(Err("a chunk ends inside a record's header".into()));
