@@ -15,7 +15,7 @@ fn chaos_without_a_running_pipeline_names_the_prefix_and_the_state_file() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(
-        stderr.contains("--rate -5: must be a positive number"),
+        stderr.contains("--rate -5: rate must be a positive number of hertz, from 0.001"),
         "{stderr}"
     );
 
