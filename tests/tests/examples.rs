@@ -82,16 +82,45 @@ fn every_example_runs_and_each_estimator_publishes() {
             .lines()
             .find(|l| l.ends_with(".mcap"))
             .unwrap_or_else(|| panic!("{}: no log printed: {stdout}\n{stderr}", name.display()));
-        let log = read_log(Path::new(mcap)).unwrap();
+        // What each estimator published, from the fusion daemons' reports in the run summary
+        // (an example made for `sim` and `eval` has no logger).
+        let summary: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(Path::new(mcap).with_extension("summary.json")).unwrap(),
+        )
+        .unwrap();
+        let published = |estimator: &str| -> u64 {
+            summary["processes"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .filter_map(|p| p["report"]["estimators"].as_array())
+                .flatten()
+                .filter(|e| e["estimator"] == estimator)
+                .filter_map(|e| e["published"].as_u64())
+                .sum()
+        };
         for estimator in &estimators {
-            let topic = format!("/fused/{estimator}");
-            let states = log.topics.get(&topic).map_or(0, Vec::len);
+            let states = published(estimator);
             assert!(
                 states > 10,
-                "{}: estimator `{estimator}` published {states} states (topics: {:?})",
+                "{}: estimator `{estimator}` published {states} states: {summary}",
                 name.display(),
-                log.topics.keys().collect::<Vec<_>>()
             );
+        }
+        if Path::new(mcap).exists() {
+            // Where there is a log, the states are in it too.
+            let log = read_log(Path::new(mcap)).unwrap();
+            for estimator in &estimators {
+                let logged = log
+                    .topics
+                    .get(&format!("/fused/{estimator}"))
+                    .map_or(0, Vec::len);
+                assert!(
+                    logged > 10,
+                    "{}: {estimator}: {logged} logged",
+                    name.display()
+                );
+            }
         }
         eprintln!("{}: {estimators:?} all publish", name.display());
     }

@@ -49,6 +49,17 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
     }
 
     let log = read_log(std::path::Path::new(mcap_path)).unwrap();
+    // A healthy start is no flood anywhere (a 5 Hz GNSS has only a sample or two in the first
+    // part of its rate window, which is no rate yet).
+    for m in &log.topics["/health/health"] {
+        for e in m.json["entries"].as_array().unwrap() {
+            assert_ne!(
+                e["state"], 4,
+                "{} called FLOOD at start-up: {}",
+                e["name"], m.json
+            );
+        }
+    }
     let expected = [
         ("/imu/imu", 200.0),
         ("/magnetometer/magnetometer", 50.0),

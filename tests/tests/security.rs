@@ -114,3 +114,116 @@ fn another_user_can_neither_read_nor_publish() {
     assert_ne!(report["subscribe"], "ok", "{report}");
     assert_ne!(report["publish"], "ok", "{report}");
 }
+
+/// Runs `program args` as `user` (root only), returning its output.
+fn run_as(user: &str, program_name: &str, args: &[&str]) -> std::process::Output {
+    Command::new("setpriv")
+        .args(["--reuid", user, "--regid", user, "--clear-groups", "--"])
+        .arg(program(program_name))
+        .args(args)
+        .env_remove("XDG_RUNTIME_DIR")
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn users_are_apart_a_pipeline_of_one_does_not_block_another() {
+    // SAFETY: getuid cannot fail.
+    if unsafe { libc::getuid() } != 0 {
+        eprintln!("SKIPPED the users-apart test: it must run as root to create a user");
+        return;
+    }
+    // Root runs a pipeline's driver first (its iceoryx2 files are root's own)...
+    let prefix = unique_prefix("apart");
+    let root = Started::spawn(
+        "shmfusion-imu",
+        &["--name", "imu", "--prefix", &prefix, "--duration", "1"],
+    )
+    .wait();
+    assert!(root.status.success());
+    // ...then another user runs one of the same prefix, at the same time as root's next one.
+    let name = format!("sfa{}", std::process::id() % 1_000_000);
+    let Some(user) = TemporaryUser::create(&name) else {
+        eprintln!("SKIPPED the users-apart test: useradd {name} failed");
+        return;
+    };
+    let root_again = Started::spawn(
+        "shmfusion-imu",
+        &["--name", "imu", "--prefix", &prefix, "--duration", "1.5"],
+    );
+    let theirs = run_as(
+        &user.0,
+        "shmfusion-imu",
+        &["--name", "imu", "--prefix", &prefix, "--duration", "0.5"],
+    );
+    let ours = root_again.wait();
+    assert!(
+        theirs.status.success(),
+        "the other user's driver failed: {}",
+        String::from_utf8_lossy(&theirs.stderr)
+    );
+    assert!(
+        ours.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ours.stderr)
+    );
+    // Each left nothing behind in its own domain.
+    let uid: u32 = String::from_utf8(
+        Command::new("id")
+            .args(["-u", &user.0])
+            .output()
+            .unwrap()
+            .stdout,
+    )
+    .unwrap()
+    .trim()
+    .parse()
+    .unwrap();
+    let theirs_left: Vec<_> = std::fs::read_dir("/dev/shm")
+        .unwrap()
+        .flatten()
+        .filter(|e| {
+            e.file_name()
+                .to_string_lossy()
+                .starts_with(&shmfusion_runtime::bus::file_prefix_of(&prefix, uid))
+        })
+        .map(|e| e.path())
+        .collect();
+    drop(user);
+    assert!(theirs_left.is_empty(), "{theirs_left:?}");
+    assert!(leftovers(&prefix).is_empty(), "{:?}", leftovers(&prefix));
+}
+
+#[test]
+fn a_shared_memory_file_of_the_domain_owned_by_another_user_is_refused_at_once() {
+    // SAFETY: getuid cannot fail.
+    if unsafe { libc::getuid() } != 0 {
+        eprintln!("SKIPPED: chown needs root");
+        return;
+    }
+    let prefix = unique_prefix("squat");
+    // Another user got there first with the domain's node counter.
+    let squatted = std::path::PathBuf::from("/dev/shm").join(format!(
+        "{}iox2_.global_mgmt",
+        shmfusion_runtime::bus::file_prefix(&prefix)
+    ));
+    std::fs::write(&squatted, b"").unwrap();
+    let nobody = 65534;
+    std::os::unix::fs::chown(&squatted, Some(nobody), Some(nobody)).unwrap();
+    let started = std::time::Instant::now();
+    let out = Started::spawn(
+        "shmfusion-imu",
+        &["--name", "imu", "--prefix", &prefix, "--duration", "5"],
+    )
+    .wait();
+    let took = started.elapsed();
+    let _ = std::fs::remove_file(&squatted);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains(&squatted.display().to_string())
+            && stderr.contains(&format!("belongs to user {nobody}")),
+        "{stderr}"
+    );
+    assert!(took < std::time::Duration::from_secs(3), "took {took:?}");
+}

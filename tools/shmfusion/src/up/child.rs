@@ -356,10 +356,13 @@ impl Supervised {
         if let Some(child) = &mut self.child {
             if let Some(status) = child.try_wait()? {
                 self.ended(status);
+                // Its last lines say why; the forwarding thread may still be reading them.
+                std::thread::sleep(Duration::from_millis(50));
                 anyhow::bail!(
-                    "`{}` exited during start-up ({})",
+                    "`{}` exited during start-up ({}). Its last lines:\n{}",
                     self.spec.name,
-                    describe(status)
+                    describe(status),
+                    self.last_lines()
                 );
             }
         }
