@@ -23,9 +23,9 @@ use shmfusion_runtime::{Inbox, ProcessContext, Publisher};
 
 use monitor::Monitor;
 
-/// How often publishers are classified and iceoryx2's node list is read. The bound for
-/// a kill is max(3 periods, 50 ms); 10 ms keeps the detection well inside it for every channel
-/// at a cost of one node listing (a directory read and a lock probe per node) per period.
+/// How often publishers are classified. The bound for a kill is max(3 periods, 50 ms); 10 ms
+/// keeps the detection well inside it for every channel. iceoryx2's node list is read far less
+/// often ([`LISTING_REFRESH_NS`]).
 pub const DETECTION_PERIOD_NS: u64 = 10_000_000;
 
 /// Longest time the monitor goes on judging liveness from one node listing while every
@@ -34,7 +34,8 @@ pub const DETECTION_PERIOD_NS: u64 = 10_000_000;
 /// listing every 200 ms, 1 % of the 1 kHz pipeline's states were 5 ms old (`shmfusion bench
 /// --imu-fusion-rate 1000`: sample-to-estimate p99 5.1 ms, against 0.8 ms at one every 5 s).
 /// A publisher that falls behind, or whose node was not alive, gets a fresh listing at the
-/// next detection instead, so a kill is still seen within a detection period or two.
+/// next detection instead, so a kill is still seen within a detection period or two; and one
+/// whose sequence starts over was replaced, whatever the listing says (a restart can beat it).
 pub const LISTING_REFRESH_NS: u64 = 5_000_000_000;
 
 fn main() -> ExitCode {

@@ -5,11 +5,10 @@
 //!
 //! 1. **corrupt** — the runtime's screening ([`shmfusion_runtime::screen`]): NaN or infinity,
 //!    out of range, a time from the future, time going backwards or a repeated sequence number
-//!    from the same publisher;
-//! 2. **refused** — the estimator's own plausibility check;
-//! 3. **out of order** — not newer than the newest sample already admitted from this sensor
+//!    from the same publisher (the engine then checks the values against its own limits);
+//! 2. **out of order** — not newer than the newest sample already admitted from this sensor
 //!    (from any publisher: an estimator must never step back in time);
-//! 4. **flood** — beyond a token bucket that admits [`FLOOD_FACTOR`] times the sensor's
+//! 3. **flood** — beyond a token bucket that admits [`FLOOD_FACTOR`] times the sensor's
 //!    nominal rate with a burst of [`BURST_S`] worth of samples. The bucket fills with the
 //!    samples' own times, not with the time they are read: a backlog the daemon reads late
 //!    (it was held up itself) passes whole, a driver catching up after a hiccup passes, a
@@ -34,7 +33,6 @@ pub const BURST_S: f64 = 0.1;
 pub enum Verdict {
     Admitted,
     Corrupt(Fault),
-    Refused,
     OutOfOrder,
     Flood,
 }
@@ -45,14 +43,13 @@ pub struct Refusals {
     /// Samples let through (not a refusal: the count the others are measured against).
     pub admitted: u64,
     pub corrupt: CorruptCounts,
-    pub refused: u64,
     pub out_of_order: u64,
     pub flood: u64,
 }
 
 impl Refusals {
     pub fn total(&self) -> u64 {
-        self.corrupt.total() + self.refused + self.out_of_order + self.flood
+        self.corrupt.total() + self.out_of_order + self.flood
     }
 
     pub fn to_json(self) -> serde_json::Value {
@@ -62,7 +59,6 @@ impl Refusals {
             "out_of_range": self.corrupt.out_of_range,
             "time_backwards": self.corrupt.time_backwards,
             "duplicate_seq": self.corrupt.duplicate_seq,
-            "refused": self.refused,
             "out_of_order": self.out_of_order,
             "flood": self.flood,
         })
@@ -96,14 +92,9 @@ impl Gate {
         }
     }
 
-    /// Judges one sample received at `now_ns`; `plausible` is the estimator's check.
-    pub fn judge<T: Plausible + Payload>(
-        &mut self,
-        sample: &T,
-        plausible: bool,
-        now_ns: u64,
-    ) -> Verdict {
-        let verdict = self.verdict(sample, plausible, now_ns);
+    /// Judges one sample received at `now_ns`.
+    pub fn judge<T: Plausible + Payload>(&mut self, sample: &T, now_ns: u64) -> Verdict {
+        let verdict = self.verdict(sample, now_ns);
         match verdict {
             Verdict::Admitted => {
                 self.refusals.admitted += 1;
@@ -111,24 +102,15 @@ impl Gate {
                 self.newest_admitted_ns = Some(sample.header().sample_ns);
             }
             Verdict::Corrupt(fault) => screen::count(&mut self.refusals.corrupt, fault),
-            Verdict::Refused => self.refusals.refused += 1,
             Verdict::OutOfOrder => self.refusals.out_of_order += 1,
             Verdict::Flood => self.refusals.flood += 1,
         }
         verdict
     }
 
-    fn verdict<T: Plausible + Payload>(
-        &mut self,
-        sample: &T,
-        plausible: bool,
-        now_ns: u64,
-    ) -> Verdict {
+    fn verdict<T: Plausible + Payload>(&mut self, sample: &T, now_ns: u64) -> Verdict {
         if let Some(fault) = screen::screen(sample, &mut self.order, now_ns) {
             return Verdict::Corrupt(fault);
-        }
-        if !plausible {
-            return Verdict::Refused;
         }
         let sample_ns = sample.header().sample_ns;
         if self
@@ -174,7 +156,7 @@ mod tests {
         let mut admitted = 0;
         for i in 0..10_000u64 {
             let t = 1_000 * MS + i * 100_000;
-            if gate.judge(&imu(i, t), true, t) == Verdict::Admitted {
+            if gate.judge(&imu(i, t), t) == Verdict::Admitted {
                 admitted += 1;
             }
         }
@@ -189,11 +171,7 @@ mod tests {
         let mut gate = Gate::new(200.0);
         for i in 0..60 {
             let t = 1_000 * MS + i * 5 * MS;
-            assert_eq!(
-                gate.judge(&imu(i, t), true, 1_300 * MS),
-                Verdict::Admitted,
-                "{i}"
-            );
+            assert_eq!(gate.judge(&imu(i, t), 1_300 * MS), Verdict::Admitted, "{i}");
         }
     }
 
@@ -203,44 +181,32 @@ mod tests {
         // Ten samples in one go, as a driver that was held up for 50 ms sends them.
         for i in 0..10 {
             let t = 1_000 * MS + i * 5 * MS;
-            assert_eq!(gate.judge(&imu(i, t), true, 1_050 * MS), Verdict::Admitted);
+            assert_eq!(gate.judge(&imu(i, t), 1_050 * MS), Verdict::Admitted);
         }
         let now = 1_060 * MS;
         let mut nan = imu(10, 1_055 * MS);
         nan.angular_rate_rad_s[2] = f64::NAN;
+        assert_eq!(gate.judge(&nan, now), Verdict::Corrupt(Fault::NonFinite));
+        assert_eq!(gate.judge(&imu(11, 1_056 * MS), now), Verdict::Admitted);
         assert_eq!(
-            gate.judge(&nan, true, now),
-            Verdict::Corrupt(Fault::NonFinite)
-        );
-        assert_eq!(
-            gate.judge(&imu(11, 1_056 * MS), false, now),
-            Verdict::Refused
-        );
-        assert_eq!(
-            gate.judge(&imu(11, 1_057 * MS), true, now),
+            gate.judge(&imu(11, 1_057 * MS), now),
             Verdict::Corrupt(Fault::DuplicateSeq)
         );
         assert_eq!(
-            gate.judge(&imu(12, 1_040 * MS), true, now),
+            gate.judge(&imu(12, 1_040 * MS), now),
             Verdict::Corrupt(Fault::TimeBackwards)
         );
         assert_eq!(
-            gate.judge(&imu(13, now + 50 * MS), true, now),
+            gate.judge(&imu(13, now + 50 * MS), now),
             Verdict::Corrupt(Fault::OutOfRange)
         );
         // Another publisher's sample older than the newest admitted one.
         let mut other = imu(0, 1_044 * MS);
         other.header.source_id = 9;
-        assert_eq!(gate.judge(&other, true, now), Verdict::OutOfOrder);
-        assert_eq!(
-            gate.judge(&imu(14, 1_058 * MS), true, now),
-            Verdict::Admitted
-        );
+        assert_eq!(gate.judge(&other, now), Verdict::OutOfOrder);
+        assert_eq!(gate.judge(&imu(14, 1_058 * MS), now), Verdict::Admitted);
         let r = gate.refusals;
-        assert_eq!(
-            (r.corrupt.total(), r.refused, r.out_of_order, r.flood),
-            (4, 1, 1, 0)
-        );
-        assert_eq!(r.total(), 6);
+        assert_eq!((r.corrupt.total(), r.out_of_order, r.flood), (4, 1, 0));
+        assert_eq!(r.total(), 5);
     }
 }

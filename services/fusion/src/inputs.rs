@@ -1,6 +1,5 @@
-//! The daemon's sensor inputs: one subscriber per configured sensor, the freshness of each, its
-//! admission gate (the drop policy, [`crate::admission`]), and the samples waiting for the next
-//! tick.
+//! The daemon's sensor inputs: one subscriber per configured sensor, the freshness of each, and
+//! its admission gate (the drop policy, [`crate::admission`]).
 
 use std::cell::{Cell, RefCell};
 
@@ -18,10 +17,6 @@ use crate::admission::{Gate, Refusals, Verdict};
 /// Refusals are logged at most this often (per sensor), so a flood does not flood the log too.
 const REFUSAL_LOG_PERIOD_NS: u64 = 1_000_000_000;
 
-/// IMU samples kept for one tick at most; a flood beyond this drops the oldest (and counts them),
-/// so a tick's work stays bounded.
-pub const MAX_PENDING_IMU: usize = 256;
-
 /// Freshness bookkeeping of one sensor.
 #[derive(Debug, Clone)]
 pub struct Freshness {
@@ -29,7 +24,6 @@ pub struct Freshness {
     newest_sample_ns: Option<u64>,
     /// Whether the newest sample failed the plausibility checks.
     pub rejected: bool,
-    pub rejected_total: u64,
 }
 
 impl Freshness {
@@ -40,7 +34,6 @@ impl Freshness {
             stale_after_ns: three_periods.max(50_000_000),
             newest_sample_ns: None,
             rejected: false,
-            rejected_total: 0,
         }
     }
 
@@ -54,9 +47,6 @@ impl Freshness {
             );
         }
         self.rejected = !accepted;
-        if !accepted {
-            self.rejected_total += 1;
-        }
     }
 
     pub fn is_stale(&self, now_ns: u64) -> bool {
@@ -270,8 +260,7 @@ fn watch_all<'w, 'l, T: Payload>(
         .collect()
 }
 
-/// Drains `input` through its admission gate (with `check`, the estimator's plausibility
-/// test), handing admitted samples to `keep`.
+/// Drains `input` through its admission gate, handing admitted samples to `keep`.
 ///
 /// The input's wake-ups are consumed only when its listener (`guard` in `inbox`) woke the last
 /// wait: reading the listeners of the silent inputs on every wake-up was a quarter of the
@@ -279,20 +268,17 @@ fn watch_all<'w, 'l, T: Payload>(
 pub fn drain<T: Payload + Plausible>(
     input: &Input<T>,
     (inbox, guard): (&Inbox, &WatchGuard<'_, '_>),
-    check: impl Fn(&T) -> bool,
     mut keep: impl FnMut(&T),
 ) -> anyhow::Result<usize> {
     let mut freshness = input.freshness.borrow_mut();
     let mut gate = input.gate.borrow_mut();
     Ok(input.subscriber.drain_woken(inbox, guard, |sample| {
-        match gate.judge(sample, check(sample), monotonic_ns()) {
+        match gate.judge(sample, monotonic_ns()) {
             Verdict::Admitted => {
                 freshness.saw(sample.header().sample_ns, true);
                 keep(sample);
             }
-            Verdict::Corrupt(_) | Verdict::Refused => {
-                freshness.saw(sample.header().sample_ns, false)
-            }
+            Verdict::Corrupt(_) => freshness.saw(sample.header().sample_ns, false),
             // Well-formed samples that came too fast or too late: the sensor is fine.
             Verdict::OutOfOrder | Verdict::Flood => {}
         }
@@ -315,6 +301,6 @@ mod tests {
         assert!(!slow.is_stale(590_000_000));
         assert!(slow.is_stale(601_000_000));
         slow.saw(700_000_000, false);
-        assert!(slow.rejected && slow.rejected_total == 1);
+        assert!(slow.rejected);
     }
 }

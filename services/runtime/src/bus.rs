@@ -15,7 +15,9 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::prelude::*;
 use iceoryx2::service::builder::event::EventOpenOrCreateError;
-use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError;
+use iceoryx2::service::builder::publish_subscribe::{
+    PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,
+};
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
 use shm_types::{service_name, Channel, Payload, LAYOUT_VERSION};
 
@@ -211,6 +213,12 @@ pub fn alive_nodes(config: &IoxConfig) -> Result<Vec<String>, BusError> {
 /// domain) when no node of the pipeline is alive. The pipeline prefix makes the pipeline its
 /// own iceoryx2 domain, so nothing outside it uses the segment; a process that starts at this
 /// very moment creates a fresh one.
+///
+/// Why a function of `iceoryx2::testing`: iceoryx2 0.10 creates the segment without ownership
+/// (it outlives every node on purpose, as a domain-wide counter) and offers no other way to
+/// remove it; `GlobalManagementSegment::remove` is crate-private and exposed only there. Its
+/// one condition, that no process uses the domain, is what the listing below checks. Without
+/// it every pipeline would leave a file in `/dev/shm`.
 pub fn remove_unused_domain_segment(config: &IoxConfig) {
     match alive_nodes(config) {
         Ok(nodes) if nodes.is_empty() => {
@@ -383,23 +391,19 @@ impl Bus {
             .max_nodes(MAX_NODES)
             .open_or_create()
             .map_err(|e| match e {
-                PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(open)
-                    if format!("{open:?}") == "IncompatibleTypes" =>
-                {
-                    BusError::IncompatibleType {
-                        service: name.clone(),
-                        // SAFETY: type_name returns the name given by the derive attribute.
-                        type_name: unsafe { <T as ZeroCopySend>::type_name() },
-                        reason: format!("{open:?}"),
-                    }
-                }
-                PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(open)
-                    if format!("{open:?}") == "IncompatibleOverflowBehavior" =>
-                {
-                    BusError::Overwriting {
-                        service: name.clone(),
-                    }
-                }
+                PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(
+                    open @ PublishSubscribeOpenError::IncompatibleTypes,
+                ) => BusError::IncompatibleType {
+                    service: name.clone(),
+                    // SAFETY: type_name returns the name given by the derive attribute.
+                    type_name: unsafe { <T as ZeroCopySend>::type_name() },
+                    reason: format!("{open:?}"),
+                },
+                PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(
+                    PublishSubscribeOpenError::IncompatibleOverflowBehavior,
+                ) => BusError::Overwriting {
+                    service: name.clone(),
+                },
                 other => service_error(format!("{other:?}")),
             })?;
         let events = self

@@ -144,15 +144,6 @@ pub fn init_logging() {
 /// `dev_permissions` feature) already gives its shared memory, sockets and lock files mode 0600
 /// and its static service files 0400; the umask makes sure no file of shmfusion is ever readable
 /// or writable by another user, whatever the library or the caller's umask would allow.
-/// Every loop here runs on absolute deadlines (a timerfd, or `clock_nanosleep`). An ordinary
-/// thread's timers may fire up to its timer slack late (50 µs by default), which alone was half
-/// of the fusion daemon's tick-jitter budget; a slack of 1 ns makes them fire at the deadline.
-/// (It costs no extra wake-ups: each deadline is one wake-up either way.)
-fn exact_timers() {
-    // SAFETY: PR_SET_TIMERSLACK takes a plain integer; it cannot fail with a valid value.
-    unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong) };
-}
-
 pub fn private_files() {
     // SAFETY: umask only changes this process's file creation mask.
     unsafe { libc::umask(0o077) };
@@ -186,7 +177,7 @@ pub fn parse_args<T: Parser>() -> Result<T, ExitCode> {
 pub fn run(kind: &str, body: impl FnOnce(ProcessContext) -> anyhow::Result<()>) -> ExitCode {
     init_logging();
     private_files();
-    exact_timers();
+    crate::clock::use_fine_timer_slack();
     let args = match parse_args::<ProcessArgs>() {
         Ok(args) => args,
         Err(code) => return code,
@@ -248,7 +239,6 @@ fn start(kind: &str, args: ProcessArgs) -> anyhow::Result<ProcessContext> {
     if let Some(dir) = &args.bench_out {
         crate::bench::enable(dir, &process.name);
     }
-    crate::clock::use_fine_timer_slack();
     let shutdown = Shutdown::install()?;
     let bus = Bus::open(&prefix, &process.name)?;
     let now = monotonic_ns();
