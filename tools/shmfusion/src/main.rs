@@ -76,11 +76,16 @@ pub struct UpArgs {
     /// The window of --restart-limit, seconds.
     #[arg(long, default_value_t = 30.0, value_parser = positive_seconds)]
     pub restart_window: f64,
+    /// How long a child may take from its start to reporting that it is subscribed and in its
+    /// loop, seconds; longer is an error at start-up (and a crash later).
+    #[arg(long, default_value_t = 10.0, value_parser = positive_seconds)]
+    pub ready_timeout: f64,
 }
 
 impl Default for UpArgs {
     fn default() -> Self {
-        let limit = up::RestartLimit::default();
+        let supervision = up::Supervision::default();
+        let limit = supervision.restart;
         Self {
             config: None,
             duration: None,
@@ -88,6 +93,7 @@ impl Default for UpArgs {
             prefix: None,
             restart_limit: limit.burst,
             restart_window: limit.window.as_secs_f64(),
+            ready_timeout: supervision.ready_timeout.as_secs_f64(),
         }
     }
 }

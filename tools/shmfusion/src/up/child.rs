@@ -14,7 +14,7 @@ use shmfusion_runtime::readiness::{self, Pipe};
 
 use super::plan::ChildSpec;
 
-/// How long a child may take from its start to reporting ready ([`readiness`]).
+/// How long a child may take from its start to reporting ready ([`readiness`]), by default.
 pub const READY_TIMEOUT: Duration = Duration::from_secs(10);
 /// Lines of a child's standard error kept for the error that gives up on it.
 const KEPT_STDERR_LINES: usize = 20;
@@ -33,6 +33,24 @@ impl Default for RestartLimit {
         Self {
             burst: 5,
             window: Duration::from_secs(30),
+        }
+    }
+}
+
+/// How `up` looks after its children.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Supervision {
+    pub restart: RestartLimit,
+    /// How long a child may take from its start to reporting ready; one that takes longer is
+    /// an error at start-up, and later killed and restarted like a crash.
+    pub ready_timeout: Duration,
+}
+
+impl Default for Supervision {
+    fn default() -> Self {
+        Self {
+            restart: RestartLimit::default(),
+            ready_timeout: READY_TIMEOUT,
         }
     }
 }
@@ -200,14 +218,16 @@ impl Supervised {
     /// Looks after the child: notices an exit and restarts it when its backoff has passed.
     /// Returns whether anything changed (an exit or a restart); an error when it crashed more
     /// often than `limit` allows, naming it and quoting its last lines.
-    pub fn supervise(&mut self, limit: &RestartLimit) -> anyhow::Result<bool> {
+    pub fn supervise(&mut self, supervision: &Supervision) -> anyhow::Result<bool> {
+        let limit = &supervision.restart;
+        let timeout = supervision.ready_timeout;
         let mut changed = false;
-        if self.child.is_some() && !self.poll_ready() && self.started_at.elapsed() > READY_TIMEOUT {
+        if self.child.is_some() && !self.poll_ready() && self.started_at.elapsed() > timeout {
             // Hung before its loop (a restart that cannot subscribe, say): a crash like any
             // other, restarted with the same backoff.
             tracing::error!(
                 process = %self.spec.name,
-                "did not report ready within {READY_TIMEOUT:?} of its start; killing it"
+                "did not report ready within {timeout:?} of its start; killing it"
             );
             if let Some(child) = &mut self.child {
                 let _ = child.kill();

@@ -19,7 +19,7 @@ use shmfusion_runtime::process::EXIT_CONFIG;
 use shmfusion_runtime::Shutdown;
 
 use crate::UpArgs;
-pub use child::{describe, RestartLimit, Supervised, READY_TIMEOUT};
+pub use child::{describe, RestartLimit, Supervised, Supervision};
 
 /// How long a child may take to stop after SIGTERM before it is killed.
 const STOP_TIMEOUT: Duration = Duration::from_secs(5);
@@ -82,6 +82,8 @@ pub struct Setup {
     pub mcap_path: PathBuf,
     /// Whether every child's standard output goes to a file (see [`plan::Run::capture_stdout`]).
     pub capture_stdout: bool,
+    /// How the children are looked after.
+    pub supervision: Supervision,
     bin_dir: PathBuf,
     /// Held while this run lives: no other `up` of the prefix can start.
     _lock: lock::PrefixLock,
@@ -137,6 +139,7 @@ impl Setup {
             stem,
             mcap_path,
             capture_stdout: false,
+            supervision: Supervision::default(),
             bin_dir: bin_dir()?,
             _lock: lock,
         })
@@ -160,8 +163,9 @@ fn bin_dir() -> anyhow::Result<PathBuf> {
 /// A started pipeline: its children, supervised until [`Pipeline::stop`].
 pub struct Pipeline {
     pub children: Vec<Supervised>,
-    /// When `up` gives up on a child that keeps crashing.
-    pub restart_limit: RestartLimit,
+    /// How long children may take to get ready, and when `up` gives up on one that keeps
+    /// crashing.
+    pub supervision: Supervision,
     iox_config: iceoryx2::config::Config,
     /// The state file `shmfusion chaos` finds the children by.
     record: StateRecord,
@@ -179,7 +183,7 @@ impl Pipeline {
         let epoch_ns = monotonic_ns();
         let mut pipeline = Self {
             children: Vec::new(),
-            restart_limit: RestartLimit::default(),
+            supervision: setup.supervision,
             iox_config: setup.iox_config.clone(),
             record: StateRecord {
                 state: state::UpState {
@@ -208,6 +212,7 @@ impl Pipeline {
         let result = match specs {
             Ok(specs) => start_all(
                 specs,
+                setup.supervision.ready_timeout,
                 shutdown,
                 &mut pipeline.children,
                 &mut pipeline.record,
@@ -222,7 +227,7 @@ impl Pipeline {
     pub fn supervise(&mut self, shutdown: &Shutdown, duration: Option<f64>) -> anyhow::Result<()> {
         supervise(
             &mut self.children,
-            &self.restart_limit,
+            &self.supervision,
             shutdown,
             duration,
             &mut self.record,
@@ -247,18 +252,21 @@ impl Pipeline {
 
 fn up(args: UpArgs) -> Result<ExitCode, Failure> {
     check_duration(args.duration)?;
-    let setup = Setup::new(
+    let mut setup = Setup::new(
         args.config.clone(),
         args.prefix.clone(),
         args.log_dir.clone(),
     )?;
+    setup.supervision = Supervision {
+        restart: RestartLimit {
+            burst: args.restart_limit,
+            window: Duration::from_secs_f64(args.restart_window),
+        },
+        ready_timeout: Duration::from_secs_f64(args.ready_timeout),
+    };
     let shutdown =
         Shutdown::install().map_err(|e| anyhow::anyhow!("cannot install signal handlers: {e}"))?;
     let (mut pipeline, started) = Pipeline::start(&setup, &shutdown, &[]);
-    pipeline.restart_limit = RestartLimit {
-        burst: args.restart_limit,
-        window: Duration::from_secs_f64(args.restart_window),
-    };
     let outcome = match started {
         Ok(()) => pipeline
             .supervise(&shutdown, args.duration)
@@ -296,6 +304,7 @@ fn up(args: UpArgs) -> Result<ExitCode, Failure> {
 /// before its publishers start.
 fn start_all(
     specs: Vec<plan::ChildSpec>,
+    ready_timeout: Duration,
     shutdown: &Shutdown,
     children: &mut Vec<Supervised>,
     record: &mut StateRecord,
@@ -305,7 +314,7 @@ fn start_all(
         children.push(Supervised::start(spec)?);
         record.update(children);
         let child = children.last_mut().expect("just pushed");
-        let deadline = Instant::now() + READY_TIMEOUT;
+        let deadline = Instant::now() + ready_timeout;
         while !child.poll_ready() {
             if shutdown.requested() {
                 return Ok(());
@@ -313,8 +322,9 @@ fn start_all(
             child.supervise_once_for_start()?;
             if Instant::now() >= deadline {
                 anyhow::bail!(
-                    "`{name}` did not report ready within {READY_TIMEOUT:?} of its start (it \
-                     never subscribed and entered its loop; its log says why)"
+                    "`{name}` did not report ready within {ready_timeout:?} of its start (it \
+                     never subscribed and entered its loop). Its last lines:\n{}",
+                    child.last_lines()
                 );
             }
             std::thread::sleep(Duration::from_millis(1));
@@ -327,7 +337,7 @@ fn start_all(
 /// Supervises until shutdown or the end of `duration`.
 fn supervise(
     children: &mut [Supervised],
-    limit: &RestartLimit,
+    supervision: &Supervision,
     shutdown: &Shutdown,
     duration: Option<f64>,
     record: &mut StateRecord,
@@ -336,7 +346,7 @@ fn supervise(
     while !shutdown.requested() && end.is_none_or(|end| Instant::now() < end) {
         let mut changed = false;
         for child in children.iter_mut() {
-            changed |= child.supervise(limit)?;
+            changed |= child.supervise(supervision)?;
         }
         if changed {
             record.update(children);
@@ -446,6 +456,50 @@ impl StateRecord {
 #[cfg(test)]
 mod tests {
     use super::log_files;
+
+    #[test]
+    fn a_child_that_never_reports_ready_is_an_error_naming_it() {
+        // `sleep` never writes READY=1.
+        let spec = super::plan::ChildSpec {
+            name: "sleeper".to_string(),
+            kind: "imu",
+            program: "/bin/sleep".into(),
+            args: vec!["5".to_string()],
+            stop_rank: 0,
+            stdout: None,
+        };
+        let shutdown = shmfusion_runtime::Shutdown::install().unwrap();
+        let prefix = format!("readytest{}", std::process::id());
+        let mut record = super::StateRecord {
+            state: super::state::UpState {
+                prefix: prefix.clone(),
+                up_pid: std::process::id(),
+                config: None,
+                log_dir: "logs".into(),
+                mcap: "logs/x.mcap".into(),
+                epoch_ns: 0,
+                children: Vec::new(),
+            },
+        };
+        let mut children = Vec::new();
+        let started = std::time::Instant::now();
+        let error = super::start_all(
+            vec![spec],
+            std::time::Duration::from_millis(300),
+            &shutdown,
+            &mut children,
+            &mut record,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            error.contains("`sleeper` did not report ready within 300ms"),
+            "{error}"
+        );
+        assert!(started.elapsed() < std::time::Duration::from_secs(3));
+        super::stop_all(&mut children);
+        super::state::UpState::remove(&prefix);
+    }
 
     #[test]
     fn a_restarted_loggers_files_are_all_listed_in_order() {
