@@ -195,6 +195,30 @@ impl<'a> Section<'a> {
         }
     }
 
+    /// An array of strings, if present.
+    pub fn strings(&self, name: &str) -> Result<Option<(Field<'a>, Vec<String>)>> {
+        let Some(field) = self.get(name) else {
+            return Ok(None);
+        };
+        let DeValue::Array(values) = field.value.get_ref() else {
+            return Err(field.wrong_type(&self.doc, "an array of strings"));
+        };
+        let mut strings = Vec::with_capacity(values.len());
+        for value in values {
+            match value.get_ref() {
+                DeValue::String(text) => strings.push(text.to_string()),
+                other => {
+                    let found = with_article(other.type_str());
+                    return Err(field.error(
+                        &self.doc,
+                        format!("expected an array of strings, found {found} in it"),
+                    ));
+                }
+            }
+        }
+        Ok(Some((field, strings)))
+    }
+
     /// The tables of an array of tables (`[[name]]`), each as a section `name[i]`; `None` when
     /// the key is absent.
     pub fn tables(&self, name: &str) -> Result<Option<Vec<Section<'a>>>> {

@@ -12,7 +12,9 @@
 //!
 //! This crate does no I/O beyond reading the file it is given.
 
+pub mod bridge;
 mod calibration;
+pub mod channels;
 pub mod device_source;
 mod document;
 mod error;
@@ -28,6 +30,7 @@ mod sim_source;
 mod validate;
 mod write;
 
+pub use bridge::{BridgeSettings, ImportedChannel, WireEncoding, ZenohMode};
 pub use calibration::{CalibrationSettings, LinearCalibration, SensorCalibration};
 pub use device_source::{
     DeviceSource, I2cDevice, I2cSettings, ReplayFormat, ReplaySettings, ReplayTiming, SerialFormat,

@@ -85,6 +85,7 @@ fn decode_root(root: &Section<'_>) -> Result<Config> {
     check_unique_estimators(&root.doc, &decoded)?;
     check_estimators(&root.doc, &decoded)?;
     let polling = crate::polling::decode(root, &mut decoded)?;
+    crate::bridge::check_bridges(&root.doc, &mut decoded, prefix, log_dir.as_ref())?;
     Ok(Config {
         polling,
         prefix: prefix.to_string(),

@@ -63,6 +63,8 @@ pub enum Role {
     Health(HealthSettings),
     /// The MCAP logger, recording every sample.
     Logger(LoggerSettings),
+    /// The network bridge: exports channels over Zenoh and imports another pipeline's.
+    Bridge(crate::bridge::BridgeSettings),
 }
 
 impl Role {
@@ -74,17 +76,19 @@ impl Role {
             Role::Controller(_) => "controller",
             Role::Health(_) => "health",
             Role::Logger(_) => "logger",
+            Role::Bridge(_) => "bridge",
         }
     }
 
-    /// The nominal loop or publish rate; `None` for the logger, which only reacts to samples.
+    /// The nominal loop or publish rate; `None` for the logger and the bridge, which only
+    /// react to samples.
     pub fn rate_hz(&self) -> Option<f64> {
         match self {
             Role::Sensor(sensor) => Some(sensor.rate_hz),
             Role::Fusion(fusion) => Some(fusion.rate_hz),
             Role::Controller(controller) => Some(controller.rate_hz),
             Role::Health(health) => Some(health.rate_hz),
-            Role::Logger(_) => None,
+            Role::Logger(_) | Role::Bridge(_) => None,
         }
     }
 }

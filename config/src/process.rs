@@ -19,7 +19,7 @@ use crate::sim_source::{sim_settings, GNSS_RATE_HZ};
 use crate::validate::{is_positive, is_valid_chunk_size, is_valid_name, NAME_RULE, RATE_RULE};
 
 /// Every accepted `kind`, in the order error messages list them.
-pub(crate) const KINDS: [&str; 9] = [
+pub(crate) const KINDS: [&str; 10] = [
     "imu",
     "magnetometer",
     "climate",
@@ -29,6 +29,7 @@ pub(crate) const KINDS: [&str; 9] = [
     "controller",
     "health",
     "logger",
+    "bridge",
 ];
 
 const SENSOR_KEYS: &[&str] = &[
@@ -45,6 +46,7 @@ const FUSION_KEYS: &[&str] = &[
 const CONTROLLER_KEYS: &[&str] = &["name", "kind", "rate_hz", "estimator", "trigger"];
 const HEALTH_KEYS: &[&str] = &["name", "kind", "rate_hz", "stale_after_periods"];
 const LOGGER_KEYS: &[&str] = &["name", "kind", "compression", "chunk_size_bytes"];
+const BRIDGE_KEYS: &[&str] = &["name", "kind", "bridge"];
 
 /// A process as read, with the located fields the cross-process checks report on.
 pub(crate) struct Decoded<'a> {
@@ -57,6 +59,8 @@ pub(crate) struct Decoded<'a> {
     pub estimators: Vec<DecodedEstimator<'a>>,
     /// A sensor's `rate_hz` key, which the polling program must meet.
     pub rate_hz: Option<Field<'a>>,
+    /// Where a bridge's table is, for the checks that need every process.
+    pub bridge: Option<crate::bridge::Located>,
 }
 
 /// Reads `process[index]`.
@@ -91,6 +95,7 @@ pub(crate) fn decode<'a>(
     let (kind_field, kind) = section.required_string("kind", "for every process")?;
     let mut estimator = None;
     let mut estimators = Vec::new();
+    let mut bridge = None;
     let role = if let Some(sensor) = SensorKind::from_name(kind) {
         Role::Sensor(sensor_settings(&section, sensor)?)
     } else {
@@ -107,6 +112,12 @@ pub(crate) fn decode<'a>(
             }
             "health" => Role::Health(health_settings(&section)?),
             "logger" => Role::Logger(logger_settings(&section)?),
+            "bridge" => {
+                section.deny_unknown(BRIDGE_KEYS, &what("bridge"))?;
+                let (settings, located) = crate::bridge::decode(&section)?;
+                bridge = located;
+                Role::Bridge(settings)
+            }
             _ => {
                 return Err(kind_field.error(
                     &doc,
@@ -124,6 +135,7 @@ pub(crate) fn decode<'a>(
         _ => None,
     };
     Ok(Decoded {
+        bridge,
         rate_hz,
         process: Process {
             name: name.to_string(),

@@ -24,6 +24,40 @@ struct File<'a> {
     process: Vec<ProcessTable<'a>>,
 }
 
+/// A `[process.bridge]` table as written: the imports as patterns, not as resolved.
+#[derive(Serialize)]
+struct BridgeTable<'a> {
+    mode: crate::ZenohMode,
+    listen: &'a [String],
+    connect: &'a [String],
+    export: &'a [String],
+    import: &'a [String],
+    #[serde(skip_serializing_if = "Option::is_none")]
+    remote_config: Option<String>,
+    encoding: crate::WireEncoding,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    zenoh_config: Option<String>,
+    queue_samples: i64,
+}
+
+impl<'a> BridgeTable<'a> {
+    fn new(b: &'a crate::BridgeSettings) -> Self {
+        let path =
+            |p: &Option<std::path::PathBuf>| p.as_ref().map(|p| p.to_string_lossy().into_owned());
+        BridgeTable {
+            mode: b.mode,
+            listen: &b.listen,
+            connect: &b.connect,
+            export: &b.export,
+            import: &b.import,
+            remote_config: path(&b.remote_config),
+            encoding: b.encoding,
+            zenoh_config: path(&b.zenoh_config),
+            queue_samples: i64::try_from(b.queue_samples).unwrap_or(i64::MAX),
+        }
+    }
+}
+
 /// One `[[process]]` table: the union of every kind's keys, absent ones left out.
 #[derive(Serialize)]
 struct ProcessTable<'a> {
@@ -57,6 +91,8 @@ struct ProcessTable<'a> {
     calibration: Option<CalibrationTable<'a>>,
     #[serde(skip_serializing_if = "Option::is_none")]
     prefilter: Option<&'a crate::PrefilterConfig>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    bridge: Option<BridgeTable<'a>>,
 }
 
 /// The `estimator` key, whose type depends on the process kind.
@@ -111,6 +147,7 @@ impl<'a> ProcessTable<'a> {
             sim: None,
             calibration: None,
             prefilter: None,
+            bridge: None,
         };
         match role {
             Role::Sensor(sensor) => {
@@ -170,6 +207,7 @@ impl<'a> ProcessTable<'a> {
                 table.trigger = Some(controller.trigger);
             }
             Role::Health(health) => table.stale_after_periods = Some(health.stale_after_periods),
+            Role::Bridge(bridge) => table.bridge = Some(BridgeTable::new(bridge)),
             Role::Logger(logger) => {
                 table.compression = Some(logger.compression);
                 table.chunk_size_bytes =

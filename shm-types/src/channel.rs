@@ -40,6 +40,11 @@ impl Channel {
         }
     }
 
+    /// The inverse of [`Channel::name`].
+    pub fn from_name(name: &str) -> Option<Channel> {
+        Channel::ALL.into_iter().find(|c| c.name() == name)
+    }
+
     pub const ALL: [Channel; 9] = [
         Channel::Imu,
         Channel::Magnetometer,

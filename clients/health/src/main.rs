@@ -72,8 +72,15 @@ fn run(context: ProcessContext) -> anyhow::Result<()> {
         let deadline = context.bounded(next_report).min(next_detection);
         inbox.wait_until(deadline)?;
         for (index, s) in subscribers.iter().enumerate() {
+            // An imported channel's header holds another host's clock: its age and rate are
+            // judged by when it arrived here (README, "Two machines").
+            let imported = s.published().imported_from.is_some();
             s.drain_screened(&mut orders[index], &mut |header, fault| {
-                monitor.saw(index, header, fault)
+                if imported {
+                    monitor.saw_at(index, header, fault, monotonic_ns())
+                } else {
+                    monitor.saw(index, header, fault)
+                }
             })?;
             monitor.set_gaps(index, s.gaps());
         }

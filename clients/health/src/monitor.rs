@@ -114,13 +114,17 @@ impl Monitor {
 
     /// Records one sample of publisher `index` and its screening verdict.
     pub fn saw(&mut self, index: usize, header: &Header, fault: Option<Fault>) {
+        self.saw_at(index, header, fault, header.publish_ns);
+    }
+
+    /// [`Monitor::saw`] of a sample that counts as published at `at_ns` on this host's clock:
+    /// an imported sample's header holds another host's times, so the monitor takes the time
+    /// it received it instead.
+    pub fn saw_at(&mut self, index: usize, header: &Header, fault: Option<Fault>, at_ns: u64) {
         let t = &mut self.tracks[index];
         t.received += 1;
-        t.window.saw(header.publish_ns);
-        t.newest_publish_ns = Some(
-            t.newest_publish_ns
-                .map_or(header.publish_ns, |p| p.max(header.publish_ns)),
-        );
+        t.window.saw(at_ns);
+        t.newest_publish_ns = Some(t.newest_publish_ns.map_or(at_ns, |p| p.max(at_ns)));
         if let Some(fault) = fault {
             if t.corrupt.total() == 0 {
                 tracing::warn!(publisher = %t.label, ?fault, seq = header.seq, "corrupt sample");
@@ -291,6 +295,7 @@ mod tests {
             owner: owner.to_string(),
             process: owner.to_string(),
             rate_hz: rate,
+            imported_from: None,
         }
     }
 

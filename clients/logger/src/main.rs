@@ -4,7 +4,8 @@
 //! read them without shmfusion's types. Each message's MCAP log time is its header's
 //! `sample_ns` (when the measurement was taken) and its publish time the header's
 //! `publish_ns`; both are `CLOCK_MONOTONIC`, and the file's `shmfusion` metadata record holds
-//! the offset to wall-clock time. Chunks are closed at least once a second, so a crash loses at
+//! the offset to wall-clock time. A channel a bridge imports from another host carries that
+//! host's clock in its header, so its log time is the time the logger received it instead. Chunks are closed at least once a second, so a crash loses at
 //! most the last second.
 
 mod recorder;

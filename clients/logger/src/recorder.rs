@@ -92,12 +92,20 @@ impl Recorder {
         for (s, &channel_id) in subscribers.iter().zip(&self.channel_ids) {
             let mut failure = None;
             let writer = &mut self.writer;
+            // An imported channel's header times are another host's clock: its log time is
+            // when it reached this logger, on this host's clock; the header (and the publish
+            // time) keep the remote times.
+            let imported = s.published().imported_from.is_some();
             let written = s.drain_json(&mut |header, json| {
                 let message = MessageHeader {
                     channel_id,
                     // MCAP sequences are 32-bit; the header's 64-bit one wraps here.
                     sequence: header.seq as u32,
-                    log_time: header.sample_ns,
+                    log_time: if imported {
+                        shmfusion_runtime::clock::monotonic_ns()
+                    } else {
+                        header.sample_ns
+                    },
                     publish_time: header.publish_ns,
                 };
                 if failure.is_none() {

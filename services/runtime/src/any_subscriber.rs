@@ -1,8 +1,11 @@
 //! Subscribers of any payload type behind one interface, for the processes that treat every
-//! channel alike: the logger (samples as JSON) and the health monitor (headers only). Both
-//! drain on their own schedule, so these subscribers are polling ones ([`Subscriber::polling`]):
-//! publishers send them no wake-ups.
+//! channel alike: the logger (samples as JSON), the health monitor (headers only), `shmfusion
+//! echo` and the bridge (samples as JSON or bincode). The first three drain on their own
+//! schedule, so theirs are polling subscribers ([`Subscriber::polling`]): publishers send them
+//! no wake-ups. The bridge forwards each sample as it comes ([`subscribe_woken`]).
 
+use iceoryx2::port::listener::Listener;
+use iceoryx2::prelude::ipc;
 use schemars::JsonSchema;
 use serde::Serialize;
 use shm_types::{
@@ -30,6 +33,14 @@ pub trait AnySubscriber {
     ) -> Result<usize, BusError>;
     /// Drains the queue, handing each sample's header and its JSON encoding to `f`.
     fn drain_json(&self, f: &mut dyn FnMut(&Header, &[u8])) -> Result<usize, BusError>;
+    /// Drains the queue, handing each sample's header and its bincode encoding
+    /// ([`crate::wire::BINCODE`]) to `f`.
+    fn drain_bincode(&self, f: &mut dyn FnMut(&Header, &[u8])) -> Result<usize, BusError>;
+    /// The wake-up listener of a [`subscribe_woken`] subscriber, for an [`crate::Inbox`].
+    fn listener(&self) -> Option<&Listener<ipc::Service>>;
+    /// The payload's iceoryx2 type name, which carries the layout version
+    /// (`shmfusion/v3/FusedState`).
+    fn type_name(&self) -> &'static str;
     /// The JSON Schema of the payload's JSON encoding.
     fn json_schema(&self) -> String;
     /// The schema's name: the payload's type name without the version.
@@ -56,9 +67,18 @@ impl<T: Payload + Plausible + Serialize + JsonSchema> AnySubscriber for Typed<T>
         f: &mut dyn FnMut(&Header, Option<Fault>),
     ) -> Result<usize, BusError> {
         // The clock is read per sample: one read for the whole drain would make samples
-        // published during a long drain look as if they came from the future.
-        self.subscriber
-            .drain(|s| f(s.header(), screen(s, order, monotonic_ns())))
+        // published during a long drain look as if they came from the future. An imported
+        // sample's times are another host's clock: it cannot come from after its own publish
+        // time, which is the check left for it.
+        let imported = self.published.imported_from.is_some();
+        self.subscriber.drain(|s| {
+            let now = if imported {
+                s.header().publish_ns
+            } else {
+                monotonic_ns()
+            };
+            f(s.header(), screen(s, order, now))
+        })
     }
     fn drain_json(&self, f: &mut dyn FnMut(&Header, &[u8])) -> Result<usize, BusError> {
         let mut buffer = self.buffer.borrow_mut();
@@ -70,6 +90,22 @@ impl<T: Payload + Plausible + Serialize + JsonSchema> AnySubscriber for Typed<T>
                 f(s.header(), &buffer);
             }
         })
+    }
+    fn drain_bincode(&self, f: &mut dyn FnMut(&Header, &[u8])) -> Result<usize, BusError> {
+        let mut buffer = self.buffer.borrow_mut();
+        self.subscriber.drain(|s| {
+            buffer.clear();
+            if crate::wire::encode_bincode(s, &mut buffer).is_ok() {
+                f(s.header(), &buffer);
+            }
+        })
+    }
+    fn listener(&self) -> Option<&Listener<ipc::Service>> {
+        self.subscriber.listener()
+    }
+    fn type_name(&self) -> &'static str {
+        // SAFETY: type_name only returns the name given by the derive attribute.
+        unsafe { <T as iceoryx2::prelude::ZeroCopySend>::type_name() }
     }
     fn json_schema(&self) -> String {
         let schema = schemars::generate::SchemaSettings::draft07()
@@ -86,31 +122,55 @@ fn typed<T: Payload + Plausible + Serialize + JsonSchema>(
     bus: &Bus,
     published: &PublishedChannel,
     schema_name: &'static str,
+    woken: bool,
 ) -> Result<Box<dyn AnySubscriber>, BusError> {
+    let subscriber = if woken {
+        Subscriber::create(bus, &published.owner)?
+    } else {
+        Subscriber::polling(bus, &published.owner)?
+    };
     Ok(Box::new(Typed::<T> {
-        subscriber: Subscriber::polling(bus, &published.owner)?,
+        subscriber,
         published: published.clone(),
         schema_name,
         buffer: Default::default(),
     }))
 }
 
-/// Subscribes to `published` with the payload type of its channel.
+/// Subscribes to `published` with the payload type of its channel, as a polling subscriber.
 pub fn subscribe(
     bus: &Bus,
     published: &PublishedChannel,
 ) -> Result<Box<dyn AnySubscriber>, BusError> {
+    open(bus, published, false)
+}
+
+/// [`subscribe`] with a wake-up listener ([`AnySubscriber::listener`]), for a reader that
+/// forwards every sample as soon as it comes.
+pub fn subscribe_woken(
+    bus: &Bus,
+    published: &PublishedChannel,
+) -> Result<Box<dyn AnySubscriber>, BusError> {
+    open(bus, published, true)
+}
+
+fn open(
+    bus: &Bus,
+    published: &PublishedChannel,
+    woken: bool,
+) -> Result<Box<dyn AnySubscriber>, BusError> {
+    let p = published;
     match published.channel {
-        Channel::Imu => typed::<ImuSample>(bus, published, "shmfusion.ImuSample"),
-        Channel::Magnetometer => typed::<MagSample>(bus, published, "shmfusion.MagSample"),
-        Channel::Climate => typed::<ClimateSample>(bus, published, "shmfusion.ClimateSample"),
-        Channel::Ultrasonic => typed::<RangeSample>(bus, published, "shmfusion.RangeSample"),
-        Channel::Gnss => typed::<GnssFix>(bus, published, "shmfusion.GnssFix"),
-        Channel::Fused => typed::<FusedState>(bus, published, "shmfusion.FusedState"),
+        Channel::Imu => typed::<ImuSample>(bus, p, "shmfusion.ImuSample", woken),
+        Channel::Magnetometer => typed::<MagSample>(bus, p, "shmfusion.MagSample", woken),
+        Channel::Climate => typed::<ClimateSample>(bus, p, "shmfusion.ClimateSample", woken),
+        Channel::Ultrasonic => typed::<RangeSample>(bus, p, "shmfusion.RangeSample", woken),
+        Channel::Gnss => typed::<GnssFix>(bus, p, "shmfusion.GnssFix", woken),
+        Channel::Fused => typed::<FusedState>(bus, p, "shmfusion.FusedState", woken),
         Channel::Command => {
-            typed::<ControllerCommand>(bus, published, "shmfusion.ControllerCommand")
+            typed::<ControllerCommand>(bus, p, "shmfusion.ControllerCommand", woken)
         }
-        Channel::Health => typed::<HealthReport>(bus, published, "shmfusion.HealthReport"),
-        Channel::Truth => typed::<TruthSample>(bus, published, "shmfusion.TruthSample"),
+        Channel::Health => typed::<HealthReport>(bus, p, "shmfusion.HealthReport", woken),
+        Channel::Truth => typed::<TruthSample>(bus, p, "shmfusion.TruthSample", woken),
     }
 }

@@ -3,6 +3,7 @@
 //! absolute-deadline schedules, clean shutdown on SIGINT/SIGTERM, and process start-up.
 //! Processes stay thin: they call [`process::run`] and write only their own loop.
 
+pub mod any_publisher;
 pub mod any_subscriber;
 pub mod bench;
 pub mod bus;
@@ -19,6 +20,7 @@ pub mod shutdown;
 pub mod subscriber;
 pub mod topology;
 pub mod wait_mode;
+pub mod wire;
 
 pub use bus::{Bus, BusError};
 pub use inbox::Inbox;

@@ -119,6 +119,29 @@ impl<T: Payload> Publisher<T> {
         self.next_seq = self.next_seq.saturating_sub(1);
     }
 
+    /// Sends `payload` with its header as it is: for the bridge's import, which republishes
+    /// another pipeline's samples with that pipeline's sequence numbers, times and source id.
+    pub fn forward(&mut self, payload: T) -> Result<(), BusError> {
+        let io_error = |what: &str, reason: String| BusError::Io {
+            service: self.service.clone(),
+            reason: format!("{what}: {reason}"),
+        };
+        let sample = self
+            .publisher
+            .loan_uninit()
+            .map_err(|e| io_error("loan", format!("{e:?}")))?;
+        sample
+            .write_payload(payload)
+            .send()
+            .map_err(|e| io_error("send", format!("{e:?}")))?;
+        if !self.spin {
+            self.notifier
+                .notify()
+                .map_err(|e| io_error("notify", format!("{e:?}")))?;
+        }
+        Ok(())
+    }
+
     /// Sends `payload`. Its `header.sample_ns` must already hold the acquisition time; the
     /// sequence number, source id and publish time are filled in here, the publish time as
     /// late as possible, just before the sample is handed over. Returns that publish time.

@@ -10,6 +10,7 @@ mod eval;
 mod plan_rates;
 mod replay;
 mod sim;
+mod topic;
 mod up;
 
 use std::path::PathBuf;
@@ -53,6 +54,11 @@ enum Command {
     /// Measure hop latency, fusion timing, CPU and memory of the pipeline against a raw
     /// iceoryx2 baseline in the same run; print a table, write JSON and a latency CDF plot.
     Bench(bench::BenchArgs),
+    /// Print one channel's samples as they come (as `ros2 topic echo`): CHANNEL is
+    /// `{channel}/{process}`, e.g. `fused/complementary`.
+    Echo(topic::echo::EchoArgs),
+    /// Print one channel's rate once a second (as `ros2 topic hz`).
+    Hz(topic::hz::HzArgs),
 }
 
 #[derive(Debug, Default, clap::Args)]
@@ -88,5 +94,7 @@ fn main() -> ExitCode {
         Command::Allan(args) => allan::run(args),
         Command::PlanRates(args) => plan_rates::run(args),
         Command::Bench(args) => bench::run(args),
+        Command::Echo(args) => topic::echo::run(args),
+        Command::Hz(args) => topic::hz::run(args),
     }
 }

@@ -21,7 +21,9 @@ pub struct ChildSpec {
 /// Start order (and reverse stop order): the readers first, each started when the one before
 /// reported ready, then the drivers, so no sample is queued before its reader runs and none is
 /// lost to a late subscription. The logger comes first so it records from the start; the fusion
-/// daemon before the controller that reads its states. Replay drivers come before everything:
+/// daemon before the controller that reads its states. A bridge reads (exports) what the
+/// fusion daemon and the drivers publish, and publishes (imports) what the logger and health
+/// monitor read, so it comes after those and before the drivers. Replay drivers come before everything:
 /// their services must be created lossless before a subscriber opens them, and they hold their
 /// first sample until their subscribers are there (`wait_for_subscribers`).
 fn start_rank(role: &Role) -> u8 {
@@ -30,7 +32,7 @@ fn start_rank(role: &Role) -> u8 {
         Role::Logger(_) => 1,
         Role::Health(_) => 2,
         Role::Fusion(_) => 3,
-        Role::Controller(_) => 4,
+        Role::Controller(_) | Role::Bridge(_) => 4,
         Role::Sensor(_) => 5,
     }
 }
