@@ -4,6 +4,7 @@
 mod allan;
 mod analysis_input;
 mod bench;
+mod bridge;
 mod calibrate;
 mod chaos;
 mod eval;
@@ -57,6 +58,9 @@ enum Command {
     /// Print one channel's samples as they come (as `ros2 topic echo`): CHANNEL is
     /// `{channel}/{process}`, e.g. `fused/complementary`.
     Echo(topic::echo::EchoArgs),
+    /// Bridge channels to and from other hosts over Zenoh: export this pipeline's, import
+    /// another's (also a process kind, `kind = "bridge"`).
+    Bridge(bridge::BridgeArgs),
     /// Print one channel's rate once a second (as `ros2 topic hz`).
     Hz(topic::hz::HzArgs),
 }
@@ -78,6 +82,7 @@ pub struct UpArgs {
 }
 
 fn main() -> ExitCode {
+    shmfusion_bridge::quiet_zenoh_logs();
     shmfusion_runtime::process::init_logging();
     shmfusion_runtime::process::private_files();
     let cli = match shmfusion_runtime::process::parse_args::<Cli>() {
@@ -95,6 +100,7 @@ fn main() -> ExitCode {
         Command::PlanRates(args) => plan_rates::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Echo(args) => topic::echo::run(args),
+        Command::Bridge(args) => bridge::run(args),
         Command::Hz(args) => topic::hz::run(args),
     }
 }
