@@ -396,7 +396,7 @@ pub(crate) fn decode(section: &Section<'_>) -> Result<(BridgeSettings, Option<Lo
         settings.queue_samples = n as usize;
     }
     let located = Located {
-        line: table.line(),
+        line: table.get("import").map(|f| f.line).or(table.line()),
         key: table.key("import"),
         remote_key: table.key("remote_config"),
     };

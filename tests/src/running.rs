@@ -27,6 +27,8 @@ pub const DEFAULT_PROCESSES: [&str; 9] = [
 
 pub struct Pipeline {
     pub prefix: String,
+    /// The health monitor's process name (its reports are `health/{health}`).
+    pub health: String,
     /// The log directory's parent (taken by [`Pipeline::finish`]).
     dir: Option<tempfile::TempDir>,
     up: Started,
@@ -53,6 +55,16 @@ impl Pipeline {
     /// [`Pipeline::start`] of the configuration at `config` (the default when `None`), whose
     /// processes are `processes` (it must have a health monitor).
     pub fn start_config(tag: &str, config: Option<&Path>, processes: &[&str]) -> Self {
+        Self::start_watched(tag, config, processes, "health")
+    }
+
+    /// [`Pipeline::start_config`] with a health monitor of another name than `health`.
+    pub fn start_watched(
+        tag: &str,
+        config: Option<&Path>,
+        processes: &[&str],
+        health: &str,
+    ) -> Self {
         let duration_s = 60.0;
         let prefix = unique_prefix(tag);
         let dir = tempfile::tempdir().unwrap();
@@ -73,6 +85,7 @@ impl Pipeline {
         let up = Started::spawn("shmfusion", &args);
         let pipeline = Self {
             prefix,
+            health: health.to_string(),
             dir: Some(dir),
             up,
         };
@@ -85,7 +98,7 @@ impl Pipeline {
     /// joined the bus but is publishing (the fusion daemon has subscribed to every sensor).
     pub fn wait_until_healthy(&self, timeout: Duration) {
         let bus = Bus::open(&self.prefix, "test-probe").unwrap();
-        let reports = Subscriber::<HealthReport>::create(&bus, "health").unwrap();
+        let reports = Subscriber::<HealthReport>::create(&bus, &self.health).unwrap();
         let deadline = Instant::now() + timeout;
         let mut last = None;
         loop {
