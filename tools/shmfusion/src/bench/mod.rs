@@ -7,6 +7,7 @@
 //! table on stdout, a JSON file and a latency CDF plot; progress goes to stderr.
 
 mod baseline;
+mod bridge_hop;
 mod figures;
 mod helpers;
 mod pipeline_phase;
@@ -73,6 +74,13 @@ pub struct BenchArgs {
     /// Exits with status 1 when a target is missed (the report is written either way).
     #[arg(long)]
     pub check: bool,
+    /// Also measures the hop through the network bridge (export → Zenoh over loopback TCP →
+    /// import) for --bridge-secs, beside the raw iceoryx2 hop.
+    #[arg(long)]
+    pub bridge: bool,
+    /// Seconds of publishing through the bridge (with --bridge).
+    #[arg(long, default_value_t = 5.0)]
+    pub bridge_secs: f64,
 }
 
 pub fn run(args: BenchArgs) -> ExitCode {
@@ -117,6 +125,7 @@ fn bench(args: BenchArgs) -> Result<ExitCode, Failure> {
     check_duration(Some(args.duration))?;
     positive("--baseline-secs", args.baseline_secs)?;
     positive("--scale-secs", args.scale_secs)?;
+    positive("--bridge-secs", args.bridge_secs)?;
     if let Some(rate) = args.imu_fusion_rate {
         positive("--imu-fusion-rate", rate)?;
     }
@@ -161,7 +170,8 @@ fn bench(args: BenchArgs) -> Result<ExitCode, Failure> {
     }
     let shutdown =
         Shutdown::install().map_err(|e| anyhow::anyhow!("cannot install signal handlers: {e}"))?;
-    let phases = baseline::PHASES * 2 + 1 + scale::cells(&args.scale_sizes).len();
+    let phases =
+        baseline::PHASES * 2 + 1 + scale::cells(&args.scale_sizes).len() + usize::from(args.bridge);
     let progress = ProgressBar::new(phases as u64);
     progress.set_style(
         ProgressStyle::with_template("{prefix:.bold} [{bar:30}] {pos}/{len} {msg} ({elapsed})")
@@ -187,6 +197,11 @@ fn bench(args: BenchArgs) -> Result<ExitCode, Failure> {
         args.scale_secs,
         args.scale_rate.unwrap_or(imu_rate_hz),
     )?;
+    let bridge = if args.bridge {
+        Some(bridge_hop::run(&env, args.bridge_secs)?)
+    } else {
+        None
+    };
     let after = baseline::run_all(&env, "after", args.baseline_secs)?;
     env.progress.finish_and_clear();
     if env.shutdown.requested() {
@@ -202,6 +217,7 @@ fn bench(args: BenchArgs) -> Result<ExitCode, Failure> {
         baseline_after: &after,
         pipeline: &pipeline,
         scale: &scale,
+        bridge: bridge.as_ref(),
     };
     let json = report.json();
     let json_path = args.json.clone().unwrap_or_else(|| {

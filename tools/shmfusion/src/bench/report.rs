@@ -36,6 +36,7 @@ pub struct Report<'a> {
     pub baseline_after: &'a Baseline,
     pub pipeline: &'a PipelineRun,
     pub scale: &'a [Cell],
+    pub bridge: Option<&'a super::bridge_hop::BridgeHop>,
 }
 
 /// One hop of the pipeline, with what the report says about it.
@@ -358,6 +359,17 @@ impl<'a> Report<'a> {
             "processes": processes,
             "pipeline_cpu_percent": (self.pipeline_cpu_percent() * 10.0).round() / 10.0,
             "scale": scale,
+            "bridge": self.bridge.map(|b| {
+                let mut m = Quantiles::of(&b.hops).json_ns();
+                m.insert("rate_hz".into(), b.rate_hz.into());
+                m.insert("encoding".into(), b.encoding.into());
+                m.insert("lost".into(), b.lost.into());
+                m.insert("published".into(), b.published.into());
+                m.insert("received".into(), b.received.into());
+                m.insert("export".into(), b.export_counts.clone());
+                m.insert("import".into(), b.import_counts.clone());
+                Value::Object(m)
+            }),
             "targets": targets,
         })
     }
@@ -521,6 +533,32 @@ impl<'a> Report<'a> {
                 ratio(q.p50, raw.p50).map_or("-".into(), |r| format!("{r:.2}")),
                 c.gaps,
                 format!("{}/{}", c.received, c.expected)
+            );
+        }
+        if let Some(b) = self.bridge {
+            let q = Quantiles::of(&b.hops);
+            let _ = writeln!(
+                out,
+                "\n{:<34} {head}  {:>6} {:>5} {:>14}",
+                "bridge hop", "×p50", "lost", "received"
+            );
+            let _ = writeln!(
+                out,
+                "  {:<32} {}  {:>6} {:>5} {:>14}",
+                format!("raw iceoryx2 ({})", self.args.mode.name()),
+                row(&raw),
+                "1.00",
+                "-",
+                "-"
+            );
+            let _ = writeln!(
+                out,
+                "  {:<32} {}  {:>6} {:>5} {:>14}",
+                format!("export→Zenoh→import {} Hz", b.rate_hz),
+                row(&q),
+                ratio(q.p50, raw.p50).map_or("-".into(), |r| format!("{r:.2}")),
+                b.lost,
+                format!("{}/{}", b.received, b.published)
             );
         }
         let _ = writeln!(
