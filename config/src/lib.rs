@@ -12,7 +12,9 @@
 //!
 //! This crate does no I/O beyond reading the file it is given.
 
+pub mod bridge;
 mod calibration;
+pub mod channels;
 pub mod device_source;
 mod document;
 mod error;
@@ -29,13 +31,15 @@ mod sim_source;
 mod validate;
 mod write;
 
+pub use bridge::{BridgeSettings, ImportedChannel, WireEncoding, ZenohMode};
 pub use calibration::{CalibrationSettings, LinearCalibration, SensorCalibration};
 pub use device_source::{
     DeviceSource, I2cDevice, I2cSettings, ReplayFormat, ReplaySettings, ReplayTiming, SerialFormat,
     SerialSettings,
 };
 pub use error::{ConfigError, MISSING};
-pub use model::{publishes_truth, sensor_channel};
+pub use channels::publishes_truth;
+pub use model::sensor_channel;
 pub use model::{
     ComplementarySettings, Compression, Config, ControllerSettings, ErrorStateSettings,
     EstimatorMethod, EstimatorSettings, FusionSettings, HealthSettings, LnsModel, LnsSettings,

@@ -86,6 +86,7 @@ fn decode_root(root: &Section<'_>) -> Result<Config> {
     check_unique_estimators(&root.doc, &decoded)?;
     check_estimators(&root.doc, &decoded)?;
     let polling = crate::polling::decode(root, &mut decoded)?;
+    crate::bridge::check_bridges(&root.doc, &mut decoded, prefix, log_dir.as_ref())?;
     check_publisher_count(&root.doc, &decoded)?;
     Ok(Config {
         polling,

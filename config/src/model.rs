@@ -63,6 +63,8 @@ pub enum Role {
     Health(HealthSettings),
     /// The MCAP logger, recording every sample.
     Logger(LoggerSettings),
+    /// The network bridge: exports channels over Zenoh and imports another pipeline's.
+    Bridge(crate::bridge::BridgeSettings),
 }
 
 impl Role {
@@ -74,17 +76,19 @@ impl Role {
             Role::Controller(_) => "controller",
             Role::Health(_) => "health",
             Role::Logger(_) => "logger",
+            Role::Bridge(_) => "bridge",
         }
     }
 
-    /// The nominal loop or publish rate; `None` for the logger, which only reacts to samples.
+    /// The nominal loop or publish rate; `None` for the logger and the bridge, which only
+    /// react to samples.
     pub fn rate_hz(&self) -> Option<f64> {
         match self {
             Role::Sensor(sensor) => Some(sensor.rate_hz),
             Role::Fusion(fusion) => Some(fusion.rate_hz),
             Role::Controller(controller) => Some(controller.rate_hz),
             Role::Health(health) => Some(health.rate_hz),
-            Role::Logger(_) => None,
+            Role::Logger(_) | Role::Bridge(_) => None,
         }
     }
 }
@@ -262,12 +266,6 @@ impl SimScenario {
             SimScenario::Script { path, .. } => path.display().to_string(),
         }
     }
-}
-
-/// Whether a sensor process also publishes the simulated truth: a simulated IMU does, at the
-/// instant of each of its samples.
-pub fn publishes_truth(kind: SensorKind, source: Source) -> bool {
-    kind == SensorKind::Imu && source == Source::Sim
 }
 
 /// The channel a sensor kind publishes on.

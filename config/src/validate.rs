@@ -68,17 +68,6 @@ pub(crate) fn check_unique_estimators(doc: &Document<'_>, decoded: &[Decoded<'_>
     Ok(())
 }
 
-/// How many publishers process `role` has: its own channel, a simulated IMU's truth too, one
-/// fused state per estimator of a fusion process (as `shmfusion_runtime::topology` lists them).
-pub(crate) fn publishers_of(role: &Role) -> usize {
-    match role {
-        Role::Sensor(s) => 1 + usize::from(crate::publishes_truth(s.kind, s.source)),
-        Role::Fusion(f) => f.estimators.len(),
-        Role::Controller(_) | Role::Health(_) => 1,
-        Role::Logger(_) => 0,
-    }
-}
-
 /// A health monitor reports on every publisher but its own in one report, which holds at most
 /// [`crate::limits::MAX_PUBLISHERS`]: a configuration with more is refused at the process
 /// that makes one too many (nothing may go unwatched silently).
@@ -93,7 +82,7 @@ pub(crate) fn check_publisher_count(doc: &Document<'_>, decoded: &[Decoded<'_>])
             if std::ptr::eq(entry, monitor) {
                 continue;
             }
-            watched += publishers_of(&entry.process.role);
+            watched += crate::channels::channels_of(&entry.process).len();
             if watched > limit {
                 return Err(entry.name.error(
                     doc,

@@ -4,12 +4,14 @@
 mod allan;
 mod analysis_input;
 mod bench;
+mod bridge;
 mod calibrate;
 mod chaos;
 mod eval;
 mod plan_rates;
 mod replay;
 mod sim;
+mod topic;
 mod up;
 
 use std::path::PathBuf;
@@ -53,6 +55,14 @@ enum Command {
     /// Measure hop latency, fusion timing, CPU and memory of the pipeline against a raw
     /// iceoryx2 baseline in the same run; print a table, write JSON and a latency CDF plot.
     Bench(bench::BenchArgs),
+    /// Print one channel's samples as they come (as `ros2 topic echo`): CHANNEL is
+    /// `{channel}/{process}`, e.g. `fused/complementary`.
+    Echo(topic::echo::EchoArgs),
+    /// Bridge channels to and from other hosts over Zenoh: export this pipeline's, import
+    /// another's (also a process kind, `kind = "bridge"`).
+    Bridge(bridge::BridgeArgs),
+    /// Print one channel's rate once a second (as `ros2 topic hz`).
+    Hz(topic::hz::HzArgs),
 }
 
 #[derive(Debug, clap::Args)]
@@ -112,6 +122,7 @@ fn positive_seconds(text: &str) -> Result<f64, String> {
 }
 
 fn main() -> ExitCode {
+    shmfusion_bridge::quiet_zenoh_logs();
     shmfusion_runtime::process::init_logging();
     shmfusion_runtime::process::private_files();
     let cli = match shmfusion_runtime::process::parse_args::<Cli>() {
@@ -128,5 +139,8 @@ fn main() -> ExitCode {
         Command::Allan(args) => allan::run(args),
         Command::PlanRates(args) => plan_rates::run(args),
         Command::Bench(args) => bench::run(args),
+        Command::Echo(args) => topic::echo::run(args),
+        Command::Bridge(args) => bridge::run(args),
+        Command::Hz(args) => topic::hz::run(args),
     }
 }
