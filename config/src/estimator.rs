@@ -11,7 +11,8 @@ use crate::model::{
 use crate::validate::{is_positive, is_valid_name, NAME_RULE, RATE_RULE};
 
 /// Every accepted estimator `kind`, in the order error messages list them.
-pub(crate) const ESTIMATOR_KINDS: [&str; 4] = ["complementary", "gravity_kf", "lns", "error_state"];
+pub(crate) const ESTIMATOR_KINDS: [&str; 5] =
+    ["complementary", "gravity_kf", "lns", "error_state", "mekf"];
 
 const COMMON_KEYS: [&str; 3] = ["name", "kind", "rate_hz"];
 const COMPLEMENTARY_KEYS: [&str; 3] = ["tau_s", "accel_vrw", "gyro_arw"];
@@ -106,6 +107,10 @@ fn decode_one(table: &Section<'_>, name: &str, process_rate_hz: f64) -> Result<E
         "gravity_kf" => {
             table.deny_unknown(&allowed(&NOISE_KEYS), "a gravity_kf estimator")?;
             EstimatorMethod::GravityKf(noise_settings(table)?)
+        }
+        "mekf" => {
+            table.deny_unknown(&allowed(&NOISE_KEYS), "a mekf estimator")?;
+            EstimatorMethod::Mekf(noise_settings(table)?)
         }
         "lns" => {
             table.deny_unknown(&allowed(&LNS_KEYS), "an lns estimator")?;

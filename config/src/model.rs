@@ -248,9 +248,10 @@ pub enum SimScenario {
 }
 
 impl SimScenario {
-    pub fn trajectory(&self) -> Trajectory {
+    /// The trajectory; `seed` draws a random built-in scenario's motion (the sensor's seed).
+    pub fn trajectory(&self, seed: u64) -> Trajectory {
         match self {
-            SimScenario::Builtin(scenario) => scenario.trajectory(),
+            SimScenario::Builtin(scenario) => scenario.trajectory(seed),
             SimScenario::Script { trajectory, .. } => trajectory.clone(),
         }
     }
@@ -351,6 +352,9 @@ pub enum EstimatorMethod {
     Lns(LnsSettings),
     /// The quaternion error-state EKF (beyond the dissertation).
     ErrorState(ErrorStateSettings),
+    /// The attitude MEKF: quaternion, gyro and accelerometer biases, gated gravity and
+    /// magnetometer-heading updates (beyond the dissertation).
+    Mekf(NoiseSettings),
 }
 
 impl EstimatorMethod {
@@ -361,6 +365,7 @@ impl EstimatorMethod {
             EstimatorMethod::GravityKf(_) => "gravity_kf",
             EstimatorMethod::Lns(_) => "lns",
             EstimatorMethod::ErrorState(_) => "error_state",
+            EstimatorMethod::Mekf(_) => "mekf",
         }
     }
 }
@@ -373,7 +378,7 @@ pub struct NoiseSettings {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gyro_noise: Option<f64>,
     /// Accelerometer noise, m/s² (gravity_kf: per-sample sigma including motion acceleration;
-    /// lns: white-noise density, m/s²/sqrt(Hz)).
+    /// lns, mekf: white-noise density, m/s²/sqrt(Hz)).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub accel_noise: Option<f64>,
 }

@@ -4,7 +4,8 @@
 //!
 //! ```toml
 //! [process.sim]
-//! scenario = "tilt"       # static | tilt | straight | manoeuvre | vibration, or a script path
+//! scenario = "tilt"       # static | tilt | straight | manoeuvre | vibration | handheld
+//!                         # | handheld-bursts, or a script path
 //! preset = "mpu6050"      # the device; the default is the kind's first preset
 //! seed = 1                # same seed, same noise
 //! device_errors = false   # apply the dissertation's calibration tables as device errors

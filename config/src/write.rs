@@ -155,7 +155,9 @@ impl<'a> ProcessTable<'a> {
                             table.complementary =
                                 Some(if empty { Default::default() } else { c.clone() });
                         }
-                        EstimatorMethod::GravityKf(n) => table.noise = Some(n),
+                        EstimatorMethod::GravityKf(n) | EstimatorMethod::Mekf(n) => {
+                            table.noise = Some(n)
+                        }
                         EstimatorMethod::Lns(l) => table.lns = Some(l),
                         EstimatorMethod::ErrorState(e) => table.error_state = Some(e),
                     }

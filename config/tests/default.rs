@@ -68,7 +68,7 @@ fn default_settings_of_the_other_kinds() {
     let Role::Controller(controller) = &config.process("controller").unwrap().role else {
         panic!("controller is a controller");
     };
-    assert_eq!(controller.estimator, "complementary");
+    assert_eq!(controller.estimator, "mekf");
     let Role::Health(health) = &config.process("health").unwrap().role else {
         panic!("health is health");
     };

@@ -43,11 +43,10 @@ fn last_line_of(text: &str, needle: &str) -> usize {
 fn with_estimators(tables: &str) -> String {
     let start = DEFAULT_TOML.find("[[process.estimator]]").unwrap();
     let end = DEFAULT_TOML.find("# ---- clients").unwrap();
-    format!(
-        "{}{tables}\n{}",
-        &DEFAULT_TOML[..start],
-        &DEFAULT_TOML[end..]
-    )
+    // The controller acts on an estimator named `complementary` (the default's is `mekf`).
+    let clients =
+        DEFAULT_TOML[end..].replacen("estimator = \"mekf\"", "estimator = \"complementary\"", 1);
+    format!("{}{tables}\n{clients}", &DEFAULT_TOML[..start])
 }
 
 fn rejected(text: &str) -> ConfigError {
@@ -251,16 +250,13 @@ fn wrong_type_of_other_keys() {
         "expected a string",
     );
 
-    let text = edit(
-        "estimator = \"complementary\"",
-        "estimator = [\"complementary\"]",
-    );
+    let text = edit("estimator = \"mekf\"", "estimator = [\"mekf\"]");
     let err = rejected(&text);
     check(
         &err,
         Some(line_of(&text, "estimator = [")),
         "process[6] (controller).estimator",
-        "[\"complementary\"]",
+        "[\"mekf\"]",
         "expected a string, found an array",
     );
 
@@ -384,7 +380,7 @@ fn missing_required_keys() {
         "required",
     );
 
-    let text = edit("estimator = \"complementary\"", "");
+    let text = edit("estimator = \"mekf\"", "");
     let header = line_of(&text, "[[process]]\nname = \"controller\"");
     check(
         &rejected(&text),
@@ -473,10 +469,7 @@ fn estimator_naming_no_estimator() {
         ("fusion", "\"fusion\""),
         ("imu", "\"imu\""),
     ] {
-        let text = edit(
-            "estimator = \"complementary\"",
-            &format!("estimator = \"{bad}\""),
-        );
+        let text = edit("estimator = \"mekf\"", &format!("estimator = \"{bad}\""));
         let err = rejected(&text);
         check(
             &err,
@@ -485,7 +478,7 @@ fn estimator_naming_no_estimator() {
             shown,
             &format!(
                 "`{bad}` is not an estimator of any fusion process \
-                 (they are: complementary, gravity_kf, lns, error_state)"
+                 (they are: complementary, mekf, gravity_kf, lns, error_state)"
             ),
         );
     }
@@ -549,7 +542,7 @@ fn estimator_errors_name_the_estimator() {
             "kind = \"kalman",
             key("kind"),
             "\"kalman\"",
-            "unknown estimator kind `kalman` (expected one of complementary, gravity_kf, lns, error_state)",
+            "unknown estimator kind `kalman` (expected one of complementary, gravity_kf, lns, error_state, mekf)",
         ),
         (
             table("kind = \"complementary\"\nrate_hz = 0\n"),

@@ -93,7 +93,7 @@ fn a_sensor_without_a_sim_table_gets_the_defaults() {
 #[test]
 fn bad_sim_values_name_their_line_and_key() {
     let cases = [
-        ("scenario = \"loop\"", "process[0] (imu).sim.scenario = \"loop\": unknown scenario `loop` (expected static, tilt, straight, manoeuvre, vibration, or a script path ending in .toml)"),
+        ("scenario = \"loop\"", "process[0] (imu).sim.scenario = \"loop\": unknown scenario `loop` (expected static, tilt, straight, manoeuvre, vibration, handheld, handheld-bursts, or a script path ending in .toml)"),
         ("scenario = 3", "process[0] (imu).sim.scenario = 3: expected a string, found an integer"),
         ("speed = 3", "process[0] (imu).sim.speed = 3: unknown key in the sim table (allowed: scenario, preset, seed, device_errors)"),
     ];

@@ -115,11 +115,7 @@ fn a_short_bench_run_reports_every_figure_and_cleans_up() {
             .find(|h| h["from"] == from && h["to"] == to)
             .unwrap_or_else(|| panic!("no hop {from} → {to}"))
     };
-    for (from, to) in [
-        ("imu", "fusion"),
-        ("imu", "logger"),
-        ("complementary", "controller"),
-    ] {
+    for (from, to) in [("imu", "fusion"), ("imu", "logger"), ("mekf", "controller")] {
         let h = hop(from, to);
         let (count, rate) = (number(h, "count"), number(h, "rate_hz"));
         // The drivers run about --duration (started last, stopped first); stalls of a loaded
@@ -139,7 +135,7 @@ fn a_short_bench_run_reports_every_figure_and_cleans_up() {
     // command it computed from a fresh state traces back to an IMU sample.
     quantiles(&report["sample_to_command_ns"], "sample_to_command_ns");
     assert!(number(&report["sample_to_command_ns"], "count") > 0.0);
-    assert_eq!(hop("complementary", "controller")["reader"], "woken");
+    assert_eq!(hop("mekf", "controller")["reader"], "woken");
     assert_eq!(hop("imu", "logger")["reader"], "own schedule");
     let ticks = &report["ticks"];
     assert_eq!(

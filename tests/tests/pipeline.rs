@@ -59,7 +59,8 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
         ("/fused/gravity_kf", 100.0),
         ("/fused/lns", 100.0),
         ("/fused/error_state", 100.0),
-        // A command per state of the controller's estimator (complementary, 200 Hz).
+        ("/fused/mekf", 200.0),
+        // A command per state of the controller's estimator (mekf, 200 Hz).
         ("/command/controller", 200.0),
         ("/health/health", 1.0),
         ("/truth/imu", 200.0),
@@ -113,7 +114,7 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
     }
 
     // Every estimator's states are finite throughout, and name their estimator.
-    for estimator in ["complementary", "gravity_kf", "lns", "error_state"] {
+    for estimator in ["complementary", "gravity_kf", "lns", "error_state", "mekf"] {
         for m in &log.topics[&format!("/fused/{estimator}")] {
             assert_eq!(m.json["estimator"], estimator);
             let numbers = [
@@ -150,7 +151,7 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
     let Role::Sensor(imu) = &config.process("imu").unwrap().role else {
         panic!("the default's imu is a sensor")
     };
-    let trajectory = imu.sim.scenario.trajectory();
+    let trajectory = imu.sim.scenario.trajectory(imu.sim.seed);
     let euler_at = |t: f64| {
         let e = trajectory.truth(t).euler_rad;
         [e.x, e.y, e.z]

@@ -29,7 +29,7 @@ impl SimSource {
     /// The sensor of process `name`, sampled at `rate_hz`, on the motion epoch `epoch_ns`.
     pub fn new(name: &str, settings: &SimSettings, rate_hz: f64, epoch_ns: u64) -> Self {
         Self {
-            trajectory: settings.scenario.trajectory(),
+            trajectory: settings.scenario.trajectory(settings.seed),
             sensor: SimSensor::new(
                 settings.preset.settings(),
                 name,
@@ -103,7 +103,7 @@ mod tests {
         let Measurement::Magnetometer(m) = m else {
             panic!()
         };
-        let expected = Scenario::Tilt.trajectory().truth(motion_time(epoch, t));
+        let expected = Scenario::Tilt.trajectory(1).truth(motion_time(epoch, t));
         let field = nalgebra::Vector3::from(m.field_ut);
         let truth_field = expected.attitude.inverse() * shmfusion_sim::environment::earth_field();
         assert!(

@@ -10,10 +10,15 @@
 //! optimum τ balances the accelerometer's white noise against the gyro's angle random walk,
 //! eq. 5.17: `τ = v_VRW/(g·θ_ARW)`. Angles are blended through their wrapped difference, so roll
 //! and yaw pass ±180° without a jump.
+//!
+//! [`ComplementaryFilter`] is eq. 5.18 on the rotation group rather than per Euler angle (so
+//! large, fast, combined swings neither couple through the Euler rates nor meet their pitch
+//! singularity), with an integral branch that learns the gyro bias and a gate that keeps linear
+//! acceleration out of tilt and heading; see its documentation.
 
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
 
-use crate::attitude::{euler_rates, tilt_from_specific_force, wrap_pi, yaw_from_magnetic_field};
+use crate::attitude::{tilt_from_specific_force, wrap_pi, yaw_from_magnetic_field};
 
 /// The blending gain of eq. 5.18 for time constant `tau_s` and step `t0_s`.
 pub fn gain(tau_s: f64, t0_s: f64) -> f64 {
@@ -45,16 +50,24 @@ pub fn blend(previous: f64, rate: f64, reference: f64, t0_s: f64, k: f64) -> f64
 pub struct ComplementarySettings {
     /// Time constant τ of the low- and high-pass pair, s.
     pub tau_s: f64,
+    /// Time constant of the gyro-bias estimate: the integral branch of the feedback learns a
+    /// constant gyro bias over about this long (it is the loop's slow pole, k_p/k_i), s.
+    /// Long against τ, so the angles keep the first-order response of eq. 5.18.
+    pub bias_tau_s: f64,
+    /// Largest gyro bias the estimate may reach, rad/s (a bias beyond it is a fault, not
+    /// something to learn).
+    pub max_bias_rad_s: f64,
     /// Steps longer than this (a gap in the IMU stream) re-initialise from the references
     /// instead of integrating a rate over the gap, s.
     pub max_step_s: f64,
-    /// Acceleration gate: when the accelerometer's roll or pitch differs from the
+    /// Acceleration gate: when the accelerometer's gravity direction differs from the
     /// gyro-propagated one by more than this, the body is accelerating and the references are
     /// not blended in (neither tilt nor the magnetometer's heading, whose tilt compensation would
     /// carry the tilt error times the tangent of the magnetic dip, 2.5 at Kyiv), rad.
     pub accel_gate_rad: f64,
-    /// After this long with every sample gated the references are blended in again, whatever
-    /// they say, so a filter that drifted away recovers, s.
+    /// After this long with every sample gated the filter is taken to have drifted: the
+    /// references are blended in again, whatever they say, until they agree within half the
+    /// gate, s.
     pub max_gated_s: f64,
 }
 
@@ -62,6 +75,11 @@ impl Default for ComplementarySettings {
     fn default() -> Self {
         Self {
             tau_s: 0.5,
+            // Sixty times τ at the default: the bias loop barely touches the angles' response,
+            // and an MPU-6050's bias instability (0.002 °/s over ~100 s) is still followed.
+            bias_tau_s: 30.0,
+            // 5 °/s: ten times an uncalibrated MPU-6050's typical zero-rate offset at 25 °C.
+            max_bias_rad_s: 5f64.to_radians(),
             max_step_s: 0.5,
             // Eight times an MPU-6050's per-sample tilt noise at 200 Hz (0.23°): noise is never
             // gated, an acceleration of 0.35 m/s² is.
@@ -82,23 +100,46 @@ pub struct Euler {
     pub yaw: f64,
 }
 
+impl Euler {
+    /// The Z-Y-X angles of a body → ENU attitude.
+    pub fn of(q: &UnitQuaternion<f64>) -> Self {
+        let (roll, pitch, yaw) = q.euler_angles();
+        Self { roll, pitch, yaw }
+    }
+}
+
 /// The complementary filter's state.
+///
+/// The attitude is a quaternion, propagated by the gyro over each step with the rotation of the
+/// step's mean rate and its coning term (exact to second order for rates sampled at instants),
+/// and pulled toward the references by eq. 5.18's fraction 1 − k of their difference: tilt by
+/// the rotation that takes the predicted gravity direction to the measured one, heading by the
+/// tilt-compensated magnetometer's yaw difference about the vertical. The same corrections,
+/// integrated, learn the gyro bias (a proportional-integral feedback; the proportional branch
+/// alone is eq. 5.18). For small angles about level the angles follow eq. 5.18 exactly.
 #[derive(Debug, Clone)]
 pub struct ComplementaryFilter {
     settings: ComplementarySettings,
-    angles: Euler,
+    attitude: UnitQuaternion<f64>,
+    bias: Vector3<f64>,
     last_time_s: Option<f64>,
+    last_rate: Vector3<f64>,
     /// How long every sample has been gated, s.
     gated_for_s: f64,
+    /// Blending everything in until the references agree again (after `max_gated_s`).
+    recovering: bool,
 }
 
 impl ComplementaryFilter {
     pub fn new(settings: ComplementarySettings) -> Self {
         Self {
             settings,
-            angles: Euler::default(),
+            attitude: UnitQuaternion::identity(),
+            bias: Vector3::zeros(),
             last_time_s: None,
+            last_rate: Vector3::zeros(),
             gated_for_s: 0.0,
+            recovering: false,
         }
     }
 
@@ -108,7 +149,17 @@ impl ComplementaryFilter {
 
     /// The current estimate; meaningless until [`Self::is_initialised`].
     pub fn angles(&self) -> Euler {
-        self.angles
+        Euler::of(&self.attitude)
+    }
+
+    /// The attitude, body → ENU.
+    pub fn attitude(&self) -> UnitQuaternion<f64> {
+        self.attitude
+    }
+
+    /// The estimated gyro bias, rad/s (subtract it from a reading).
+    pub fn bias(&self) -> Vector3<f64> {
+        self.bias
     }
 
     pub fn is_initialised(&self) -> bool {
@@ -137,43 +188,72 @@ impl ComplementaryFilter {
             return false;
         }
         match step {
-            Some(t0) if t0 <= self.settings.max_step_s => {
-                let a = self.angles;
-                let rates = euler_rates(a.roll, a.pitch, w);
-                let deviation = wrap_pi(roll_a - (a.roll + t0 * rates.x))
-                    .abs()
-                    .max((pitch_a - (a.pitch + t0 * rates.y)).abs());
-                let gated = deviation > self.settings.accel_gate_rad
-                    && self.gated_for_s < self.settings.max_gated_s;
-                self.gated_for_s = if gated { self.gated_for_s + t0 } else { 0.0 };
-                // A gated sample is the gyro alone: k = 1 in eq. 5.18.
-                let k = if gated {
-                    1.0
-                } else {
-                    gain(self.settings.tau_s, t0)
-                };
-                let roll = blend(a.roll, rates.x, roll_a, t0, k);
-                let pitch = blend(a.pitch, rates.y, pitch_a, t0, k);
-                let yaw = match m.and_then(|m| yaw_from_magnetic_field(m, roll, pitch)) {
-                    Some(yaw_m) => blend(a.yaw, rates.z, yaw_m, t0, k),
-                    None => wrap_pi(a.yaw + t0 * rates.z),
-                };
-                self.angles = Euler { roll, pitch, yaw };
-            }
+            Some(t0) if t0 <= self.settings.max_step_s => self.step(t0, f, w, m),
             // First sample, or after a gap: start from the references.
             _ => {
                 let yaw = m
                     .and_then(|m| yaw_from_magnetic_field(m, roll_a, pitch_a))
-                    .unwrap_or(self.angles.yaw);
-                self.angles = Euler {
-                    roll: roll_a,
-                    pitch: pitch_a,
-                    yaw,
-                };
+                    .unwrap_or_else(|| self.angles().yaw);
+                self.attitude = UnitQuaternion::from_euler_angles(roll_a, pitch_a, yaw);
+                self.gated_for_s = 0.0;
+                self.recovering = false;
             }
         }
+        self.last_rate = *w;
         self.last_time_s = Some(time_s);
         true
+    }
+
+    /// One step of `t0` seconds ending at a sample whose references are usable.
+    fn step(&mut self, t0: f64, f: &Vector3<f64>, w: &Vector3<f64>, m: Option<&Vector3<f64>>) {
+        // The step's rotation from the rates at its two ends: mean rate plus coning.
+        let (w0, w1) = (self.last_rate - self.bias, w - self.bias);
+        let rotation = (w0 + w1) * (0.5 * t0) + w0.cross(&w1) * (t0 * t0 / 12.0);
+        let predicted = self.attitude * UnitQuaternion::from_scaled_axis(rotation);
+
+        // The rotation (body frame) taking the predicted gravity direction to the measured one.
+        let measured_up = f.normalize();
+        let predicted_up = predicted.inverse_transform_vector(&Vector3::z());
+        let cross = measured_up.cross(&predicted_up);
+        let angle = cross.norm().atan2(measured_up.dot(&predicted_up));
+        let tilt_error = if cross.norm() > 1e-12 {
+            cross * (angle / cross.norm())
+        } else {
+            Vector3::zeros()
+        };
+        let s = &self.settings;
+        if self.recovering && angle < 0.5 * s.accel_gate_rad {
+            self.recovering = false;
+        }
+        let gated = angle > s.accel_gate_rad && !self.recovering;
+        self.gated_for_s = if gated { self.gated_for_s + t0 } else { 0.0 };
+        if self.gated_for_s > s.max_gated_s {
+            self.recovering = true;
+            self.gated_for_s = 0.0;
+        }
+        if gated {
+            // The gyro alone: k = 1 in eq. 5.18.
+            self.attitude = predicted;
+            return;
+        }
+        let blend = 1.0 - gain(s.tau_s, t0);
+        let tilted = predicted * UnitQuaternion::from_scaled_axis(tilt_error * blend);
+        // Heading: the tilt-compensated field's yaw against the estimate's, about the vertical.
+        let level = Euler::of(&tilted);
+        let heading_error = m
+            .and_then(|m| yaw_from_magnetic_field(m, level.roll, level.pitch))
+            .map_or(0.0, |yaw_m| wrap_pi(yaw_m - level.yaw));
+        self.attitude =
+            UnitQuaternion::from_scaled_axis(Vector3::z() * (heading_error * blend)) * tilted;
+        // The integral branch: the corrections' rate, in body axes, is what the bias adds.
+        let vertical = self.attitude.inverse_transform_vector(&Vector3::z());
+        let error_rate = (tilt_error + vertical * heading_error) * (blend / t0);
+        let ki_t0 = t0 / s.bias_tau_s;
+        self.bias -= error_rate * ki_t0;
+        let norm = self.bias.norm();
+        if norm > s.max_bias_rad_s {
+            self.bias *= s.max_bias_rad_s / norm;
+        }
     }
 }
 

@@ -11,6 +11,7 @@ pub mod gravity_kf;
 pub mod grouped_average;
 pub mod kalman;
 pub mod lns;
+pub mod mekf;
 pub mod plausibility;
 pub mod prefilter;
 pub mod range;

@@ -23,7 +23,7 @@ fn run(seed: u64) -> (f64, f64, f64) {
             settings: Preset::Hmc5883l.settings(),
         },
     ];
-    let simulation = Simulation::new(Scenario::Manoeuvre.trajectory(), rig, seed, false, 60.0);
+    let simulation = Simulation::new(Scenario::Manoeuvre.trajectory(seed), rig, seed, false, 60.0);
     let mut filter = ErrorStateEkf::new(ErrorStateSettings::default());
     let (mut max_tilt, mut tilt_squares, mut max_yaw, mut count) = (0.0f64, 0.0, 0.0f64, 0u32);
     for record in simulation {

@@ -17,7 +17,7 @@ const MOTION_S: f64 = 10.0;
 
 /// The position error after 10 s of motion and the worst roll/pitch error (rad) while moving.
 fn run(scenario: Scenario, seed_number: u64, kinematics: Kinematics) -> (f64, f64) {
-    let trajectory = scenario.trajectory();
+    let trajectory = scenario.trajectory(1);
     let mut imu = SimSensor::new(Preset::Mpu6050.settings(), "imu", seed_number, true);
     let (accel_model, gyro_model) = (seed::accel_mpu6050(), seed::gyro_mpu6050());
     let mut lns = LnsFilter::new(LnsSettings {

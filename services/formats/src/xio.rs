@@ -73,6 +73,18 @@ fn check_header(line: &str) -> Result<(), LineError> {
     Ok(())
 }
 
+/// One data row written for an IMU sample and the magnetometer field (µT) of the same instant:
+/// what [`parse_row`] reads back (numbers in Rust's shortest round-trip form).
+pub fn format_row(imu: &ImuSample, field_ut: [f64; 3]) -> String {
+    let w = imu.angular_rate_rad_s.map(f64::to_degrees);
+    let f = imu.specific_force_m_s2.map(|x| x / STANDARD_GRAVITY);
+    let t_s = imu.header.sample_ns as f64 * 1e-9;
+    let values = [t_s, w[0], w[1], w[2], f[0], f[1], f[2]]
+        .into_iter()
+        .chain(field_ut);
+    values.map(|v| v.to_string()).collect::<Vec<_>>().join(",")
+}
+
 /// One data row: the IMU sample and the magnetometer sample of the same instant.
 pub fn parse_row(line: &str) -> Result<(ImuSample, MagSample), LineError> {
     let fields = Fields::split(line, &COLUMNS)?;
@@ -133,6 +145,25 @@ mod tests {
         assert!(err.message.contains("expected 10"), "{err}");
         let err = parse_row("0,1,2,nan,4,5,6,7,8,9").unwrap_err();
         assert!(err.message.contains("finite"), "{err}");
+    }
+
+    #[test]
+    fn a_written_row_reads_back() {
+        let mut imu = ImuSample {
+            header: header_at(1_250_000_000),
+            specific_force_m_s2: [0.5, -1.25, 9.7],
+            angular_rate_rad_s: [0.01, -0.2, 3.0],
+            temperature_c: 25.0,
+        };
+        imu.header.seq = 3;
+        let row = format_row(&imu, [18.0, -2.5, -45.0]);
+        let (back, mag) = parse_row(&row).unwrap();
+        assert_eq!(back.header.sample_ns, 1_250_000_000);
+        for i in 0..3 {
+            assert!((back.specific_force_m_s2[i] - imu.specific_force_m_s2[i]).abs() < 1e-12);
+            assert!((back.angular_rate_rad_s[i] - imu.angular_rate_rad_s[i]).abs() < 1e-12);
+        }
+        assert_eq!(mag.field_ut, [18.0, -2.5, -45.0]);
     }
 
     #[test]

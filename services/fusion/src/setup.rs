@@ -15,6 +15,7 @@ use shmfusion_estimators::error_state::ErrorStateSettings;
 use shmfusion_estimators::gravity_kf::GravityKfSettings;
 use shmfusion_estimators::lns::ground::GroundLnsSettings;
 use shmfusion_estimators::lns::{LnsModel, LnsSettings};
+use shmfusion_estimators::mekf::MekfSettings;
 use shmfusion_estimators::prefilter::{
     DiagnosticSettings, Extrapolation as FilterExtrapolation, PrefilterSettings as Filter,
 };
@@ -160,6 +161,12 @@ fn estimator_spec(configured: &shmfusion_config::EstimatorSettings) -> Estimator
                     ))
                 }
             }
+        }
+        EstimatorMethod::Mekf(noise) => {
+            let mut s = MekfSettings::default();
+            set(&mut s.gyro_noise, noise.gyro_noise);
+            set(&mut s.accel_noise, noise.accel_noise);
+            Method::Mekf(s)
         }
         EstimatorMethod::ErrorState(e) => {
             let mut s = ErrorStateSettings::default();

@@ -505,7 +505,7 @@ mod tests {
 
     fn csv_of(seed: u64) -> (Vec<SimRecord>, Vec<u8>) {
         let records: Vec<_> =
-            Simulation::new(Scenario::Manoeuvre.trajectory(), rig(), seed, true, 3.0).collect();
+            Simulation::new(Scenario::Manoeuvre.trajectory(seed), rig(), seed, true, 3.0).collect();
         let mut writer = SimCsvWriter::new(Vec::new()).unwrap();
         for r in &records {
             writer.write(r).unwrap();

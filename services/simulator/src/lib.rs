@@ -3,6 +3,7 @@
 //!
 //! * [`trajectory`] / [`scenario`]: closed-form motion with [`Truth`] (attitude, body rate,
 //!   specific force, velocity, position), built-in scenarios and scripted segment lists;
+//!   [`handheld`]: random handheld-style swings and acceleration bursts from a seed;
 //! * [`noise`]: the per-axis random errors (turn-on bias, white noise, Markov bias instability,
 //!   random walk, temperature coefficient), discretised exactly for any step;
 //! * [`triaxial`]: the deterministic device errors through the §6.3 calibration model, with
@@ -17,6 +18,7 @@ pub mod climate;
 pub mod csv;
 pub mod environment;
 pub mod gnss;
+pub mod handheld;
 pub mod imu;
 pub mod magnetometer;
 pub mod noise;

@@ -3,6 +3,7 @@
 
 use std::f64::consts::PI;
 
+use crate::handheld::Handheld;
 use crate::trajectory::{Segment, Trajectory, Vibration};
 
 /// A built-in trajectory.
@@ -21,6 +22,12 @@ pub enum Scenario {
     /// 45°, 90° (the base oscillation of the dissertation's drift study, appendix Ц), plus 1 mm
     /// of vertical motion at 5 Hz.
     Vibration,
+    /// A device turned about in the hand: random roll, pitch and yaw swings (±35°, ±25°, ±150°
+    /// at 0.03–0.25 Hz) drawn from the seed, about a fixed point.
+    Handheld,
+    /// The handheld swings with bursts of linear acceleration (0.2–0.4 g, 0.5–2 s, one every
+    /// 6 s) in random directions.
+    HandheldBursts,
 }
 
 impl Scenario {
@@ -31,16 +38,20 @@ impl Scenario {
             Scenario::Straight => "straight",
             Scenario::Manoeuvre => "manoeuvre",
             Scenario::Vibration => "vibration",
+            Scenario::Handheld => "handheld",
+            Scenario::HandheldBursts => "handheld-bursts",
         }
     }
 
-    pub fn all() -> [Scenario; 5] {
+    pub fn all() -> [Scenario; 7] {
         [
             Scenario::Static,
             Scenario::Tilt,
             Scenario::Straight,
             Scenario::Manoeuvre,
             Scenario::Vibration,
+            Scenario::Handheld,
+            Scenario::HandheldBursts,
         ]
     }
 
@@ -53,7 +64,9 @@ impl Scenario {
         Scenario::all().iter().map(|s| s.name()).collect()
     }
 
-    pub fn trajectory(self) -> Trajectory {
+    /// The trajectory; `seed` draws the motion of the random scenarios (handheld) and is
+    /// ignored by the others.
+    pub fn trajectory(self, seed: u64) -> Trajectory {
         let rest = |duration_s| Segment {
             duration_s,
             ..Default::default()
@@ -120,8 +133,15 @@ impl Scenario {
                 };
                 vec![rest(60.0)]
             }
+            Scenario::Handheld | Scenario::HandheldBursts => vec![rest(60.0)],
         };
-        Trajectory::new(segments, 0.0, true, vibration).expect("built-in scenarios are valid")
+        let trajectory =
+            Trajectory::new(segments, 0.0, true, vibration).expect("built-in scenarios are valid");
+        match self {
+            Scenario::Handheld => trajectory.with_handheld(Handheld::random(seed, false)),
+            Scenario::HandheldBursts => trajectory.with_handheld(Handheld::random(seed, true)),
+            _ => trajectory,
+        }
     }
 }
 
@@ -134,7 +154,8 @@ mod tests {
         for s in Scenario::all() {
             assert_eq!(Scenario::from_name(s.name()), Some(s));
             if s != Scenario::Vibration {
-                let t = s.trajectory().truth(1.0);
+                // (the handheld ones rest for their first 3 s)
+                let t = s.trajectory(1).truth(1.0);
                 assert!(t.angular_rate_rad_s.norm() < 1e-12 && t.velocity_m_s.norm() < 1e-12);
             }
         }
@@ -142,7 +163,7 @@ mod tests {
 
     #[test]
     fn the_manoeuvre_turns_and_stops() {
-        let t = Scenario::Manoeuvre.trajectory();
+        let t = Scenario::Manoeuvre.trajectory(1);
         let end = t.truth(t.cycle_s() - 1.0);
         assert!(end.velocity_m_s.norm() < 1e-9, "{}", end.velocity_m_s);
         // 90° left, S-curve net 0, 180° right: net −90°.

@@ -14,6 +14,7 @@ use std::f64::consts::TAU;
 use nalgebra::{Complex, UnitQuaternion, Vector3};
 
 use crate::environment::GRAVITY_M_S2;
+use crate::handheld::Handheld;
 use crate::truth::Truth;
 
 /// One piece of the path.
@@ -88,6 +89,8 @@ pub struct Trajectory {
     end: Start,
     repeat: bool,
     vibration: Vibration,
+    /// Handheld swings and bursts on top of the path.
+    handheld: Option<Handheld>,
 }
 
 impl Trajectory {
@@ -164,7 +167,14 @@ impl Trajectory {
             end: start,
             repeat,
             vibration,
+            handheld: None,
         })
+    }
+
+    /// This trajectory with `handheld`'s swings and bursts added to it.
+    pub fn with_handheld(mut self, handheld: Handheld) -> Self {
+        self.handheld = Some(handheld);
+        self
     }
 
     /// Length of one pass through the segments, s.
@@ -203,6 +213,15 @@ impl Trajectory {
             path.acceleration.im,
             -a_h * wh * wh * (wh * t_s).sin(),
         );
+        let (mut position, mut velocity, mut acceleration) = (position, velocity, acceleration);
+        if let Some(handheld) = &self.handheld {
+            let h = handheld.state(t_s);
+            euler += h.euler;
+            euler_rates += h.euler_rates;
+            position += h.position;
+            velocity += h.velocity;
+            acceleration += h.acceleration;
+        }
         let attitude = UnitQuaternion::from_euler_angles(euler.x, euler.y, euler.z);
         let specific_force =
             attitude.inverse() * (acceleration + Vector3::new(0.0, 0.0, GRAVITY_M_S2));
@@ -323,7 +342,7 @@ mod tests {
     fn every_scenario_is_kinematically_consistent() {
         let h = 1e-5;
         for scenario in Scenario::all() {
-            let trajectory = scenario.trajectory();
+            let trajectory = scenario.trajectory(1);
             for i in 0..600 {
                 let t = 0.0137 + i as f64 * 0.173;
                 let (a, b, c) = (

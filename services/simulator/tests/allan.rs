@@ -67,7 +67,13 @@ fn a_static_record_gives_back_the_configured_density_and_bias_instability() {
         rate_hz: RATE_HZ,
         settings: Preset::Mpu6050.settings(),
     }];
-    let simulation = Simulation::new(Scenario::Static.trajectory(), rig, 2018, false, DURATION_S);
+    let simulation = Simulation::new(
+        Scenario::Static.trajectory(2018),
+        rig,
+        2018,
+        false,
+        DURATION_S,
+    );
     let mut estimators: Vec<Overlapping> = (0..6)
         .map(|_| Overlapping::new(1.0 / RATE_HZ, 10, DEFAULT_LEVEL_CAPACITY))
         .collect();

@@ -23,7 +23,7 @@ fn rig(magnetometer_hz: f64) -> Vec<RigSensor> {
 
 fn records(seed: u64, magnetometer_hz: f64) -> Vec<SimRecord> {
     Simulation::new(
-        Scenario::Manoeuvre.trajectory(),
+        Scenario::Manoeuvre.trajectory(1),
         rig(magnetometer_hz),
         seed,
         true,

@@ -23,7 +23,7 @@ fn run(gnss: GnssSettings, ranger: RangerSettings, duration_s: f64) -> Vec<SimRe
             settings: SensorSettings::Ultrasonic(ranger),
         },
     ];
-    Simulation::new(Scenario::Manoeuvre.trajectory(), rig, 3, false, duration_s).collect()
+    Simulation::new(Scenario::Manoeuvre.trajectory(3), rig, 3, false, duration_s).collect()
 }
 
 #[test]
@@ -75,7 +75,7 @@ fn the_gnss_errors_follow_the_budget() {
         settings: SensorSettings::Gnss(settings),
     }];
     let records: Vec<_> =
-        Simulation::new(Scenario::Static.trajectory(), rig, 5, false, 40_000.0).collect();
+        Simulation::new(Scenario::Static.trajectory(5), rig, 5, false, 40_000.0).collect();
     let (mut north, mut speed) = (0.0, 0.0);
     for r in &records {
         let Measurement::Gnss(fix) = r.measurement else {

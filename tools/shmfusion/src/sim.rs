@@ -3,19 +3,21 @@
 //! The same seed gives the same bytes.
 
 use std::fs::File;
-use std::io::BufWriter;
+use std::io::{BufWriter, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Context;
 use shmfusion_config::{load_script, Config, Source};
+use shmfusion_formats::xio;
 use shmfusion_runtime::process::EXIT_CONFIG;
 use shmfusion_sim::csv::SimCsvWriter;
-use shmfusion_sim::{RigSensor, Scenario, Simulation};
+use shmfusion_sim::{Measurement, RigSensor, Scenario, Simulation};
 
 #[derive(Debug, clap::Args)]
 pub struct SimArgs {
-    /// Trajectory: static, tilt, straight, manoeuvre, vibration, or a script file ending in .toml
+    /// Trajectory: static, tilt, straight, manoeuvre, vibration, handheld, handheld-bursts, or a
+    /// script file ending in .toml
     /// (default: the IMU's scenario in the configuration).
     #[arg(long)]
     pub scenario: Option<String>,
@@ -28,6 +30,11 @@ pub struct SimArgs {
     /// Where to write the CSV.
     #[arg(long)]
     pub output: PathBuf,
+    /// Also write the IMU samples, each with the newest magnetometer field (zeros before the
+    /// first), as an x-io sensor CSV (what `replay --format xio`, imufusion and the `ahrs`
+    /// package read).
+    #[arg(long)]
+    pub xio: Option<PathBuf>,
     /// Apply the devices' deterministic calibration errors (default: as configured).
     #[arg(long)]
     pub device_errors: Option<bool>,
@@ -77,8 +84,9 @@ fn plan(args: &SimArgs) -> anyhow::Result<Plan> {
             config.origin
         );
     };
+    let seed = args.seed.unwrap_or(first.sim.seed);
     let trajectory = match &args.scenario {
-        None => first.sim.scenario.trajectory(),
+        None => first.sim.scenario.trajectory(seed),
         Some(name) if name.ends_with(".toml") => load_script(name.as_ref())?,
         Some(name) => Scenario::from_name(name)
             .with_context(|| {
@@ -87,9 +95,8 @@ fn plan(args: &SimArgs) -> anyhow::Result<Plan> {
                     Scenario::names().join(", ")
                 )
             })?
-            .trajectory(),
+            .trajectory(seed),
     };
-    let seed = args.seed.unwrap_or(first.sim.seed);
     let device_errors = args.device_errors.unwrap_or(first.sim.device_errors);
     let rig: Vec<RigSensor> = sensors
         .iter()
@@ -117,16 +124,26 @@ fn write(plan: Plan, args: &SimArgs) -> anyhow::Result<()> {
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} samples {eta} left")
             .expect("the template is valid"),
     );
+    let mut xio = match &args.xio {
+        Some(path) => Some(XioWriter::create(path)?),
+        None => None,
+    };
     let mut count = 0u64;
     for record in plan.simulation {
         writer
             .write(&record)
             .with_context(|| with_path("cannot write"))?;
+        if let Some(xio) = &mut xio {
+            xio.write(&record.measurement)?;
+        }
         count += 1;
         progress.set_position(count);
     }
     progress.finish_and_clear();
     writer.finish().with_context(|| with_path("cannot write"))?;
+    if let Some(xio) = xio {
+        xio.finish()?;
+    }
     println!(
         "{} samples, {} s simulated → {}",
         count,
@@ -134,4 +151,41 @@ fn write(plan: Plan, args: &SimArgs) -> anyhow::Result<()> {
         path.display()
     );
     Ok(())
+}
+
+/// The x-io copy of a simulation: one row per IMU sample with the newest magnetometer field.
+struct XioWriter {
+    path: PathBuf,
+    out: BufWriter<File>,
+    field_ut: [f64; 3],
+}
+
+impl XioWriter {
+    fn create(path: &std::path::Path) -> anyhow::Result<Self> {
+        let with_path = |what: &str| format!("{}: {what}", path.display());
+        let file = File::create(path).with_context(|| with_path("cannot create"))?;
+        let mut out = BufWriter::new(file);
+        writeln!(out, "{}", xio::COLUMNS.join(",")).with_context(|| with_path("cannot write"))?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            out,
+            field_ut: [0.0; 3],
+        })
+    }
+
+    fn write(&mut self, measurement: &Measurement) -> anyhow::Result<()> {
+        match measurement {
+            Measurement::Magnetometer(m) => self.field_ut = m.field_ut,
+            Measurement::Imu(imu) => writeln!(self.out, "{}", xio::format_row(imu, self.field_ut))
+                .with_context(|| format!("{}: cannot write", self.path.display()))?,
+            _ => {}
+        }
+        Ok(())
+    }
+
+    fn finish(mut self) -> anyhow::Result<()> {
+        self.out
+            .flush()
+            .with_context(|| format!("{}: cannot write", self.path.display()))
+    }
 }

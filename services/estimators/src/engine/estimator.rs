@@ -68,6 +68,7 @@ pub enum Method {
     GravityKf(crate::gravity_kf::GravityKfSettings),
     Lns(crate::lns::LnsModel),
     ErrorState(crate::error_state::ErrorStateSettings),
+    Mekf(crate::mekf::MekfSettings),
     /// An estimator made by a function, for the engine's own tests.
     #[cfg(test)]
     Test(fn() -> Box<dyn Estimator>),
@@ -86,6 +87,7 @@ impl Method {
                 Box::new(adapters::error_state::ErrorStateAdapter::ground_lns(s))
             }
             Method::ErrorState(s) => Box::new(adapters::error_state::ErrorStateAdapter::new(s)),
+            Method::Mekf(s) => Box::new(adapters::mekf::Mekf::new(s)),
             #[cfg(test)]
             Method::Test(make) => make(),
         }

@@ -1,7 +1,8 @@
 //! The complementary filter (§5.3, eq. 5.18) behind the engine's interface: every IMU sample is
 //! one filter step, with the newest magnetometer field if it is recent enough.
 
-use crate::attitude::{euler_rates, wrap_pi};
+use nalgebra::UnitQuaternion;
+
 use crate::complementary::{ComplementaryFilter, ComplementarySettings, Euler};
 use crate::engine::estimate::Estimate;
 use crate::engine::estimator::{ComplementaryConfig, Estimator, Handled};
@@ -71,20 +72,15 @@ impl Estimator for Complementary {
         }
     }
 
-    /// The filter's angles refer to the newest IMU sample; they are carried forward to the tick
-    /// with that sample's rate (at most `MAX_EXTRAPOLATION_S`), so every estimate refers to
+    /// The filter's attitude refers to the newest IMU sample; it is carried forward to the tick
+    /// with that sample's bias-corrected rate (at most `MAX_EXTRAPOLATION_S`), so every estimate refers to
     /// its own tick time.
     fn estimate(&mut self, t_s: f64) -> Option<Estimate> {
         let imu = self.newest_imu?;
         let ahead_s = (t_s - imu.t_s).clamp(0.0, MAX_EXTRAPOLATION_S);
-        let a = self.filter.angles();
-        let rates = euler_rates(a.roll, a.pitch, &imu.angular_rate);
-        let euler = Euler {
-            roll: wrap_pi(a.roll + rates.x * ahead_s),
-            pitch: wrap_pi(a.pitch + rates.y * ahead_s),
-            yaw: wrap_pi(a.yaw + rates.z * ahead_s),
-        };
-        let mut estimate = Estimate::attitude_only(t_s, euler, imu.angular_rate);
+        let rate = imu.angular_rate - self.filter.bias();
+        let q = self.filter.attitude() * UnitQuaternion::from_scaled_axis(rate * ahead_s);
+        let mut estimate = Estimate::attitude_only(t_s, Euler::of(&q), rate);
         estimate.set_acceleration_from(&imu.specific_force);
         if let Some(variance) = self.attitude_variance {
             estimate.covariance_diagonal[..3].fill(variance);

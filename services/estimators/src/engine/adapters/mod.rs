@@ -6,3 +6,4 @@ pub mod error_state;
 pub mod gravity_kf;
 mod imu_steps;
 pub mod lns;
+pub mod mekf;
