@@ -25,6 +25,7 @@ mod prefilter;
 mod process;
 mod script;
 mod sim_source;
+mod site;
 mod validate;
 mod write;
 
@@ -45,6 +46,7 @@ pub use model::{
 };
 pub use prefilter::{ChannelFilter, Extrapolation, PrefilterConfig, PREFILTER_CHANNELS};
 pub use script::{load_script, parse_script};
+pub use site::Site;
 
 /// The embedded default configuration: every sensor simulated, so it runs on any machine.
 pub const DEFAULT_TOML: &str = include_str!("../default.toml");

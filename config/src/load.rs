@@ -17,7 +17,7 @@ use crate::validate::{
 };
 use crate::{DEFAULT_TOML, EMBEDDED_ORIGIN};
 
-const TOP_LEVEL_KEYS: &[&str] = &["prefix", "log_dir", "polling_program", "process"];
+const TOP_LEVEL_KEYS: &[&str] = &["prefix", "log_dir", "polling_program", "site", "process"];
 
 /// Message when the file defines no process at all.
 const NO_PROCESS: &str = "at least one [[process]] table is required";
@@ -85,8 +85,16 @@ fn decode_root(root: &Section<'_>) -> Result<Config> {
     check_unique_estimators(&root.doc, &decoded)?;
     check_estimators(&root.doc, &decoded)?;
     let polling = crate::polling::decode(root, &mut decoded)?;
+    let site = crate::site::decode(root)?;
+    // One gravity: every simulated sensor's is the site's.
+    for entry in &mut decoded {
+        if let crate::model::Role::Sensor(sensor) = &mut entry.process.role {
+            sensor.sim.gravity_m_s2 = site.gravity_m_s2();
+        }
+    }
     Ok(Config {
         polling,
+        site,
         prefix: prefix.to_string(),
         log_dir: log_dir.into(),
         processes: decoded.into_iter().map(|entry| entry.process).collect(),

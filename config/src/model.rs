@@ -34,6 +34,8 @@ pub struct Config {
     pub processes: Vec<Process>,
     /// The top-level `polling_program`, when the sensors follow one.
     pub polling: Option<PollingSettings>,
+    /// Where the robot is: the local gravity of the simulator and every estimator.
+    pub site: crate::site::Site,
     /// The file this came from, or `<embedded default>`; repeated in every error.
     pub origin: String,
 }
@@ -234,6 +236,18 @@ pub struct SimSettings {
     /// Apply the device's deterministic calibration errors (scale, cross-axis, bias,
     /// g-sensitivity, hard and soft iron), which the fusion daemon's calibration undoes.
     pub device_errors: bool,
+    /// Local gravity, m/s²: the configuration's `[site]` (not a key of the sim table).
+    pub gravity_m_s2: f64,
+}
+
+impl SimSettings {
+    /// The trajectory this sensor follows: the scenario (drawn from the seed when random)
+    /// under the site's gravity.
+    pub fn trajectory(&self) -> Trajectory {
+        self.scenario
+            .trajectory(self.seed)
+            .with_gravity(self.gravity_m_s2)
+    }
 }
 
 /// The trajectory of a simulation.

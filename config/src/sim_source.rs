@@ -87,6 +87,7 @@ impl SimSettings {
                 .expect("every sensor kind has a preset"),
             seed: DEFAULT_SIM_SEED,
             device_errors: false,
+            gravity_m_s2: shmfusion_estimators::gravity::default_gravity(),
         }
     }
 }

@@ -21,6 +21,7 @@ struct File<'a> {
     /// As resolved, so that the written file finds the program from wherever it is read.
     #[serde(skip_serializing_if = "Option::is_none")]
     polling_program: Option<String>,
+    site: &'a crate::site::Site,
     process: Vec<ProcessTable<'a>>,
 }
 
@@ -192,6 +193,7 @@ impl Config {
                 .polling
                 .as_ref()
                 .map(|p| p.path.to_string_lossy().into_owned()),
+            site: &self.site,
             process: self
                 .processes
                 .iter()

@@ -29,7 +29,7 @@ impl SimSource {
     /// The sensor of process `name`, sampled at `rate_hz`, on the motion epoch `epoch_ns`.
     pub fn new(name: &str, settings: &SimSettings, rate_hz: f64, epoch_ns: u64) -> Self {
         Self {
-            trajectory: settings.scenario.trajectory(settings.seed),
+            trajectory: settings.trajectory(),
             sensor: SimSensor::new(
                 settings.preset.settings(),
                 name,

@@ -46,6 +46,8 @@ pub struct GravityKfSettings {
     /// Largest |‖f‖ − g| of a refused reading that counts towards divergence, m/s².
     pub max_gravity_deviation_m_s2: f64,
     pub limits: ImuLimits,
+    /// Local gravity, m/s².
+    pub gravity_m_s2: f64,
 }
 
 impl Default for GravityKfSettings {
@@ -60,6 +62,7 @@ impl Default for GravityKfSettings {
             // 0.1 g: beyond the noise and vibration of a body at rest or cruising, below the
             // centripetal acceleration of a fast turn.
             max_gravity_deviation_m_s2: 0.1 * crate::STANDARD_GRAVITY,
+            gravity_m_s2: crate::STANDARD_GRAVITY,
             limits: ImuLimits::default(),
         }
     }
@@ -179,7 +182,7 @@ impl GravityKf {
                 // Before this, a turntable spin on x-io's recording (0.8 g of centripetal
                 // acceleration for 6 s) was taken for divergence every 2 s, and each reset
                 // re-initialised the state from that acceleration: 15° of roll error.
-                let looks_like_gravity = (f.norm() - crate::STANDARD_GRAVITY).abs()
+                let looks_like_gravity = (f.norm() - self.settings.gravity_m_s2).abs()
                     <= self.settings.max_gravity_deviation_m_s2;
                 if looks_like_gravity {
                     self.status.rejected();

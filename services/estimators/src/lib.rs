@@ -7,6 +7,7 @@ pub mod calibration;
 pub mod complementary;
 pub mod engine;
 pub mod error_state;
+pub mod gravity;
 pub mod gravity_kf;
 pub mod grouped_average;
 pub mod kalman;

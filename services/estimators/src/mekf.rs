@@ -43,6 +43,10 @@ pub struct MekfSettings {
     pub gyro_noise: f64,
     /// Accelerometer white-noise density (velocity random walk), m/s²/√Hz.
     pub accel_noise: f64,
+    /// Relative error of the gyro's scale factors and alignment, one sigma: each step adds
+    /// its share of the turn, `(σ·|ω|·dt)²`, to the attitude's variance, so fast turning
+    /// trusts the gyro less.
+    pub gyro_scale_error: f64,
     /// Random walk of the gyro bias, rad/s/√s.
     pub gyro_bias_walk: f64,
     /// Random walk of the accelerometer bias, m/s²/√s.
@@ -75,12 +79,17 @@ impl Default for MekfSettings {
             accel_noise: 400e-6 * STANDARD_GRAVITY,
             // The bias instabilities (0.0024 °/s, 0.00047 m/s², over about 100 s) as walks that
             // reach them in 100 s; slow against the attitude's time constants.
+            // Between the seed's calibrated residual (0.2 %) and a factory-trimmed device's
+            // (a few per cent): trusting the gyro fully while it turns at 200 °/s would let a
+            // 1 % scale error tilt the estimate faster than gravity can pull it back.
+            gyro_scale_error: 0.005,
             gyro_bias_walk: 0.0024f64.to_radians() / 10.0,
             accel_bias_walk: 5e-4 / 10.0,
             // A calibrated device's residuals are 0.01 °/s and 0.005 m/s²; these are wide
-            // enough for a merely factory-trimmed one.
-            initial_gyro_bias: 0.5f64.to_radians(),
-            initial_accel_bias: 0.05,
+            // enough for a merely factory-trimmed one (too narrow a prior gates every
+            // gravity update once the body turns and its bias shows).
+            initial_gyro_bias: 1f64.to_radians(),
+            initial_accel_bias: 0.2,
             // An HMC5883L's noise at 100 Hz (0.7°) with its calibration residuals.
             heading_noise: 2f64.to_radians(),
             gravity_m_s2: STANDARD_GRAVITY,
@@ -250,8 +259,9 @@ impl Mekf {
             .copy_from(&(-r_mid * dt));
         let s = &self.settings;
         let mut q = Matrix9::zeros();
+        let turn = (s.gyro_scale_error * rotation.norm()).powi(2);
         for i in 0..3 {
-            q[(THETA + i, THETA + i)] = s.gyro_noise.powi(2) * dt;
+            q[(THETA + i, THETA + i)] = s.gyro_noise.powi(2) * dt + turn;
             q[(GYRO_BIAS + i, GYRO_BIAS + i)] = s.gyro_bias_walk.powi(2) * dt;
             q[(ACCEL_BIAS + i, ACCEL_BIAS + i)] = s.accel_bias_walk.powi(2) * dt;
         }

@@ -19,7 +19,6 @@ use shmfusion_estimators::mekf::MekfSettings;
 use shmfusion_estimators::prefilter::{
     DiagnosticSettings, Extrapolation as FilterExtrapolation, PrefilterSettings as Filter,
 };
-use shmfusion_estimators::STANDARD_GRAVITY;
 
 /// A calibration the configuration holds that cannot be used (the config crate refuses
 /// singular and non-finite models, so only a hand-built configuration gets here).
@@ -54,7 +53,11 @@ pub fn engine_settings(
     };
     let c = &fusion.calibration;
     let mut settings = EngineSettings {
-        estimators: fusion.estimators.iter().map(estimator_spec).collect(),
+        estimators: fusion
+            .estimators
+            .iter()
+            .map(|e| estimator_spec(e, config.site.gravity_m_s2()))
+            .collect(),
         calibration: Calibration {
             accelerometer: model("accelerometer", &c.accel, seed::accel_mpu6050)?,
             gyro: model("gyro", &c.gyro, seed::gyro_mpu6050)?,
@@ -135,12 +138,14 @@ fn set(slot: &mut f64, configured: Option<f64>) {
     }
 }
 
-fn estimator_spec(configured: &shmfusion_config::EstimatorSettings) -> EstimatorSpec {
+/// The engine's estimator of `configured`, under local gravity `g` (the configuration's site).
+fn estimator_spec(configured: &shmfusion_config::EstimatorSettings, g: f64) -> EstimatorSpec {
     let method = match &configured.method {
         EstimatorMethod::GravityKf(noise) => {
             let mut s = GravityKfSettings::default();
             set(&mut s.gyro_arw_rad_sqrt_s, noise.gyro_noise);
             set(&mut s.accel_noise_m_s2, noise.accel_noise);
+            s.gravity_m_s2 = g;
             Method::GravityKf(s)
         }
         EstimatorMethod::Lns(lns) => {
@@ -150,12 +155,14 @@ fn estimator_spec(configured: &shmfusion_config::EstimatorSettings) -> Estimator
                     let mut s = LnsSettings::default();
                     set(&mut s.gyro_noise_rad_sqrt_s, noise.gyro_noise);
                     set(&mut s.accel_noise_m_s2_sqrt_hz, noise.accel_noise);
+                    s.gravity_m_s2 = g;
                     Method::Lns(LnsModel::Dissertation(s))
                 }
                 LnsModelName::Ground => {
                     let mut base = ErrorStateSettings::default();
                     set(&mut base.imu_noise.gyro_noise_density, noise.gyro_noise);
                     set(&mut base.imu_noise.accel_noise_density, noise.accel_noise);
+                    base.gravity_m_s2 = g;
                     Method::Lns(LnsModel::Ground(
                         GroundLnsSettings::default().filter_settings(base),
                     ))
@@ -166,6 +173,7 @@ fn estimator_spec(configured: &shmfusion_config::EstimatorSettings) -> Estimator
             let mut s = MekfSettings::default();
             set(&mut s.gyro_noise, noise.gyro_noise);
             set(&mut s.accel_noise, noise.accel_noise);
+            s.gravity_m_s2 = g;
             Method::Mekf(s)
         }
         EstimatorMethod::ErrorState(e) => {
@@ -173,18 +181,18 @@ fn estimator_spec(configured: &shmfusion_config::EstimatorSettings) -> Estimator
             set(&mut s.magnetic_declination_rad, e.magnetic_declination_rad);
             set(&mut s.imu_noise.gyro_noise_density, e.noise.gyro_noise);
             set(&mut s.imu_noise.accel_noise_density, e.noise.accel_noise);
+            s.gravity_m_s2 = g;
             Method::ErrorState(s)
         }
         EstimatorMethod::Complementary(c) => {
-            let tau_s = c.tau_s(STANDARD_GRAVITY);
+            let tau_s = c.tau_s(g);
             Method::Complementary(ComplementaryConfig {
                 tau_s,
                 attitude_variance: match (c.accel_vrw, c.gyro_arw) {
-                    (Some(v), Some(theta)) => {
-                        Some(filtered_sigma(tau_s, v, theta, STANDARD_GRAVITY).powi(2))
-                    }
+                    (Some(v), Some(theta)) => Some(filtered_sigma(tau_s, v, theta, g).powi(2)),
                     _ => None,
                 },
+                gravity_m_s2: g,
             })
         }
     };

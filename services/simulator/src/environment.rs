@@ -5,8 +5,15 @@ use std::f64::consts::TAU;
 
 use nalgebra::Vector3;
 
-/// Local gravity at the dissertation's calibration site, m/s² (L5689).
-pub const GRAVITY_M_S2: f64 = 9.8106;
+/// Gravity measured at the dissertation's calibration site, m/s² (L5689). The simulator uses the
+/// configuration's site gravity ([`default_gravity`] unless configured), which the estimators
+/// use too; this is the measurement it is checked against.
+pub const MEASURED_GRAVITY_M_S2: f64 = 9.8106;
+
+/// The default local gravity: the WGS-84 normal gravity at the test site, m/s².
+pub fn default_gravity() -> f64 {
+    shmfusion_estimators::gravity::default_gravity()
+}
 
 /// Earth's magnetic field in the navigation frame (ENU), µT: horizontal 18.964 µT toward north,
 /// vertical 46.962 µT downward (B_h, B_v of L6007; declination ignored).

@@ -13,7 +13,7 @@ use std::f64::consts::TAU;
 
 use nalgebra::{Complex, UnitQuaternion, Vector3};
 
-use crate::environment::GRAVITY_M_S2;
+use crate::environment::default_gravity;
 use crate::handheld::Handheld;
 use crate::truth::Truth;
 
@@ -91,6 +91,8 @@ pub struct Trajectory {
     vibration: Vibration,
     /// Handheld swings and bursts on top of the path.
     handheld: Option<Handheld>,
+    /// Local gravity, m/s²: the specific force is `Rᵀ(a + (0, 0, g))`.
+    gravity_m_s2: f64,
 }
 
 impl Trajectory {
@@ -168,7 +170,19 @@ impl Trajectory {
             repeat,
             vibration,
             handheld: None,
+            gravity_m_s2: default_gravity(),
         })
+    }
+
+    /// This trajectory under local gravity `gravity_m_s2` (the configuration's site).
+    pub fn with_gravity(mut self, gravity_m_s2: f64) -> Self {
+        self.gravity_m_s2 = gravity_m_s2;
+        self
+    }
+
+    /// The local gravity the specific force is computed with, m/s².
+    pub fn gravity_m_s2(&self) -> f64 {
+        self.gravity_m_s2
     }
 
     /// This trajectory with `handheld`'s swings and bursts added to it.
@@ -224,7 +238,7 @@ impl Trajectory {
         }
         let attitude = UnitQuaternion::from_euler_angles(euler.x, euler.y, euler.z);
         let specific_force =
-            attitude.inverse() * (acceleration + Vector3::new(0.0, 0.0, GRAVITY_M_S2));
+            attitude.inverse() * (acceleration + Vector3::new(0.0, 0.0, self.gravity_m_s2));
         Truth {
             t_s,
             attitude,
@@ -370,7 +384,7 @@ mod tests {
                     b.angular_rate_rad_s
                 );
                 let f = b.attitude.inverse()
-                    * (b.acceleration_m_s2 + Vector3::new(0.0, 0.0, GRAVITY_M_S2));
+                    * (b.acceleration_m_s2 + Vector3::new(0.0, 0.0, default_gravity()));
                 assert!((f - b.specific_force_m_s2).norm() < 1e-12);
             }
         }
@@ -404,7 +418,7 @@ mod tests {
         assert!((t.truth(100.0).position_m - end.position_m).norm() < 1e-9);
         // At rest and level the accelerometer reads +g up; braking reads backwards.
         assert!(
-            (t.truth(6.0).specific_force_m_s2 - Vector3::new(-1.0, 0.0, GRAVITY_M_S2)).norm()
+            (t.truth(6.0).specific_force_m_s2 - Vector3::new(-1.0, 0.0, default_gravity())).norm()
                 < 1e-12
         );
     }

@@ -96,7 +96,8 @@ fn plan(args: &SimArgs) -> anyhow::Result<Plan> {
                 )
             })?
             .trajectory(seed),
-    };
+    }
+    .with_gravity(config.site.gravity_m_s2());
     let device_errors = args.device_errors.unwrap_or(first.sim.device_errors);
     let rig: Vec<RigSensor> = sensors
         .iter()

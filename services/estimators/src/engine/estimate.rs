@@ -49,11 +49,10 @@ impl Estimate {
         }
     }
 
-    /// The navigation-frame acceleration, gravity removed, of a body whose accelerometer reads
-    /// `specific_force` at this estimate's attitude.
-    pub fn set_acceleration_from(&mut self, specific_force: &Vector3<f64>) {
-        self.acceleration =
-            self.attitude * specific_force - Vector3::new(0.0, 0.0, crate::STANDARD_GRAVITY);
+    /// The navigation-frame acceleration, local gravity `gravity_m_s2` removed, of a body whose
+    /// accelerometer reads `specific_force` at this estimate's attitude.
+    pub fn set_acceleration_from(&mut self, specific_force: &Vector3<f64>, gravity_m_s2: f64) {
+        self.acceleration = self.attitude * specific_force - Vector3::new(0.0, 0.0, gravity_m_s2);
     }
 
     /// Whether every number is finite (variances may be the negative "not estimated").

@@ -59,6 +59,8 @@ pub struct ComplementaryConfig {
     pub tau_s: f64,
     /// Attitude variance the noise figures predict (eq. 5.17), rad²; `None` when unknown.
     pub attitude_variance: Option<f64>,
+    /// Local gravity, m/s² (removed from the reported acceleration).
+    pub gravity_m_s2: f64,
 }
 
 /// Which method an estimator runs, with its settings.

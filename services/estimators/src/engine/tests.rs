@@ -12,6 +12,7 @@ fn complementary(name: &str, rate_hz: f64) -> EstimatorSpec {
         method: Method::Complementary(ComplementaryConfig {
             tau_s: 0.5,
             attitude_variance: None,
+            gravity_m_s2: crate::STANDARD_GRAVITY,
         }),
     }
 }

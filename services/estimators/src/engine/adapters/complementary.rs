@@ -17,6 +17,7 @@ const MAG_MAX_AGE_S: f64 = 0.1;
 pub struct Complementary {
     filter: ComplementaryFilter,
     attitude_variance: Option<f64>,
+    gravity_m_s2: f64,
     newest_imu: Option<ImuSample>,
     newest_mag: Option<MagSample>,
 }
@@ -29,6 +30,7 @@ impl Complementary {
                 ..Default::default()
             }),
             attitude_variance: config.attitude_variance,
+            gravity_m_s2: config.gravity_m_s2,
             newest_imu: None,
             newest_mag: None,
         }
@@ -81,7 +83,7 @@ impl Estimator for Complementary {
         let rate = imu.angular_rate - self.filter.bias();
         let q = self.filter.attitude() * UnitQuaternion::from_scaled_axis(rate * ahead_s);
         let mut estimate = Estimate::attitude_only(t_s, Euler::of(&q), rate);
-        estimate.set_acceleration_from(&imu.specific_force);
+        estimate.set_acceleration_from(&imu.specific_force, self.gravity_m_s2);
         if let Some(variance) = self.attitude_variance {
             estimate.covariance_diagonal[..3].fill(variance);
         }

@@ -56,7 +56,7 @@ impl Estimator for GravityKfAdapter {
         let (roll, pitch, yaw) = self.filter.euler()?;
         let mut estimate =
             Estimate::attitude_only(t_s, Euler { roll, pitch, yaw }, imu.angular_rate);
-        estimate.set_acceleration_from(&imu.specific_force);
+        estimate.set_acceleration_from(&imu.specific_force, self.filter.settings().gravity_m_s2);
         // First order: an error of f across its direction turns it by (error / |f|) rad.
         let p = self.filter.covariance();
         let f2 = self.filter.state().norm_squared().max(1e-6);

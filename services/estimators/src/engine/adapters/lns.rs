@@ -66,7 +66,7 @@ impl Estimator for LnsAdapter {
             Euler { roll, pitch, yaw },
             imu.angular_rate - gyro_error,
         );
-        estimate.set_acceleration_from(&imu.specific_force);
+        estimate.set_acceleration_from(&imu.specific_force, self.filter.settings().gravity_m_s2);
         let odometry = self.filter.odometry();
         let (s, c) = yaw.sin_cos();
         estimate.velocity = Some(Vector3::new(c, s, 0.0) * odometry.speed_m_s);

@@ -77,7 +77,7 @@ impl Estimator for Mekf {
         let q = self.filter.attitude() * UnitQuaternion::from_scaled_axis(rate * ahead_s);
         let mut estimate = Estimate::attitude_only(t_s, Euler::of(&q), rate);
         let corrected = imu.specific_force - self.filter.accel_bias();
-        estimate.set_acceleration_from(&corrected);
+        estimate.set_acceleration_from(&corrected, self.filter.settings().gravity_m_s2);
         let variance = self.filter.attitude_variance();
         estimate.covariance_diagonal[..3].copy_from_slice(variance.as_slice());
         Some(estimate)
