@@ -34,6 +34,8 @@ pub struct Config {
     pub processes: Vec<Process>,
     /// The top-level `polling_program`, when the sensors follow one.
     pub polling: Option<PollingSettings>,
+    /// Where the robot is: the local gravity of the simulator and every estimator.
+    pub site: crate::site::Site,
     /// The file this came from, or `<embedded default>`; repeated in every error.
     pub origin: String,
 }
@@ -238,6 +240,18 @@ pub struct SimSettings {
     /// Apply the device's deterministic calibration errors (scale, cross-axis, bias,
     /// g-sensitivity, hard and soft iron), which the fusion daemon's calibration undoes.
     pub device_errors: bool,
+    /// Local gravity, m/s²: the configuration's `[site]` (not a key of the sim table).
+    pub gravity_m_s2: f64,
+}
+
+impl SimSettings {
+    /// The trajectory this sensor follows: the scenario (drawn from the seed when random)
+    /// under the site's gravity.
+    pub fn trajectory(&self) -> Trajectory {
+        self.scenario
+            .trajectory(self.seed)
+            .with_gravity(self.gravity_m_s2)
+    }
 }
 
 /// The trajectory of a simulation.
@@ -252,9 +266,10 @@ pub enum SimScenario {
 }
 
 impl SimScenario {
-    pub fn trajectory(&self) -> Trajectory {
+    /// The trajectory; `seed` draws a random built-in scenario's motion (the sensor's seed).
+    pub fn trajectory(&self, seed: u64) -> Trajectory {
         match self {
-            SimScenario::Builtin(scenario) => scenario.trajectory(),
+            SimScenario::Builtin(scenario) => scenario.trajectory(seed),
             SimScenario::Script { trajectory, .. } => trajectory.clone(),
         }
     }
@@ -355,6 +370,9 @@ pub enum EstimatorMethod {
     Lns(LnsSettings),
     /// The quaternion error-state EKF (beyond the dissertation).
     ErrorState(ErrorStateSettings),
+    /// The attitude MEKF: quaternion, gyro and accelerometer biases, gated gravity and
+    /// magnetometer-heading updates (beyond the dissertation).
+    Mekf(NoiseSettings),
 }
 
 impl EstimatorMethod {
@@ -365,6 +383,7 @@ impl EstimatorMethod {
             EstimatorMethod::GravityKf(_) => "gravity_kf",
             EstimatorMethod::Lns(_) => "lns",
             EstimatorMethod::ErrorState(_) => "error_state",
+            EstimatorMethod::Mekf(_) => "mekf",
         }
     }
 }
@@ -377,7 +396,7 @@ pub struct NoiseSettings {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gyro_noise: Option<f64>,
     /// Accelerometer noise, m/s² (gravity_kf: per-sample sigma including motion acceleration;
-    /// lns: white-noise density, m/s²/sqrt(Hz)).
+    /// lns, mekf: white-noise density, m/s²/sqrt(Hz)).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub accel_noise: Option<f64>,
 }

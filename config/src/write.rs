@@ -21,6 +21,7 @@ struct File<'a> {
     /// As resolved, so that the written file finds the program from wherever it is read.
     #[serde(skip_serializing_if = "Option::is_none")]
     polling_program: Option<String>,
+    site: &'a crate::site::Site,
     process: Vec<ProcessTable<'a>>,
 }
 
@@ -192,7 +193,9 @@ impl<'a> ProcessTable<'a> {
                             table.complementary =
                                 Some(if empty { Default::default() } else { c.clone() });
                         }
-                        EstimatorMethod::GravityKf(n) => table.noise = Some(n),
+                        EstimatorMethod::GravityKf(n) | EstimatorMethod::Mekf(n) => {
+                            table.noise = Some(n)
+                        }
                         EstimatorMethod::Lns(l) => table.lns = Some(l),
                         EstimatorMethod::ErrorState(e) => table.error_state = Some(e),
                     }
@@ -228,6 +231,7 @@ impl Config {
                 .polling
                 .as_ref()
                 .map(|p| p.path.to_string_lossy().into_owned()),
+            site: &self.site,
             process: self
                 .processes
                 .iter()

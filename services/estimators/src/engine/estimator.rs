@@ -59,6 +59,8 @@ pub struct ComplementaryConfig {
     pub tau_s: f64,
     /// Attitude variance the noise figures predict (eq. 5.17), rad²; `None` when unknown.
     pub attitude_variance: Option<f64>,
+    /// Local gravity, m/s² (removed from the reported acceleration).
+    pub gravity_m_s2: f64,
 }
 
 /// Which method an estimator runs, with its settings.
@@ -68,6 +70,7 @@ pub enum Method {
     GravityKf(crate::gravity_kf::GravityKfSettings),
     Lns(crate::lns::LnsModel),
     ErrorState(crate::error_state::ErrorStateSettings),
+    Mekf(crate::mekf::MekfSettings),
     /// An estimator made by a function, for the engine's own tests.
     #[cfg(test)]
     Test(fn() -> Box<dyn Estimator>),
@@ -86,6 +89,7 @@ impl Method {
                 Box::new(adapters::error_state::ErrorStateAdapter::ground_lns(s))
             }
             Method::ErrorState(s) => Box::new(adapters::error_state::ErrorStateAdapter::new(s)),
+            Method::Mekf(s) => Box::new(adapters::mekf::Mekf::new(s)),
             #[cfg(test)]
             Method::Test(make) => make(),
         }
