@@ -37,11 +37,11 @@ pub use error::{ConfigError, MISSING};
 pub use model::sensor_channel;
 pub use model::{
     ComplementarySettings, Compression, Config, ControllerSettings, ErrorStateSettings,
-    EstimatorMethod, EstimatorSettings, FusionSettings, HealthSettings, LnsModel, LnsSettings,
-    LoggerSettings, NoiseSettings, Polled, PollingSettings, Process, Role, SensorKind,
+    EstimatorMethod, EstimatorSettings, FoxgloveSettings, FusionSettings, HealthSettings, LnsModel,
+    LnsSettings, LoggerSettings, NoiseSettings, Polled, PollingSettings, Process, Role, SensorKind,
     SensorSettings, SimScenario, SimSettings, Source, Trigger, DEFAULT_CHUNK_SIZE_BYTES,
-    DEFAULT_SIM_SCENARIO, DEFAULT_SIM_SEED, DEFAULT_STALE_AFTER_PERIODS, DEFAULT_TAU_S,
-    MIN_CHUNK_SIZE_BYTES,
+    DEFAULT_FOXGLOVE_ADDRESS, DEFAULT_SIM_SCENARIO, DEFAULT_SIM_SEED, DEFAULT_STALE_AFTER_PERIODS,
+    DEFAULT_TAU_S, MIN_CHUNK_SIZE_BYTES,
 };
 pub use prefilter::{ChannelFilter, Extrapolation, PrefilterConfig, PREFILTER_CHANNELS};
 pub use script::{load_script, parse_script};

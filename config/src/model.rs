@@ -63,6 +63,8 @@ pub enum Role {
     Health(HealthSettings),
     /// The MCAP logger, recording every sample.
     Logger(LoggerSettings),
+    /// The live view: every channel served over the Foxglove WebSocket protocol.
+    Foxglove(FoxgloveSettings),
 }
 
 impl Role {
@@ -74,17 +76,19 @@ impl Role {
             Role::Controller(_) => "controller",
             Role::Health(_) => "health",
             Role::Logger(_) => "logger",
+            Role::Foxglove(_) => "foxglove",
         }
     }
 
-    /// The nominal loop or publish rate; `None` for the logger, which only reacts to samples.
+    /// The nominal loop or publish rate; `None` for the logger and the live view, which only
+    /// read.
     pub fn rate_hz(&self) -> Option<f64> {
         match self {
             Role::Sensor(sensor) => Some(sensor.rate_hz),
             Role::Fusion(fusion) => Some(fusion.rate_hz),
             Role::Controller(controller) => Some(controller.rate_hz),
             Role::Health(health) => Some(health.rate_hz),
-            Role::Logger(_) => None,
+            Role::Logger(_) | Role::Foxglove(_) => None,
         }
     }
 }
@@ -529,6 +533,27 @@ impl Default for LoggerSettings {
         LoggerSettings {
             compression: Compression::Zstd,
             chunk_size_bytes: DEFAULT_CHUNK_SIZE_BYTES,
+        }
+    }
+}
+
+/// The address the live view listens on when its `address` is absent: this machine only.
+pub const DEFAULT_FOXGLOVE_ADDRESS: &str = "127.0.0.1:8765";
+
+/// Settings of the live view (`kind = "foxglove"`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FoxgloveSettings {
+    /// Where its WebSocket server listens. `127.0.0.1` takes connections from this machine
+    /// only; `0.0.0.0` from any (every channel is readable by whoever connects).
+    pub address: std::net::SocketAddr,
+}
+
+impl Default for FoxgloveSettings {
+    fn default() -> Self {
+        FoxgloveSettings {
+            address: DEFAULT_FOXGLOVE_ADDRESS
+                .parse()
+                .expect("the default address is an address"),
         }
     }
 }

@@ -12,14 +12,15 @@ use crate::document::Document;
 use crate::estimator::{decode_estimators, optional_positive, DecodedEstimator};
 use crate::fields::{with_article, Field, Result, Section};
 use crate::model::{
-    Compression, ControllerSettings, FusionSettings, HealthSettings, LoggerSettings, Process, Role,
-    SensorKind, SensorSettings, Source, Trigger, DEFAULT_STALE_AFTER_PERIODS, MIN_CHUNK_SIZE_BYTES,
+    Compression, ControllerSettings, FoxgloveSettings, FusionSettings, HealthSettings,
+    LoggerSettings, Process, Role, SensorKind, SensorSettings, Source, Trigger,
+    DEFAULT_STALE_AFTER_PERIODS, MIN_CHUNK_SIZE_BYTES,
 };
 use crate::sim_source::{sim_settings, GNSS_RATE_HZ};
 use crate::validate::{is_positive, is_valid_chunk_size, is_valid_name, NAME_RULE, RATE_RULE};
 
 /// Every accepted `kind`, in the order error messages list them.
-pub(crate) const KINDS: [&str; 9] = [
+pub(crate) const KINDS: [&str; 10] = [
     "imu",
     "magnetometer",
     "climate",
@@ -29,6 +30,7 @@ pub(crate) const KINDS: [&str; 9] = [
     "controller",
     "health",
     "logger",
+    "foxglove",
 ];
 
 const SENSOR_KEYS: &[&str] = &[
@@ -45,6 +47,7 @@ const FUSION_KEYS: &[&str] = &[
 const CONTROLLER_KEYS: &[&str] = &["name", "kind", "rate_hz", "estimator", "trigger"];
 const HEALTH_KEYS: &[&str] = &["name", "kind", "rate_hz", "stale_after_periods"];
 const LOGGER_KEYS: &[&str] = &["name", "kind", "compression", "chunk_size_bytes"];
+const FOXGLOVE_KEYS: &[&str] = &["name", "kind", "address"];
 
 /// A process as read, with the located fields the cross-process checks report on.
 pub(crate) struct Decoded<'a> {
@@ -107,6 +110,7 @@ pub(crate) fn decode<'a>(
             }
             "health" => Role::Health(health_settings(&section)?),
             "logger" => Role::Logger(logger_settings(&section)?),
+            "foxglove" => Role::Foxglove(foxglove_settings(&section)?),
             _ => {
                 return Err(kind_field.error(
                     &doc,
@@ -241,6 +245,21 @@ fn health_settings(section: &Section<'_>) -> Result<HealthSettings> {
         rate_hz,
         stale_after_periods,
     })
+}
+
+fn foxglove_settings(section: &Section<'_>) -> Result<FoxgloveSettings> {
+    section.deny_unknown(FOXGLOVE_KEYS, &what("foxglove"))?;
+    let mut settings = FoxgloveSettings::default();
+    if let Some((field, address)) = section.string("address")? {
+        settings.address = address.parse().map_err(|_| {
+            field.error(
+                &section.doc,
+                "expected an IP address and port, such as \"127.0.0.1:8765\" (this machine only) \
+                 or \"0.0.0.0:8765\" (every network)",
+            )
+        })?;
+    }
+    Ok(settings)
 }
 
 fn logger_settings(section: &Section<'_>) -> Result<LoggerSettings> {

@@ -46,6 +46,8 @@ struct ProcessTable<'a> {
     #[serde(skip_serializing_if = "Option::is_none")]
     chunk_size_bytes: Option<i64>,
     #[serde(skip_serializing_if = "Option::is_none")]
+    address: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     replay: Option<SourceTable>,
     #[serde(skip_serializing_if = "Option::is_none")]
     serial: Option<SourceTable>,
@@ -105,6 +107,7 @@ impl<'a> ProcessTable<'a> {
             stale_after_periods: None,
             compression: None,
             chunk_size_bytes: None,
+            address: None,
             replay: None,
             serial: None,
             i2c: None,
@@ -175,6 +178,7 @@ impl<'a> ProcessTable<'a> {
                 table.chunk_size_bytes =
                     Some(i64::try_from(logger.chunk_size_bytes).unwrap_or(i64::MAX));
             }
+            Role::Foxglove(foxglove) => table.address = Some(foxglove.address.to_string()),
         }
         table
     }

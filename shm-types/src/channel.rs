@@ -2,7 +2,7 @@ use iceoryx2::prelude::ZeroCopySend;
 
 use crate::{
     ClimateSample, ControllerCommand, FusedState, GnssFix, Header, HealthReport, ImuSample,
-    MagSample, RangeSample, TruthSample,
+    LogLine, MagSample, RangeSample, TruthSample,
 };
 
 /// The version of every layout in this crate. Bump it (and the `vN` in every `type_name`) with
@@ -22,6 +22,8 @@ pub enum Channel {
     Health,
     /// The simulated truth (only when the IMU is simulated).
     Truth,
+    /// The processes' log lines, relayed by `shmfusion up`.
+    Log,
 }
 
 impl Channel {
@@ -37,10 +39,11 @@ impl Channel {
             Channel::Command => "command",
             Channel::Health => "health",
             Channel::Truth => "truth",
+            Channel::Log => "log",
         }
     }
 
-    pub const ALL: [Channel; 9] = [
+    pub const ALL: [Channel; 10] = [
         Channel::Imu,
         Channel::Magnetometer,
         Channel::Climate,
@@ -50,6 +53,7 @@ impl Channel {
         Channel::Command,
         Channel::Health,
         Channel::Truth,
+        Channel::Log,
     ];
 }
 
@@ -92,6 +96,7 @@ payload! {
     ControllerCommand => Command,
     HealthReport => Health,
     TruthSample => Truth,
+    LogLine => Log,
 }
 
 #[cfg(test)]
@@ -116,6 +121,7 @@ mod tests {
             type_name::<ControllerCommand>(),
             type_name::<HealthReport>(),
             type_name::<TruthSample>(),
+            type_name::<LogLine>(),
         ] {
             assert!(name.contains(&tag), "{name} lacks {tag}");
         }

@@ -23,6 +23,38 @@ pub enum HealthState {
     Flood = 4,
 }
 
+impl HealthState {
+    pub const ALL: [HealthState; 5] = [
+        HealthState::Waiting,
+        HealthState::Ok,
+        HealthState::Stale,
+        HealthState::Dead,
+        HealthState::Flood,
+    ];
+
+    /// The state of a number, `None` for one that is no state.
+    pub fn from_code(code: u32) -> Option<Self> {
+        Self::ALL.into_iter().find(|s| *s as u32 == code)
+    }
+
+    /// Its name in tables, logs and the log file: `WAITING`, `OK`, `STALE`, `DEAD`, `FLOOD`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            HealthState::Waiting => "WAITING",
+            HealthState::Ok => "OK",
+            HealthState::Stale => "STALE",
+            HealthState::Dead => "DEAD",
+            HealthState::Flood => "FLOOD",
+        }
+    }
+}
+
+impl core::fmt::Display for HealthState {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// Samples of one publisher that failed the screening every reader applies (see the runtime's
 /// `screen` module): counted by the health monitor, refused by the fusion daemon.
 #[repr(C)]
@@ -56,6 +88,23 @@ pub enum ReportTrigger {
     /// At least one publisher changed state; published at once, so every transition is on the
     /// bus (and in the log) within one detection period of the monitor noticing it.
     Transition = 1,
+}
+
+impl ReportTrigger {
+    /// The trigger of a number, `None` for one that is no trigger.
+    pub fn from_code(code: u32) -> Option<Self> {
+        [ReportTrigger::Periodic, ReportTrigger::Transition]
+            .into_iter()
+            .find(|t| *t as u32 == code)
+    }
+
+    /// Its name in the log file: `periodic` or `transition`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            ReportTrigger::Periodic => "periodic",
+            ReportTrigger::Transition => "transition",
+        }
+    }
 }
 
 /// One publisher in a [`HealthReport`].

@@ -56,6 +56,7 @@ mod fixed_name;
 mod fused;
 mod header;
 mod health;
+mod log_line;
 mod sensors;
 mod truth;
 
@@ -69,6 +70,7 @@ pub use header::Header;
 pub use health::{
     CorruptCounts, HealthEntry, HealthReport, HealthState, ReportTrigger, MAX_HEALTH_ENTRIES,
 };
+pub use log_line::{LogLevel, LogLine, LOG_FILE_BYTES, LOG_MESSAGE_BYTES};
 pub use sensors::{
     ClimateSample, FixKind, GnssFix, ImuSample, MagSample, RangeSample, SensorIndex,
 };

@@ -91,6 +91,34 @@ pub enum FixKind {
     RtkFixed = 5,
 }
 
+impl FixKind {
+    pub const ALL: [FixKind; 6] = [
+        FixKind::None,
+        FixKind::Fix2d,
+        FixKind::Fix3d,
+        FixKind::Differential,
+        FixKind::RtkFloat,
+        FixKind::RtkFixed,
+    ];
+
+    /// The kind of a number, `None` for one that is no kind.
+    pub fn from_code(code: u32) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| *k as u32 == code)
+    }
+
+    /// Its name in logs and tables: `none`, `2d`, `3d`, `differential`, `rtk_float`, `rtk_fixed`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            FixKind::None => "none",
+            FixKind::Fix2d => "2d",
+            FixKind::Fix3d => "3d",
+            FixKind::Differential => "differential",
+            FixKind::RtkFloat => "rtk_float",
+            FixKind::RtkFixed => "rtk_fixed",
+        }
+    }
+}
+
 /// One GNSS fix, in the receiver's conventions (WGS-84, NED velocity).
 #[repr(C)]
 #[derive(

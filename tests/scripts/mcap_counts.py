@@ -23,7 +23,8 @@ def main(path):
                     "message_encoding": channel.message_encoding,
                 },
             )
-            json.loads(message.data)  # every message must be valid JSON
+            if channel.message_encoding == "json":
+                json.loads(message.data)  # every JSON message must be valid JSON
             t["count"] += 1
         metadata = [m.name for m in reader.iter_metadata()]
     print(json.dumps({"topics": topics, "metadata": metadata}))

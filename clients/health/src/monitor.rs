@@ -161,16 +161,17 @@ impl Monitor {
             t.node_alive = matches!(node, Some(Some(NodeLiveness::Alive)));
             let state = classify(node, age_ns, t.stale_after_ns, t.flooding);
             if state != t.state {
-                let since_start_ms = now_ns.saturating_sub(self.started_ns) as f64 * 1e-6;
-                tracing::warn!(
-                    publisher = %t.label,
-                    from = ?t.state,
-                    to = ?state,
-                    age_ms = age_ns.map(|a| a as f64 * 1e-6),
-                    rate_hz = t.rate_hz,
-                    since_start_ms,
-                    "health changed"
-                );
+                let since_start = now_ns.saturating_sub(self.started_ns);
+                let age = age_ns.map_or("-".to_string(), duration);
+                let rate = format!("{:.1} Hz", t.rate_hz);
+                let since_start = duration(since_start);
+                // Coming to OK (a start, a recovery) is what should happen; anything else is
+                // a fault worth a warning.
+                if state == HealthState::Ok {
+                    tracing::info!(publisher = %t.label, from = %t.state, to = %state, %age, %rate, %since_start, "health changed");
+                } else {
+                    tracing::warn!(publisher = %t.label, from = %t.state, to = %state, %age, %rate, %since_start, "health changed");
+                }
                 transitions.push(Transition {
                     publisher: t.label.clone(),
                     from: t.state,
@@ -248,27 +249,37 @@ fn classify(
 
 /// The name of a [`HealthState`] number, for people.
 pub fn state_name(state: u32) -> &'static str {
-    match state {
-        1 => "OK",
-        2 => "STALE",
-        3 => "DEAD",
-        4 => "FLOOD",
-        _ => "WAITING",
+    HealthState::from_code(state).map_or("?", HealthState::name)
+}
+
+/// A duration for people: `0.4 ms`, `12 ms`, `1.5 s`, `3 min`.
+pub fn duration(ns: u64) -> String {
+    let ms = ns as f64 * 1e-6;
+    if ms < 10.0 {
+        format!("{ms:.1} ms")
+    } else if ms < 1000.0 {
+        format!("{ms:.0} ms")
+    } else if ms < 60_000.0 {
+        format!("{:.1} s", ms / 1000.0)
+    } else {
+        format!("{:.0} min", ms / 60_000.0)
     }
 }
 
-/// The compact table printed once per report.
+/// The compact table printed once per report, ended by an empty line (which is how `up`
+/// tells one table from the next).
 pub fn table(report: &HealthReport) -> String {
-    let mut out =
-        String::from("publisher                state    rate/nominal Hz   age ms   gaps corrupt\n");
+    let mut out = String::from(
+        "publisher                 state     rate     nominal      age    gaps  corrupt\n",
+    );
     for e in &report.entries[..report.count as usize] {
         let age = if e.last_seen_age_ns == u64::MAX {
             "-".to_string()
         } else {
-            format!("{:.1}", e.last_seen_age_ns as f64 * 1e-6)
+            duration(e.last_seen_age_ns)
         };
         out.push_str(&format!(
-            "{:<24} {:<8} {:>7.1}/{:<7.1} {:>8} {:>6} {:>7}\n",
+            "{:<25} {:<7} {:>6.1} Hz {:>6.0} Hz {:>8} {:>7} {:>8}\n",
             e.name.as_str(),
             state_name(e.state),
             e.rate_hz,
@@ -278,6 +289,7 @@ pub fn table(report: &HealthReport) -> String {
             e.corrupt.total()
         ));
     }
+    out.push('\n');
     out
 }
 

@@ -9,9 +9,15 @@ use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression as McapCompression, WriteOptions, Writer};
 use shm_types::LAYOUT_VERSION;
 use shmfusion_config::{Compression, LoggerSettings};
-use shmfusion_runtime::any_subscriber::AnySubscriber;
+use shmfusion_record::loss::LossRecord;
+use shmfusion_record::{outputs, schema, Encoder, UnixClock};
+use shmfusion_runtime::any_subscriber::AnySample;
 use shmfusion_runtime::clock::monotonic_ns;
+use shmfusion_runtime::topology::PublishedChannel;
 use shmfusion_runtime::ProcessContext;
+
+/// The topic of the logger's own account of what it lost.
+pub const LOSS_TOPIC: &str = "/logger/loss";
 
 /// `{log_dir}/{prefix}-{unix seconds}-{pid}.mcap`: unique per run without a calendar library.
 pub fn default_path(log_dir: &Path, prefix: &str) -> PathBuf {
@@ -21,11 +27,33 @@ pub fn default_path(log_dir: &Path, prefix: &str) -> PathBuf {
     log_dir.join(format!("{prefix}-{unix_s}-{}.mcap", std::process::id()))
 }
 
+/// What a reader needs to interpret the file, taken from the process before the writer thread
+/// starts.
+pub struct RunInfo {
+    pub prefix: String,
+    pub epoch_ns: u64,
+    pub config_toml: String,
+}
+
+impl RunInfo {
+    pub fn of(context: &ProcessContext) -> Self {
+        Self {
+            prefix: context.prefix.clone(),
+            epoch_ns: context.epoch_ns,
+            config_toml: context.config.to_toml(),
+        }
+    }
+}
+
 pub struct Recorder {
     path: PathBuf,
     writer: Writer<BufWriter<File>>,
-    /// MCAP channel id of each subscriber, in the same order.
-    channel_ids: Vec<u16>,
+    encoder: Encoder,
+    /// MCAP channel ids of each published channel's outputs, in the same order.
+    channel_ids: Vec<Vec<u16>>,
+    topics: Vec<Vec<String>>,
+    loss_channel: u16,
+    loss_seq: u32,
     counts: BTreeMap<String, u64>,
 }
 
@@ -33,8 +61,9 @@ impl Recorder {
     pub fn create(
         path: &Path,
         settings: &LoggerSettings,
-        context: &ProcessContext,
-        subscribers: &[Box<dyn AnySubscriber>],
+        run: &RunInfo,
+        channels: &[PublishedChannel],
+        clock: UnixClock,
     ) -> anyhow::Result<Self> {
         let with_path = |what: &str, e: &dyn std::fmt::Display| {
             anyhow::anyhow!("{}: {what}: {e}", path.display())
@@ -61,57 +90,104 @@ impl Recorder {
             .create(BufWriter::new(file))
             .map_err(|e| with_path("cannot start the MCAP file", &e))?;
         writer
-            .write_metadata(&run_metadata(context))
+            .write_metadata(&run_metadata(run, &clock))
             .map_err(|e| with_path("cannot write metadata", &e))?;
-        let mut channel_ids = Vec::with_capacity(subscribers.len());
-        for s in subscribers {
+        let mut channel_ids = Vec::with_capacity(channels.len());
+        let mut topics = Vec::with_capacity(channels.len());
+        let add = |writer: &mut Writer<_>, output: &shmfusion_record::Output| {
             let schema = writer
-                .add_schema(s.schema_name(), "jsonschema", s.json_schema().as_bytes())
+                .add_schema(
+                    &output.schema.name,
+                    &output.schema.encoding,
+                    &output.schema.data,
+                )
                 .map_err(|e| with_path("cannot add a schema", &e))?;
-            let published = s.published();
-            let metadata = BTreeMap::from([
-                ("owner".to_string(), published.owner.clone()),
-                ("process".to_string(), published.process.clone()),
-                ("nominal_rate_hz".to_string(), published.rate_hz.to_string()),
-            ]);
-            let id = writer
-                .add_channel(schema, &published.topic(), "json", &metadata)
-                .map_err(|e| with_path("cannot add a channel", &e))?;
-            channel_ids.push(id);
+            writer
+                .add_channel(
+                    schema,
+                    &output.topic,
+                    &output.message_encoding,
+                    &output.metadata,
+                )
+                .map_err(|e| with_path("cannot add a channel", &e))
+        };
+        for published in channels {
+            let outs = outputs(published);
+            let mut ids = Vec::with_capacity(outs.len());
+            for output in &outs {
+                ids.push(add(&mut writer, output)?);
+            }
+            channel_ids.push(ids);
+            topics.push(outs.into_iter().map(|o| o.topic).collect());
         }
+        let loss = shmfusion_record::Output {
+            topic: LOSS_TOPIC.to_string(),
+            schema: schema::json_schema::<LossRecord>(),
+            message_encoding: "json".to_string(),
+            metadata: BTreeMap::new(),
+        };
+        let loss_channel = add(&mut writer, &loss)?;
         Ok(Self {
             path: path.to_path_buf(),
             writer,
+            encoder: Encoder::new(clock),
             channel_ids,
+            topics,
+            loss_channel,
+            loss_seq: 0,
             counts: BTreeMap::new(),
         })
     }
 
-    /// Writes every queued sample of every subscriber.
-    pub fn take(&mut self, subscribers: &[Box<dyn AnySubscriber>]) -> anyhow::Result<()> {
-        for (s, &channel_id) in subscribers.iter().zip(&self.channel_ids) {
-            let mut failure = None;
-            let writer = &mut self.writer;
-            let written = s.drain_json(&mut |header, json| {
-                let message = MessageHeader {
-                    channel_id,
-                    // MCAP sequences are 32-bit; the header's 64-bit one wraps here.
-                    sequence: header.seq as u32,
-                    log_time: header.sample_ns,
-                    publish_time: header.publish_ns,
-                };
-                if failure.is_none() {
-                    if let Err(e) = writer.write_to_known_channel(&message, json) {
-                        failure = Some(e);
-                    }
-                }
-            })?;
-            if let Some(e) = failure {
-                return Err(self.write_error("cannot write a message", e));
+    /// Writes one sample of published channel `index`: its record and its well-known messages.
+    pub fn write(&mut self, index: usize, sample: &AnySample) -> anyhow::Result<()> {
+        let ids = &self.channel_ids[index];
+        let topics = &self.topics[index];
+        // MCAP sequences are 32-bit; the header's 64-bit one wraps here.
+        let sequence = sample.header().seq as u32;
+        let writer = &mut self.writer;
+        let counts = &mut self.counts;
+        let mut failure = None;
+        self.encoder.encode(sample, &|_| true, &mut |m| {
+            if failure.is_some() {
+                return;
             }
-            *self.counts.entry(s.published().topic()).or_default() += written as u64;
+            let header = MessageHeader {
+                channel_id: ids[m.output],
+                sequence,
+                log_time: m.log_time_unix_ns,
+                publish_time: m.publish_time_unix_ns,
+            };
+            match writer.write_to_known_channel(&header, m.data) {
+                Ok(()) => *counts.entry(topics[m.output].clone()).or_default() += 1,
+                Err(e) => failure = Some(e),
+            }
+        });
+        match failure {
+            Some(e) => Err(self.write_error("cannot write a message", e)),
+            None => Ok(()),
         }
+    }
+
+    /// Writes the logger's account of its losses.
+    pub fn write_loss(&mut self, record: &LossRecord) -> anyhow::Result<()> {
+        let data = serde_json::to_vec(record).expect("plain numbers and names");
+        let header = MessageHeader {
+            channel_id: self.loss_channel,
+            sequence: self.loss_seq,
+            log_time: record.time_unix_ns,
+            publish_time: record.time_unix_ns,
+        };
+        self.loss_seq = self.loss_seq.wrapping_add(1);
+        self.writer
+            .write_to_known_channel(&header, &data)
+            .map_err(|e| self.write_error("cannot write the loss record", e))?;
+        *self.counts.entry(LOSS_TOPIC.to_string()).or_default() += 1;
         Ok(())
+    }
+
+    pub fn clock(&self) -> &UnixClock {
+        self.encoder.clock()
     }
 
     /// Closes the open chunk and pushes it to the file.
@@ -194,24 +270,27 @@ fn create_new(path: &Path) -> anyhow::Result<(File, PathBuf)> {
 }
 
 /// The `shmfusion` metadata record: what a reader needs to interpret the file.
-fn run_metadata(context: &ProcessContext) -> Metadata {
-    let unix_ns = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_nanos() as u64);
-    let monotonic = monotonic_ns();
+fn run_metadata(run: &RunInfo, clock: &UnixClock) -> Metadata {
     Metadata {
         name: "shmfusion".to_string(),
         metadata: BTreeMap::from([
-            ("prefix".to_string(), context.prefix.clone()),
+            ("prefix".to_string(), run.prefix.clone()),
             ("layout_version".to_string(), LAYOUT_VERSION.to_string()),
+            // The messages' log and publish times are Unix ns; the headers' times in the
+            // messages are CLOCK_MONOTONIC, as published.
             ("clock".to_string(), "CLOCK_MONOTONIC".to_string()),
-            // Add to a log time to get Unix time (ns).
+            ("log_time".to_string(), "Unix ns".to_string()),
+            // Add to a header time to get Unix time (ns): how the log times were made.
             (
                 "unix_minus_monotonic_ns".to_string(),
-                (unix_ns as i128 - monotonic as i128).to_string(),
+                clock.unix_minus_monotonic_ns.to_string(),
             ),
-            ("motion_epoch_ns".to_string(), context.epoch_ns.to_string()),
-            ("config".to_string(), context.config.to_toml()),
+            ("motion_epoch_ns".to_string(), run.epoch_ns.to_string()),
+            (
+                "recording_started_ns".to_string(),
+                monotonic_ns().to_string(),
+            ),
+            ("config".to_string(), run.config_toml.clone()),
         ]),
     }
 }

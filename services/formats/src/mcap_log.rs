@@ -238,7 +238,8 @@ impl<'a> Object<'a> {
             sample_ns: h.unsigned("sample_ns")?,
             publish_ns: h.unsigned("publish_ns")?,
             source_id: h.u32("source_id")?,
-            reserved: h.u32("reserved")?,
+            // Padding: logs before layout v3's readable records wrote it, newer ones do not.
+            reserved: 0,
         })
     }
 }
@@ -278,20 +279,15 @@ fn decode(schema: SensorSchema, data: &[u8]) -> Result<Record, LineError> {
             pressure_pa: o.float("pressure_pa")?,
             humidity_percent: o.float("humidity_percent")?,
         }),
-        SensorSchema::Ultrasonic => {
-            let (reserved, path) = o.get("reserved")?;
-            let reserved: [u8; 7] = serde_json::from_value(reserved.clone())
-                .map_err(|e| LineError::field(path, e.to_string()))?;
-            Record::Ultrasonic(RangeSample {
-                header,
-                echo_count: o.unsigned("echo_count")?,
-                counter_period_s: o.float("counter_period_s")?,
-                speed_of_sound_m_s: o.float("speed_of_sound_m_s")?,
-                distance_m: o.float("distance_m")?,
-                valid: o.bool("valid")?,
-                reserved,
-            })
-        }
+        SensorSchema::Ultrasonic => Record::Ultrasonic(RangeSample {
+            header,
+            echo_count: o.unsigned("echo_count")?,
+            counter_period_s: o.float("counter_period_s")?,
+            speed_of_sound_m_s: o.float("speed_of_sound_m_s")?,
+            distance_m: o.float("distance_m")?,
+            valid: o.bool("valid")?,
+            reserved: [0; 7],
+        }),
         SensorSchema::Gnss => Record::Gnss(GnssFix {
             header,
             latitude_rad: o.float("latitude_rad")?,
@@ -301,7 +297,11 @@ fn decode(schema: SensorSchema, data: &[u8]) -> Result<Record, LineError> {
             horizontal_accuracy_m: o.float("horizontal_accuracy_m")?,
             vertical_accuracy_m: o.float("vertical_accuracy_m")?,
             speed_accuracy_m_s: o.float("speed_accuracy_m_s")?,
-            fix_kind: o.u32("fix_kind")?,
+            // The number beside the name; older logs have the number as `fix_kind`.
+            fix_kind: match o.value.get("fix_kind_code") {
+                Some(_) => o.u32("fix_kind_code")?,
+                None => o.u32("fix_kind")?,
+            },
             satellites: o.u32("satellites")?,
         }),
     })

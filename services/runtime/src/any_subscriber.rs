@@ -1,13 +1,11 @@
 //! Subscribers of any payload type behind one interface, for the processes that treat every
-//! channel alike: the logger (samples as JSON) and the health monitor (headers only). Both
-//! drain on their own schedule, so these subscribers are polling ones ([`Subscriber::polling`]):
-//! publishers send them no wake-ups.
+//! channel alike: the logger and the live view (whole samples) and the health monitor (headers
+//! only). They drain on their own schedule, so these subscribers are polling ones
+//! ([`Subscriber::polling`]): publishers send them no wake-ups.
 
-use schemars::JsonSchema;
-use serde::Serialize;
 use shm_types::{
     Channel, ClimateSample, ControllerCommand, FusedState, GnssFix, Header, HealthReport,
-    ImuSample, MagSample, Payload, RangeSample, TruthSample,
+    ImuSample, LogLine, MagSample, Payload, RangeSample, TruthSample,
 };
 
 use crate::bus::{Bus, BusError};
@@ -28,22 +26,80 @@ pub trait AnySubscriber {
         order: &mut OrderCheck,
         f: &mut dyn FnMut(&Header, Option<Fault>),
     ) -> Result<usize, BusError>;
-    /// Drains the queue, handing each sample's header and its JSON encoding to `f`.
-    fn drain_json(&self, f: &mut dyn FnMut(&Header, &[u8])) -> Result<usize, BusError>;
-    /// The JSON Schema of the payload's JSON encoding.
-    fn json_schema(&self) -> String;
-    /// The schema's name: the payload's type name without the version.
-    fn schema_name(&self) -> &'static str;
+    /// Drains the queue, handing a copy of each sample to `f`.
+    fn drain_samples(&self, f: &mut dyn FnMut(AnySample)) -> Result<usize, BusError>;
+}
+
+/// A copy of one sample of any channel (payloads are plain data: copying one out of shared
+/// memory lets another thread take it). The two large payloads are boxed, so that a queue of
+/// samples costs what its samples do, not what the largest payload would.
+#[derive(Debug, Clone)]
+pub enum AnySample {
+    Imu(ImuSample),
+    Magnetometer(MagSample),
+    Climate(ClimateSample),
+    Ultrasonic(RangeSample),
+    Gnss(GnssFix),
+    Fused(FusedState),
+    Command(ControllerCommand),
+    Health(Box<HealthReport>),
+    Truth(TruthSample),
+    Log(Box<LogLine>),
+}
+
+impl AnySample {
+    pub fn header(&self) -> &Header {
+        match self {
+            AnySample::Imu(s) => s.header(),
+            AnySample::Magnetometer(s) => s.header(),
+            AnySample::Climate(s) => s.header(),
+            AnySample::Ultrasonic(s) => s.header(),
+            AnySample::Gnss(s) => s.header(),
+            AnySample::Fused(s) => s.header(),
+            AnySample::Command(s) => s.header(),
+            AnySample::Health(s) => s.header(),
+            AnySample::Truth(s) => s.header(),
+            AnySample::Log(s) => s.header(),
+        }
+    }
+}
+
+/// A payload that can be wrapped as an [`AnySample`].
+pub trait IntoAny: Payload {
+    fn into_any(self) -> AnySample;
+}
+
+macro_rules! into_any {
+    ($($ty:ty => $variant:ident $(boxed $boxed:tt)?),* $(,)?) => {
+        $(impl IntoAny for $ty {
+            fn into_any(self) -> AnySample {
+                AnySample::$variant(into_any!(@wrap self $($boxed)?))
+            }
+        })*
+    };
+    (@wrap $value:ident) => { $value };
+    (@wrap $value:ident yes) => { Box::new($value) };
+}
+
+into_any! {
+    ImuSample => Imu,
+    MagSample => Magnetometer,
+    ClimateSample => Climate,
+    RangeSample => Ultrasonic,
+    GnssFix => Gnss,
+    FusedState => Fused,
+    ControllerCommand => Command,
+    HealthReport => Health boxed yes,
+    TruthSample => Truth,
+    LogLine => Log boxed yes,
 }
 
 struct Typed<T: Payload> {
     published: PublishedChannel,
     subscriber: Subscriber<T>,
-    schema_name: &'static str,
-    buffer: std::cell::RefCell<Vec<u8>>,
 }
 
-impl<T: Payload + Plausible + Serialize + JsonSchema> AnySubscriber for Typed<T> {
+impl<T: Payload + Plausible + IntoAny> AnySubscriber for Typed<T> {
     fn published(&self) -> &PublishedChannel {
         &self.published
     }
@@ -60,38 +116,18 @@ impl<T: Payload + Plausible + Serialize + JsonSchema> AnySubscriber for Typed<T>
         self.subscriber
             .drain(|s| f(s.header(), screen(s, order, monotonic_ns())))
     }
-    fn drain_json(&self, f: &mut dyn FnMut(&Header, &[u8])) -> Result<usize, BusError> {
-        let mut buffer = self.buffer.borrow_mut();
-        self.subscriber.drain(|s| {
-            buffer.clear();
-            // Serialising plain numbers and fixed names cannot fail; non-finite floats become
-            // null in JSON, which the schema allows.
-            if serde_json::to_writer(&mut *buffer, s).is_ok() {
-                f(s.header(), &buffer);
-            }
-        })
-    }
-    fn json_schema(&self) -> String {
-        let schema = schemars::generate::SchemaSettings::draft07()
-            .into_generator()
-            .into_root_schema_for::<T>();
-        serde_json::to_string(&schema).unwrap_or_else(|_| "{}".to_string())
-    }
-    fn schema_name(&self) -> &'static str {
-        self.schema_name
+    fn drain_samples(&self, f: &mut dyn FnMut(AnySample)) -> Result<usize, BusError> {
+        self.subscriber.drain(|s| f((*s).into_any()))
     }
 }
 
-fn typed<T: Payload + Plausible + Serialize + JsonSchema>(
+fn typed<T: Payload + Plausible + IntoAny>(
     bus: &Bus,
     published: &PublishedChannel,
-    schema_name: &'static str,
 ) -> Result<Box<dyn AnySubscriber>, BusError> {
     Ok(Box::new(Typed::<T> {
         subscriber: Subscriber::polling(bus, &published.owner)?,
         published: published.clone(),
-        schema_name,
-        buffer: Default::default(),
     }))
 }
 
@@ -101,16 +137,15 @@ pub fn subscribe(
     published: &PublishedChannel,
 ) -> Result<Box<dyn AnySubscriber>, BusError> {
     match published.channel {
-        Channel::Imu => typed::<ImuSample>(bus, published, "shmfusion.ImuSample"),
-        Channel::Magnetometer => typed::<MagSample>(bus, published, "shmfusion.MagSample"),
-        Channel::Climate => typed::<ClimateSample>(bus, published, "shmfusion.ClimateSample"),
-        Channel::Ultrasonic => typed::<RangeSample>(bus, published, "shmfusion.RangeSample"),
-        Channel::Gnss => typed::<GnssFix>(bus, published, "shmfusion.GnssFix"),
-        Channel::Fused => typed::<FusedState>(bus, published, "shmfusion.FusedState"),
-        Channel::Command => {
-            typed::<ControllerCommand>(bus, published, "shmfusion.ControllerCommand")
-        }
-        Channel::Health => typed::<HealthReport>(bus, published, "shmfusion.HealthReport"),
-        Channel::Truth => typed::<TruthSample>(bus, published, "shmfusion.TruthSample"),
+        Channel::Imu => typed::<ImuSample>(bus, published),
+        Channel::Magnetometer => typed::<MagSample>(bus, published),
+        Channel::Climate => typed::<ClimateSample>(bus, published),
+        Channel::Ultrasonic => typed::<RangeSample>(bus, published),
+        Channel::Gnss => typed::<GnssFix>(bus, published),
+        Channel::Fused => typed::<FusedState>(bus, published),
+        Channel::Command => typed::<ControllerCommand>(bus, published),
+        Channel::Health => typed::<HealthReport>(bus, published),
+        Channel::Truth => typed::<TruthSample>(bus, published),
+        Channel::Log => typed::<LogLine>(bus, published),
     }
 }

@@ -47,6 +47,10 @@ pub struct ProcessArgs {
     /// absent.
     #[arg(long)]
     pub output: Option<PathBuf>,
+    /// Address to listen on, for the processes that serve one (the live view); its
+    /// configuration's when absent.
+    #[arg(long, value_name = "ADDR")]
+    pub listen: Option<std::net::SocketAddr>,
     /// How waiting loops wait: `event` (block until woken, the default) or `spin` (busy-poll;
     /// every process of the pipeline must use the same mode).
     #[arg(long, value_enum, default_value_t = WaitMode::Event)]
@@ -70,6 +74,8 @@ pub struct ProcessContext {
     pub stop_at_ns: Option<u64>,
     /// `--output`, if given.
     pub output: Option<PathBuf>,
+    /// `--listen`, if given.
+    pub listen: Option<std::net::SocketAddr>,
     /// `--duration` in nanoseconds, if given.
     pub duration_ns: Option<u64>,
     /// Where [`ProcessContext::ready`] reports to.
@@ -120,21 +126,58 @@ pub enum StartError {
     Usage(String),
 }
 
-/// Sets up `tracing`: human-readable lines on stderr, or JSON lines when
-/// `SHMFUSION_LOG_FORMAT=json`; `RUST_LOG` filters (default `info`).
+/// The environment variable that selects JSON log lines (`SHMFUSION_LOG_FORMAT=json`).
+pub const LOG_FORMAT_ENV: &str = "SHMFUSION_LOG_FORMAT";
+
+/// Whether this process logs JSON lines ([`LOG_FORMAT_ENV`]).
+pub fn json_logs() -> bool {
+    std::env::var(LOG_FORMAT_ENV).is_ok_and(|v| v == "json")
+}
+
+/// Whether output on stderr may be coloured: stderr is a terminal and `NO_COLOR` is not set
+/// (<https://no-color.org>).
+pub fn colour_stderr() -> bool {
+    use std::io::IsTerminal;
+    std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty())
+}
+
+/// A `tracing` layer added beside the formatted output (`shmfusion up` forwards its own events
+/// to the log channel with one).
+pub type ExtraLayer =
+    Box<dyn tracing_subscriber::Layer<tracing_subscriber::Registry> + Send + Sync + 'static>;
+
+/// Sets up `tracing`: human-readable lines on stderr, or JSON lines (with source file and line)
+/// when `SHMFUSION_LOG_FORMAT=json`; `RUST_LOG` filters (default `info`).
 pub fn init_logging() {
-    use tracing_subscriber::EnvFilter;
+    init_logging_with(
+        tracing_subscriber::fmt::writer::BoxMakeWriter::new(std::io::stderr),
+        None,
+    );
+}
+
+/// [`init_logging`] writing to `writer`, with `extra` beside it.
+pub fn init_logging_with(
+    writer: tracing_subscriber::fmt::writer::BoxMakeWriter,
+    extra: Option<ExtraLayer>,
+) {
+    use tracing_subscriber::layer::SubscriberExt;
+    use tracing_subscriber::util::SubscriberInitExt;
+    use tracing_subscriber::{EnvFilter, Layer};
     let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info"));
-    let json = std::env::var("SHMFUSION_LOG_FORMAT").is_ok_and(|v| v == "json");
-    let builder = tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr)
+    let fmt = tracing_subscriber::fmt::layer()
+        .with_writer(writer)
         .with_target(false);
-    let _ = if json {
-        builder.json().try_init()
+    let fmt: ExtraLayer = if json_logs() {
+        fmt.json().with_file(true).with_line_number(true).boxed()
     } else {
-        builder.compact().try_init()
+        fmt.compact().with_ansi(colour_stderr()).boxed()
     };
+    let mut layers = vec![fmt];
+    layers.extend(extra);
+    let _ = tracing_subscriber::registry()
+        .with(layers)
+        .with(filter)
+        .try_init();
     // iceoryx2 logs through its own logger; keep it to warnings unless asked otherwise.
     iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Warn);
 }
@@ -255,6 +298,7 @@ fn start(kind: &str, args: ProcessArgs) -> anyhow::Result<ProcessContext> {
         stop_at_ns: args.duration.map(|d| now + (d * 1e9) as u64),
         epoch_ns: args.epoch_ns.unwrap_or(now),
         output: args.output,
+        listen: args.listen,
         duration_ns: args.duration.map(|d| (d * 1e9) as u64),
         config,
         process,

@@ -11,7 +11,8 @@ use std::collections::HashMap;
 use nalgebra::Vector3;
 use shm_types::{
     ClimateSample, ControllerCommand, CorruptCounts, FixKind, FusedState, GnssFix, Header,
-    HealthReport, ImuSample, MagSample, RangeSample, TruthSample, MAX_HEALTH_ENTRIES,
+    HealthReport, ImuSample, LogLevel, LogLine, MagSample, RangeSample, TruthSample,
+    MAX_HEALTH_ENTRIES,
 };
 use shmfusion_estimators::plausibility::{within, ImuLimits, MAX_MAGNETIC_FIELD_UT};
 
@@ -174,6 +175,12 @@ impl Plausible for ControllerCommand {
 impl Plausible for HealthReport {
     fn value_fault(&self) -> Option<Fault> {
         judge(&[], self.count as usize <= MAX_HEALTH_ENTRIES)
+    }
+}
+
+impl Plausible for LogLine {
+    fn value_fault(&self) -> Option<Fault> {
+        judge(&[], LogLevel::from_code(self.level).is_some())
     }
 }
 

@@ -59,7 +59,7 @@ pub fn published_channels(config: &Config) -> Vec<PublishedChannel> {
             })),
             Role::Controller(c) => channels.push(own(Channel::Command, c.rate_hz)),
             Role::Health(h) => channels.push(own(Channel::Health, h.rate_hz)),
-            Role::Logger(_) => {}
+            Role::Logger(_) | Role::Foxglove(_) => {}
         }
     }
     channels

@@ -21,11 +21,12 @@ use clap::{Parser, Subcommand};
 #[command(
     name = "shmfusion",
     version,
-    about = "Sensor fusion over iceoryx2 shared memory"
+    about = "Sensor fusion over iceoryx2 shared memory",
+    arg_required_else_help = true
 )]
 struct Cli {
     #[command(subcommand)]
-    command: Option<Command>,
+    command: Command,
 }
 
 #[derive(Debug, Subcommand)]
@@ -69,16 +70,36 @@ pub struct UpArgs {
     /// Service prefix (default: the configuration's prefix).
     #[arg(long)]
     pub prefix: Option<String>,
+    /// Where the live view (Foxglove WebSocket server) listens, overriding the configuration's
+    /// (127.0.0.1:8765 by default: this machine only; 0.0.0.0:8765 for every network), or `off`.
+    #[arg(long, value_name = "ADDR|off", value_parser = up::parse_live_view)]
+    pub foxglove: Option<up::LiveView>,
+}
+
+/// Prints a command-line or configuration error as clap prints its own: `error: …` and a
+/// pointer to `--help`, with nothing else on the line.
+pub fn usage_error(message: &str) {
+    let label = if shmfusion_runtime::process::colour_stderr() {
+        "\x1b[1;31merror:\x1b[0m"
+    } else {
+        "error:"
+    };
+    up::console::global().print(&format!(
+        "{label} {message}\n\nFor more information, try '--help'.\n"
+    ));
 }
 
 fn main() -> ExitCode {
-    shmfusion_runtime::process::init_logging();
+    shmfusion_runtime::process::init_logging_with(
+        up::console::make_writer(),
+        Some(Box::new(up::relay::OwnEvents)),
+    );
     shmfusion_runtime::process::private_files();
     let cli = match shmfusion_runtime::process::parse_args::<Cli>() {
         Ok(cli) => cli,
         Err(code) => return code,
     };
-    match cli.command.unwrap_or(Command::Up(UpArgs::default())) {
+    match cli.command {
         Command::Up(args) => up::run(args),
         Command::Chaos(args) => chaos::run(args),
         Command::Replay(args) => replay::run(args),

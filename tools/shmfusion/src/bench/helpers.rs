@@ -29,6 +29,7 @@ pub fn start(
         args,
         stop_rank: 0,
         stdout: Some(env.work_dir.join(format!("{name}.out"))),
+        relay: None,
     })
 }
 

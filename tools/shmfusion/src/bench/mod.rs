@@ -143,6 +143,8 @@ fn bench(args: BenchArgs) -> Result<ExitCode, Failure> {
         args.log_dir.clone(),
     )?;
     setup.capture_stdout = true;
+    // The pipeline is measured without a viewer (and without the live view's port).
+    setup.live_view(Some(crate::up::LiveView::Off));
     let work_dir = setup.log_dir.join(format!("{}.bench", setup.stem));
     std::fs::create_dir_all(&work_dir)
         .map_err(|e| anyhow::anyhow!("{}: cannot create: {e}", work_dir.display()))?;

@@ -73,7 +73,7 @@ impl<'a> Report<'a> {
                 let from = series.label("from").unwrap_or("");
                 let woken = config.process(to).is_some_and(|p| match &p.role {
                     Role::Controller(c) => c.trigger == Trigger::State,
-                    Role::Logger(_) | Role::Health(_) => false,
+                    Role::Logger(_) | Role::Health(_) | Role::Foxglove(_) => false,
                     _ => true,
                 });
                 let channel = series.label("channel");

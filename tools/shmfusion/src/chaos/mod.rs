@@ -36,6 +36,19 @@ pub enum Action {
     Corrupt,
 }
 
+impl Action {
+    /// As written on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Action::Kill => "kill",
+            Action::Stop => "stop",
+            Action::Stall => "stall",
+            Action::Flood => "flood",
+            Action::Corrupt => "corrupt",
+        }
+    }
+}
+
 #[derive(Debug, clap::Args)]
 pub struct ChaosArgs {
     /// What to do to the target.
@@ -61,7 +74,11 @@ pub fn run(args: ChaosArgs) -> ExitCode {
             ExitCode::SUCCESS
         }
         Err(e) => {
-            tracing::error!("chaos {:?} {}: {e:#}", args.action, args.target);
+            crate::usage_error(&format!(
+                "chaos {} {}: {e:#}",
+                args.action.name(),
+                args.target
+            ));
             ExitCode::from(EXIT_CONFIG)
         }
     }
@@ -130,7 +147,7 @@ fn chaos(args: &ChaosArgs) -> anyhow::Result<serde_json::Value> {
             inject::run(&target, inject::Kind::Corrupt, rate, duration_s)?
         }
     };
-    report["action"] = format!("{:?}", args.action).to_lowercase().into();
+    report["action"] = args.action.name().into();
     report["target"] = args.target.clone().into();
     report["pid"] = pid.into();
     Ok(report)

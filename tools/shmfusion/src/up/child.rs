@@ -80,6 +80,15 @@ impl Supervised {
     fn spawn(&mut self) -> anyhow::Result<()> {
         let mut command = Command::new(&self.spec.program);
         command.args(&self.spec.args).stdin(Stdio::null());
+        if self.spec.relay.is_some() {
+            // JSON lines, which the relay reads level, file and line from.
+            command
+                .stderr(Stdio::piped())
+                .env(shmfusion_runtime::process::LOG_FORMAT_ENV, "json");
+            if self.spec.stdout.is_none() {
+                command.stdout(Stdio::piped());
+            }
+        }
         if let Some(path) = &self.spec.stdout {
             let file = File::options()
                 .create(true)
@@ -103,9 +112,17 @@ impl Supervised {
                 Pipe::inherit_in_child(ready_fd)
             });
         }
-        let child = command
+        let mut child = command
             .spawn()
             .map_err(|e| anyhow::anyhow!("cannot start {}: {e}", self.spec.program.display()))?;
+        if let Some(relay) = &self.spec.relay {
+            if let Some(stderr) = child.stderr.take() {
+                relay.stderr(&self.spec.name, stderr);
+            }
+            if let Some(stdout) = child.stdout.take() {
+                relay.tables(stdout);
+            }
+        }
         // Only the child holds the write end now: its exit closes the pipe.
         drop(pipe.child_end);
         tracing::debug!(process = %self.spec.name, pid = child.id(), "started");

@@ -4,15 +4,18 @@
 //! holds everything that was published. Prints the MCAP path and writes a run summary beside it.
 
 pub mod child;
+pub mod console;
 mod nodes;
 pub mod plan;
+pub mod relay;
 pub mod state;
 
+use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
-use shmfusion_config::Config;
+use shmfusion_config::{Config, Role};
 use shmfusion_runtime::clock::monotonic_ns;
 use shmfusion_runtime::process::EXIT_CONFIG;
 use shmfusion_runtime::Shutdown;
@@ -33,7 +36,7 @@ pub fn exit_code(result: Result<ExitCode, Failure>) -> ExitCode {
     match result {
         Ok(code) => code,
         Err(Failure::Usage(e)) => {
-            tracing::error!("{e:#}");
+            crate::usage_error(&format!("{e:#}"));
             ExitCode::from(EXIT_CONFIG)
         }
         Err(Failure::Run(e)) => {
@@ -77,7 +80,30 @@ pub struct Setup {
     pub mcap_path: PathBuf,
     /// Whether every child's standard output goes to a file (see [`plan::Run::capture_stdout`]).
     pub capture_stdout: bool,
+    /// The live view's address from `--foxglove ADDR`.
+    pub listen: Option<SocketAddr>,
+    /// Where the children's output goes (`None`: inherited).
+    pub relay: Option<relay::Relay>,
     bin_dir: PathBuf,
+}
+
+/// `up --foxglove`: where the live view listens, or `off`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LiveView {
+    Off,
+    At(SocketAddr),
+}
+
+/// Parses `--foxglove`: `off` or an IP address with its port.
+pub fn parse_live_view(text: &str) -> Result<LiveView, String> {
+    if text == "off" {
+        return Ok(LiveView::Off);
+    }
+    text.parse().map(LiveView::At).map_err(|_| {
+        "expected `off` or an IP address and port, such as 127.0.0.1:8765 (this machine only) \
+         or 0.0.0.0:8765 (every network)"
+            .to_string()
+    })
 }
 
 impl Setup {
@@ -129,8 +155,36 @@ impl Setup {
             stem,
             mcap_path,
             capture_stdout: false,
+            listen: None,
+            relay: None,
             bin_dir: bin_dir()?,
         })
+    }
+
+    /// Applies `--foxglove`: `off` leaves the live view out, an address moves it there.
+    pub fn live_view(&mut self, choice: Option<LiveView>) {
+        let has = |c: &Config| {
+            c.processes
+                .iter()
+                .any(|p| matches!(p.role, Role::Foxglove(_)))
+        };
+        match choice {
+            None => {}
+            Some(LiveView::Off) => self
+                .config
+                .processes
+                .retain(|p| !matches!(p.role, Role::Foxglove(_))),
+            Some(LiveView::At(address)) => {
+                if !has(&self.config) {
+                    tracing::warn!(
+                        "--foxglove {address}: {} has no live view (a [[process]] of kind \
+                         \"foxglove\"), so there is none to move",
+                        self.config.origin
+                    );
+                }
+                self.listen = Some(address);
+            }
+        }
     }
 
     /// Path of the program `name` built beside this one.
@@ -192,6 +246,8 @@ impl Pipeline {
             bin_dir: &setup.bin_dir,
             extra_args,
             capture_stdout: setup.capture_stdout,
+            listen: setup.listen,
+            relay: setup.relay.clone(),
         });
         let result = match specs {
             Ok(specs) => start_all(
@@ -229,13 +285,20 @@ impl Pipeline {
 
 fn up(args: UpArgs) -> Result<ExitCode, Failure> {
     check_duration(args.duration)?;
-    let setup = Setup::new(
+    let mut setup = Setup::new(
         args.config.clone(),
         args.prefix.clone(),
         args.log_dir.clone(),
     )?;
+    setup.live_view(args.foxglove);
     let shutdown =
         Shutdown::install().map_err(|e| anyhow::anyhow!("cannot install signal handlers: {e}"))?;
+    // Every child's log lines, and up's own, go to the console and onto the log channel.
+    let log_bus = relay::LogBus::start(&setup.prefix)?;
+    setup.relay = Some(relay::Relay::new(
+        console::global().clone(),
+        log_bus.sender(),
+    ));
     let (mut pipeline, started) = Pipeline::start(&setup, &shutdown, &[]);
     let outcome = match started {
         Ok(()) => pipeline
@@ -244,6 +307,10 @@ fn up(args: UpArgs) -> Result<ExitCode, Failure> {
         Err(e) => Err(e),
     };
     pipeline.stop();
+    // The last table stays where it is; what follows prints below it.
+    console::global().release();
+    log_bus.stop();
+    shmfusion_runtime::bus::remove_unused_domain_segment(&setup.iox_config);
 
     let summary = summary(
         &pipeline.children,

@@ -1,9 +1,12 @@
 //! What `up` starts: one child per configured process, in an order that has every subscriber
 //! waiting before its publishers start.
 
+use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 
 use shmfusion_config::{Config, Role, Source};
+
+use super::relay::Relay;
 
 /// One process to start.
 #[derive(Debug, Clone)]
@@ -14,8 +17,11 @@ pub struct ChildSpec {
     pub args: Vec<String>,
     /// Stop order: higher stops first.
     pub stop_rank: u8,
-    /// Where its standard output goes (`None`: inherited, for the health table).
+    /// Where its standard output goes (`None`: the health table, to the console).
     pub stdout: Option<PathBuf>,
+    /// Where its log lines (stderr) and table go: `up`'s console and log bus (`None`:
+    /// inherited, as `bench` runs them).
+    pub relay: Option<Relay>,
 }
 
 /// Start order (and reverse stop order): the readers first, each started when the one before
@@ -28,7 +34,7 @@ fn start_rank(role: &Role) -> u8 {
     match role {
         Role::Sensor(sensor) if sensor.source == Source::Replay => 0,
         Role::Logger(_) => 1,
-        Role::Health(_) => 2,
+        Role::Health(_) | Role::Foxglove(_) => 2,
         Role::Fusion(_) => 3,
         Role::Controller(_) => 4,
         Role::Sensor(_) => 5,
@@ -59,6 +65,9 @@ pub struct Run<'a> {
     /// Sends every child's standard output to its file, the health table's too (`bench`, whose
     /// own output is the report).
     pub capture_stdout: bool,
+    /// The live view's address, overriding its configuration's (`up --foxglove ADDR`).
+    pub listen: Option<SocketAddr>,
+    pub relay: Option<Relay>,
 }
 
 /// The children of `run`, in start order.
@@ -89,6 +98,9 @@ pub fn children(run: &Run) -> anyhow::Result<Vec<ChildSpec>> {
         if matches!(process.role, Role::Logger(_)) {
             args.extend(["--output".to_string(), run.mcap_path.display().to_string()]);
         }
+        if let (Role::Foxglove(_), Some(listen)) = (&process.role, run.listen) {
+            args.extend(["--listen".to_string(), listen.to_string()]);
+        }
         args.extend(run.extra_args.iter().cloned());
         let stdout = match process.role {
             Role::Health(_) if !run.capture_stdout => None,
@@ -106,6 +118,7 @@ pub fn children(run: &Run) -> anyhow::Result<Vec<ChildSpec>> {
                 args,
                 stop_rank: stop_rank(&process.role),
                 stdout,
+                relay: run.relay.clone(),
             },
         ));
     }
