@@ -116,8 +116,14 @@ pub fn leftovers(prefix: &str) -> Vec<PathBuf> {
 #[derive(Debug, Clone)]
 pub struct Logged {
     pub sequence: u32,
+    /// The header's `sample_ns` (`CLOCK_MONOTONIC`, as the tests' fault times are) of a JSON
+    /// record; the MCAP log time of any other message.
     pub log_time: u64,
+    /// The header's `publish_ns`, likewise.
     pub publish_time: u64,
+    /// The MCAP log time: the sample time as Unix ns.
+    pub unix_log_time: u64,
+    /// The message, for a JSON record (`null` for the protobuf well-known messages).
     pub json: serde_json::Value,
 }
 
@@ -143,11 +149,18 @@ pub fn read_log(path: &Path) -> anyhow::Result<Log> {
             log.schema_encodings
                 .insert(topic.clone(), schema.encoding.clone());
         }
+        let json: serde_json::Value = if message.channel.message_encoding == "json" {
+            serde_json::from_slice(&message.data)?
+        } else {
+            serde_json::Value::Null
+        };
+        let header = |key: &str| json["header"][key].as_u64();
         log.topics.entry(topic).or_default().push(Logged {
             sequence: message.sequence,
-            log_time: message.log_time,
-            publish_time: message.publish_time,
-            json: serde_json::from_slice(&message.data)?,
+            log_time: header("sample_ns").unwrap_or(message.log_time),
+            publish_time: header("publish_ns").unwrap_or(message.publish_time),
+            unix_log_time: message.log_time,
+            json,
         });
     }
     let summary = mcap::Summary::read(&bytes)?.ok_or_else(|| anyhow::anyhow!("no summary"))?;

@@ -53,6 +53,17 @@ impl Pipeline {
     /// [`Pipeline::start`] of the configuration at `config` (the default when `None`), whose
     /// processes are `processes` (it must have a health monitor).
     pub fn start_config(tag: &str, config: Option<&Path>, processes: &[&str]) -> Self {
+        // Without the live view: its port is one per machine, and the fault tests do not look.
+        Self::start_with(tag, config, processes, &["--foxglove", "off"])
+    }
+
+    /// [`Pipeline::start_config`] with `extra` arguments to `up`.
+    pub fn start_with(
+        tag: &str,
+        config: Option<&Path>,
+        processes: &[&str],
+        extra: &[&str],
+    ) -> Self {
         let duration_s = 60.0;
         let prefix = unique_prefix(tag);
         let dir = tempfile::tempdir().unwrap();
@@ -67,6 +78,7 @@ impl Pipeline {
             "--log-dir",
             log_dir.to_str().unwrap(),
         ];
+        args.extend_from_slice(extra);
         if let Some(config) = config {
             args.extend(["--config", config.to_str().unwrap()]);
         }
@@ -283,12 +295,16 @@ pub fn health_of(log: &Log, publisher: &str) -> Vec<HealthSeen> {
         .iter()
         .filter_map(|m| {
             let entries = m.json["entries"].as_array()?;
-            let entry = entries.iter().find(|e| e["name"] == publisher)?;
+            let entry = entries.iter().find(|e| e["publisher"] == publisher)?;
+            let state = HealthState::ALL
+                .into_iter()
+                .find(|s| entry["state"] == s.name())?;
             Some(HealthSeen {
                 published_ns: m.publish_time,
-                transition_report: m.json["trigger"] == 1,
-                state: entry["state"].as_u64()? as u32,
-                changed_ns: entry["changed_ns"].as_u64()?,
+                transition_report: m.json["trigger"] == "transition",
+                state: state as u32,
+                // null: never changed.
+                changed_ns: entry["changed_ns"].as_u64().unwrap_or(0),
                 entry: entry.clone(),
             })
         })
@@ -317,13 +333,24 @@ pub fn longest_gap(messages: &[Logged]) -> (u64, u64) {
         .unwrap_or((0, 0))
 }
 
+/// Fields of a record whose `null` means "none" (not estimated, not yet), not a NaN.
+const NULL_MEANS_NONE: [&str; 4] = [
+    "covariance_diagonal",
+    "imu_sample_ns",
+    "changed_ns",
+    "last_seen_age_ms",
+];
+
 /// Whether every number in `value` is a finite JSON number (NaN and infinities are logged as
-/// null).
+/// null), leaving out the fields where null means none.
 pub fn all_finite(value: &serde_json::Value) -> bool {
     match value {
         serde_json::Value::Null => false,
         serde_json::Value::Array(a) => a.iter().all(all_finite),
-        serde_json::Value::Object(o) => o.values().all(all_finite),
+        serde_json::Value::Object(o) => o
+            .iter()
+            .filter(|(k, _)| !NULL_MEANS_NONE.contains(&k.as_str()))
+            .all(|(_, v)| all_finite(v)),
         _ => true,
     }
 }
@@ -345,15 +372,24 @@ pub fn read_until_damage(
     };
     for message in stream {
         match message {
-            Ok(m) => topics
-                .entry(m.channel.topic.clone())
-                .or_default()
-                .push(Logged {
-                    sequence: m.sequence,
-                    log_time: m.log_time,
-                    publish_time: m.publish_time,
-                    json: serde_json::from_slice(&m.data).unwrap_or(serde_json::Value::Null),
-                }),
+            Ok(m) => {
+                let json: serde_json::Value = if m.channel.message_encoding == "json" {
+                    serde_json::from_slice(&m.data).unwrap_or(serde_json::Value::Null)
+                } else {
+                    serde_json::Value::Null
+                };
+                let header = |key: &str| json["header"][key].as_u64();
+                topics
+                    .entry(m.channel.topic.clone())
+                    .or_default()
+                    .push(Logged {
+                        sequence: m.sequence,
+                        log_time: header("sample_ns").unwrap_or(m.log_time),
+                        publish_time: header("publish_ns").unwrap_or(m.publish_time),
+                        unix_log_time: m.log_time,
+                        json,
+                    })
+            }
             Err(e) => return (topics, Some(e.to_string())),
         }
     }
@@ -389,9 +425,17 @@ pub fn python_salvage(path: &Path) -> Option<serde_json::Value> {
 pub fn salvage(path: &Path) -> (usize, u64) {
     let (topics, stopped_by) = read_until_damage(path);
     let count: usize = topics.values().map(Vec::len).sum();
-    let newest = topics
+    let newest_of = |time: fn(&Logged) -> u64| {
+        topics
+            .values()
+            .flat_map(|m| m.iter().filter(|m| !m.json.is_null()).map(time))
+            .max()
+            .unwrap_or(0)
+    };
+    let newest = newest_of(|m| m.log_time);
+    let newest_unix = topics
         .values()
-        .flat_map(|m| m.iter().map(|m| m.log_time))
+        .flat_map(|m| m.iter().map(|m| m.unix_log_time))
         .max()
         .unwrap_or(0);
     eprintln!(
@@ -406,7 +450,11 @@ pub fn salvage(path: &Path) -> (usize, u64) {
                 "{topic}: {python}"
             );
         }
-        assert_eq!(python["newest_log_time"].as_u64(), Some(newest), "{python}");
+        assert_eq!(
+            python["newest_log_time"].as_u64(),
+            Some(newest_unix),
+            "{python}"
+        );
     }
     (count, newest)
 }

@@ -124,9 +124,9 @@ fn a_stopped_fusion_daemon_resumes_with_fresh_states_not_a_burst() {
         for entry in m.json["entries"].as_array().unwrap() {
             assert_ne!(
                 entry["state"],
-                HealthState::Flood as u32,
+                HealthState::Flood.name(),
                 "{} called FLOOD {:.0} ms after the stop began",
-                entry["name"],
+                entry["publisher"],
                 (m.publish_time as f64 - at as f64) / 1e6
             );
         }

@@ -1,6 +1,8 @@
-//! `shmfusion up --duration 3` runs the whole default pipeline as separate processes; the MCAP
-//! log it leaves holds every channel at its rate, without gaps, with fused attitude matching the
-//! simulated motion, and nothing is left in shared memory.
+//! `shmfusion up --duration 3` runs the whole default pipeline as separate processes (the live
+//! view on a port of its own); the MCAP log it leaves holds every channel at its rate, without
+//! gaps, with fused attitude matching the simulated motion, Foxglove's well-known messages beside
+//! the records and every process's log lines; every message validates against its schema with
+//! independent validators; and nothing is left in shared memory.
 
 use shm_types::{sensor_status, SensorIndex};
 use shmfusion_config::{Config, Role};
@@ -23,6 +25,8 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
             &prefix,
             "--log-dir",
             log_dir.to_str().unwrap(),
+            "--foxglove",
+            "127.0.0.1:0",
         ],
     );
     let stdout = String::from_utf8_lossy(&out.stdout);
@@ -42,7 +46,7 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&summary_path).unwrap()).unwrap();
     let processes = summary["processes"].as_array().unwrap();
-    assert_eq!(processes.len(), 9);
+    assert_eq!(processes.len(), 10);
     for p in processes {
         assert_eq!(p["exit"], "exit 0", "{p}");
         assert_eq!(p["restarts"], 0, "{p}");
@@ -64,7 +68,60 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
         ("/health/health", 1.0),
         ("/truth/imu", 200.0),
     ];
-    assert_eq!(log.topics.len(), expected.len(), "{:?}", log.topics.keys());
+    // Beside them: Foxglove's well-known messages, the log lines and the logger's loss account.
+    let estimators = ["complementary", "gravity_kf", "lns", "error_state"];
+    let mut well_known: Vec<String> = vec![
+        "/gnss/gnss/fix".into(),
+        "/truth/imu/transform".into(),
+        "/log".into(),
+    ];
+    for e in estimators {
+        well_known.push(format!("/fused/{e}/transform"));
+        well_known.push(format!("/fused/{e}/pose"));
+    }
+    assert_eq!(
+        log.topics.len(),
+        expected.len() + well_known.len() + 1,
+        "{:?}",
+        log.topics.keys()
+    );
+    for topic in &well_known {
+        assert_eq!(log.message_encodings[topic], "protobuf", "{topic}");
+        assert!(!log.topics[topic].is_empty(), "{topic} is empty");
+    }
+    // Each state, fix and truth has its well-known message.
+    for e in estimators {
+        let states = log.topics[&format!("/fused/{e}")].len();
+        assert_eq!(log.topics[&format!("/fused/{e}/transform")].len(), states);
+        assert_eq!(log.topics[&format!("/fused/{e}/pose")].len(), states);
+    }
+    let loss = &log.topics["/logger/loss"];
+    assert_eq!(loss.last().unwrap().json["total"], 0, "{:?}", loss);
+    // Log times are Unix time (the timeline shows the day of the run), the headers' monotonic.
+    let unix_now = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_nanos() as u64;
+    for messages in log.topics.values() {
+        for m in messages {
+            assert!(
+                m.unix_log_time < unix_now && unix_now - m.unix_log_time < 600_000_000_000,
+                "log time {} is not of this run",
+                m.unix_log_time
+            );
+            if !m.json.is_null() && m.json.get("header").is_some() {
+                let header = &m.json["header"];
+                assert_eq!(header["sample_unix_ns"].as_u64(), Some(m.unix_log_time));
+            }
+        }
+    }
+    // A health report has one entry per watched publisher: every channel but its own.
+    for m in &log.topics["/health/health"] {
+        assert_eq!(
+            m.json["entries"].as_array().unwrap().len(),
+            expected.len() - 1
+        );
+    }
     for (topic, rate) in expected {
         let messages = log
             .topics
@@ -80,7 +137,7 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
         // its rate is that of the periodic ones, over their own span.
         let periodic: Vec<_> = messages
             .iter()
-            .filter(|m| topic != "/health/health" || m.json["trigger"] == 0)
+            .filter(|m| topic != "/health/health" || m.json["trigger"] == "periodic")
             .collect();
         let span_s = (periodic.last().unwrap().log_time - periodic[0].log_time) as f64 * 1e-9;
         // (The 1 Hz health report has only two or three samples in the run: its span says
@@ -112,20 +169,26 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
         }
     }
 
-    // Every estimator's states are finite throughout, and name their estimator.
-    for estimator in ["complementary", "gravity_kf", "lns", "error_state"] {
+    // Every estimator's states are finite throughout, and name their estimator. Velocity and
+    // position are there exactly when the estimator estimates them (a variance, not null).
+    for estimator in estimators {
         for m in &log.topics[&format!("/fused/{estimator}")] {
             assert_eq!(m.json["estimator"], estimator);
+            let variance = m.json["covariance_diagonal"].as_array().unwrap();
+            assert_eq!(variance.len(), 15);
+            assert_eq!(m.json.get("velocity_m_s").is_some(), !variance[3].is_null());
+            assert_eq!(m.json.get("position_m").is_some(), !variance[6].is_null());
             let numbers = [
                 "attitude_wxyz",
                 "angular_rate_rad_s",
                 "acceleration_m_s2",
                 "velocity_m_s",
                 "position_m",
-                "covariance_diagonal",
             ]
             .iter()
-            .flat_map(|k| m.json[k].as_array().unwrap().clone())
+            .filter_map(|k| m.json.get(*k))
+            .flat_map(|v| v.as_array().unwrap().clone())
+            .chain(variance.iter().filter(|v| !v.is_null()).cloned())
             .chain(
                 ["roll_rad", "pitch_rad", "yaw_rad"]
                     .iter()
@@ -207,6 +270,7 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
     assert!(moved, "the simulated roll never exceeded 3°");
 
     python_reader_agrees(std::path::Path::new(mcap_path), &log);
+    python_validates(std::path::Path::new(mcap_path), &config);
     assert!(
         leftovers(&prefix).is_empty(),
         "left behind: {:?}",
@@ -233,12 +297,58 @@ fn python_reader_agrees(path: &std::path::Path, log: &shmfusion_tests::Log) {
             Some(messages.len() as u64),
             "{topic}: {seen}"
         );
-        assert_eq!(t["schema_encoding"], "jsonschema");
-        assert_eq!(t["message_encoding"], "json");
+        assert_eq!(t["schema_encoding"], log.schema_encodings[topic]);
+        assert_eq!(t["message_encoding"], log.message_encodings[topic]);
     }
     assert_eq!(seen["topics"].as_object().unwrap().len(), log.topics.len());
     assert!(seen["metadata"]
         .as_array()
         .unwrap()
         .contains(&"shmfusion".into()));
+}
+
+/// Every message validates against its own schema with validators that know nothing of
+/// shmfusion (`jsonschema`; Google's protobuf runtime for the well-known messages), and the
+/// well-known messages say what Foxglove's panels need: a transform from `world` to each
+/// estimator's body frame, GNSS latitudes in degrees, every process's log lines by name.
+fn python_validates(path: &std::path::Path, config: &Config) {
+    if !["mcap", "jsonschema", "google.protobuf"]
+        .iter()
+        .all(|m| shmfusion_tests::python::has_module(m))
+    {
+        return;
+    }
+    let script = std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scripts/mcap_validate.py"
+    ));
+    let stdout = shmfusion_tests::python::run_script(script, &[path]);
+    let seen: serde_json::Value = serde_json::from_slice(&stdout).unwrap();
+    assert_eq!(seen["errors"], serde_json::json!([]), "{seen}");
+    for (topic, t) in seen["topics"].as_object().unwrap() {
+        assert_eq!(t["invalid"], 0, "{topic}: {t}");
+        assert!(t["count"].as_u64().unwrap() > 0, "{topic}");
+    }
+    let frames = seen["decoded"]["frames"].as_array().unwrap();
+    for child in ["complementary", "gravity_kf", "lns", "error_state", "truth"] {
+        let pair = serde_json::json!(["world", format!("base_link_{child}")]);
+        assert!(frames.contains(&pair), "{pair} not in {frames:?}");
+    }
+    // The default GNSS simulation is near 50.2° N.
+    for latitude in seen["decoded"]["latitudes"].as_array().unwrap() {
+        let latitude = latitude.as_f64().unwrap();
+        assert!((1.0..90.0).contains(&latitude), "latitude {latitude}");
+    }
+    let names = seen["decoded"]["log_names"].as_array().unwrap();
+    for process in config
+        .processes
+        .iter()
+        .map(|p| p.name.as_str())
+        .chain(["up"])
+    {
+        assert!(
+            names.contains(&process.into()),
+            "no log line of {process}: {names:?}"
+        );
+    }
 }

@@ -150,29 +150,34 @@ pub type ExtraLayer =
 /// when `SHMFUSION_LOG_FORMAT=json`; `RUST_LOG` filters (default `info`).
 pub fn init_logging() {
     init_logging_with(
-        tracing_subscriber::fmt::writer::BoxMakeWriter::new(std::io::stderr),
+        Some(tracing_subscriber::fmt::writer::BoxMakeWriter::new(
+            std::io::stderr,
+        )),
         None,
     );
 }
 
-/// [`init_logging`] writing to `writer`, with `extra` beside it.
+/// [`init_logging`] writing to `writer` (`None`: no formatted output, `extra` prints), with
+/// `extra` beside it.
 pub fn init_logging_with(
-    writer: tracing_subscriber::fmt::writer::BoxMakeWriter,
+    writer: Option<tracing_subscriber::fmt::writer::BoxMakeWriter>,
     extra: Option<ExtraLayer>,
 ) {
     use tracing_subscriber::layer::SubscriberExt;
     use tracing_subscriber::util::SubscriberInitExt;
     use tracing_subscriber::{EnvFilter, Layer};
     let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info"));
-    let fmt = tracing_subscriber::fmt::layer()
-        .with_writer(writer)
-        .with_target(false);
-    let fmt: ExtraLayer = if json_logs() {
-        fmt.json().with_file(true).with_line_number(true).boxed()
-    } else {
-        fmt.compact().with_ansi(colour_stderr()).boxed()
-    };
-    let mut layers = vec![fmt];
+    let mut layers: Vec<ExtraLayer> = Vec::new();
+    if let Some(writer) = writer {
+        let fmt = tracing_subscriber::fmt::layer()
+            .with_writer(writer)
+            .with_target(false);
+        layers.push(if json_logs() {
+            fmt.json().with_file(true).with_line_number(true).boxed()
+        } else {
+            fmt.compact().with_ansi(colour_stderr()).boxed()
+        });
+    }
     layers.extend(extra);
     let _ = tracing_subscriber::registry()
         .with(layers)

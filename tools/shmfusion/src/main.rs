@@ -90,9 +90,12 @@ pub fn usage_error(message: &str) {
 }
 
 fn main() -> ExitCode {
+    // Human lines are printed by OwnEvents in the children's form; JSON lines by tracing's own
+    // formatter. Both go through the console, which keeps the health table in place.
+    let json = shmfusion_runtime::process::json_logs();
     shmfusion_runtime::process::init_logging_with(
-        up::console::make_writer(),
-        Some(Box::new(up::relay::OwnEvents)),
+        json.then(up::console::make_writer),
+        Some(Box::new(up::relay::OwnEvents { print: !json })),
     );
     shmfusion_runtime::process::private_files();
     let cli = match shmfusion_runtime::process::parse_args::<Cli>() {

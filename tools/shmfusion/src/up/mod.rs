@@ -284,6 +284,7 @@ impl Pipeline {
 }
 
 fn up(args: UpArgs) -> Result<ExitCode, Failure> {
+    relay::name_own_lines("up");
     check_duration(args.duration)?;
     let mut setup = Setup::new(
         args.config.clone(),

@@ -71,10 +71,9 @@ impl Relay {
     }
 
     fn child_line(&self, name: &str, line: &str) {
-        let parsed = serde_json::from_str::<Value>(line)
+        let parsed = serde_json::from_str::<JsonLine>(line)
             .ok()
-            .filter(Value::is_object)
-            .map(|v| Event::from_json(&v));
+            .map(Event::from_json);
         let event = parsed.unwrap_or_else(|| Event {
             // Not a log line: a panic message, or a library printing on its own.
             level: LogLevel::Warn,
@@ -94,7 +93,7 @@ impl Relay {
             value["process"] = Value::from(name);
             format!("{value}\n")
         } else {
-            event.human(name, self.console.colour())
+            event.human(Some(name), self.console.colour())
         };
         self.console.print(&text);
         self.forward(event.log_line(name));
@@ -120,11 +119,48 @@ struct Event {
     time: Option<String>,
 }
 
+/// A tracing JSON line: `{"timestamp", "level", "fields": {"message", …}, "filename",
+/// "line_number"}`.
+#[derive(serde::Deserialize)]
+struct JsonLine {
+    timestamp: Option<String>,
+    level: Option<String>,
+    #[serde(default)]
+    fields: OrderedFields,
+    filename: Option<String>,
+    line_number: Option<u64>,
+}
+
+/// An event's fields in the order it logged them (a JSON map would sort them).
+#[derive(Default)]
+struct OrderedFields(Vec<(String, Value)>);
+
+impl<'de> serde::Deserialize<'de> for OrderedFields {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = OrderedFields;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("an object of fields")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut map: A,
+            ) -> Result<OrderedFields, A::Error> {
+                let mut fields = Vec::new();
+                while let Some(entry) = map.next_entry::<String, Value>()? {
+                    fields.push(entry);
+                }
+                Ok(OrderedFields(fields))
+            }
+        }
+        d.deserialize_map(Visitor)
+    }
+}
+
 impl Event {
-    /// A tracing JSON line: `{"timestamp", "level", "fields": {"message", …}, "filename",
-    /// "line_number"}`.
-    fn from_json(v: &Value) -> Self {
-        let level = match v["level"].as_str().unwrap_or("") {
+    fn from_json(v: JsonLine) -> Self {
+        let level = match v.level.as_deref().unwrap_or("") {
             "TRACE" => LogLevel::Trace,
             "DEBUG" => LogLevel::Debug,
             "WARN" => LogLevel::Warn,
@@ -133,30 +169,29 @@ impl Event {
         };
         let mut message = String::new();
         let mut fields = Vec::new();
-        if let Some(map) = v["fields"].as_object() {
-            for (key, value) in map {
-                let text = match value {
-                    Value::String(s) => s.clone(),
-                    other => other.to_string(),
-                };
-                if key == "message" {
-                    message = text;
-                } else {
-                    fields.push((key.clone(), text));
-                }
+        for (key, value) in v.fields.0 {
+            let text = match value {
+                Value::String(s) => s,
+                other => other.to_string(),
+            };
+            if key == "message" {
+                message = text;
+            } else {
+                fields.push((key, text));
             }
         }
         // "2026-04-20T10:00:00.123456Z" → "10:00:00.123".
-        let time = v["timestamp"]
-            .as_str()
+        let time = v
+            .timestamp
+            .as_deref()
             .and_then(|t| t.split_once('T'))
             .map(|(_, t)| t.chars().take(12).collect());
         Self {
             level,
             message,
             fields,
-            file: v["filename"].as_str().unwrap_or("").to_string(),
-            line: v["line_number"].as_u64().unwrap_or(0) as u32,
+            file: v.filename.unwrap_or_default(),
+            line: v.line_number.unwrap_or(0) as u32,
             time,
         }
     }
@@ -173,8 +208,9 @@ impl Event {
         text
     }
 
-    /// `[imu] 10:00:00.123  INFO message key=value`, coloured on a terminal.
-    fn human(&self, name: &str, colour: bool) -> String {
+    /// `[imu] 10:00:00.123  INFO message key=value`, coloured on a terminal (no `[name]`
+    /// without a name).
+    fn human(&self, name: Option<&str>, colour: bool) -> String {
         let level = format!("{:>5}", self.level.name());
         let (level, name) = if colour {
             let code = match self.level {
@@ -185,14 +221,15 @@ impl Event {
             };
             (
                 format!("\x1b[{code}m{level}\x1b[0m"),
-                format!("\x1b[1m[{name}]\x1b[0m"),
+                name.map(|n| format!("\x1b[1m[{n}]\x1b[0m ")),
             )
         } else {
-            (level, format!("[{name}]"))
+            (level, name.map(|n| format!("[{n}] ")))
         };
+        let name = name.unwrap_or_default();
         match &self.time {
-            Some(time) => format!("{name} {time} {level} {}\n", self.text()),
-            None => format!("{name} {level} {}\n", self.text()),
+            Some(time) => format!("{name}{time} {level} {}\n", self.text()),
+            None => format!("{name}{level} {}\n", self.text()),
         }
     }
 
@@ -206,15 +243,26 @@ impl Event {
 
 /// The sender `up`'s own events go to while a log bus runs.
 static OWN_EVENTS: OnceLock<Sender<LogLine>> = OnceLock::new();
+/// The name this process's own lines are prefixed with (`up`; none for other subcommands).
+static OWN_NAME: OnceLock<&'static str> = OnceLock::new();
 
-/// A tracing layer that forwards `up`'s own events to the log bus.
-pub struct OwnEvents;
+/// Prefixes this process's own lines with `[name]`, as its children's are.
+pub fn name_own_lines(name: &'static str) {
+    let _ = OWN_NAME.set(name);
+}
+
+/// A tracing layer for the `shmfusion` command's own events: prints them in the children's
+/// form (`print`, the human format) and forwards them to the log bus while one runs.
+pub struct OwnEvents {
+    pub print: bool,
+}
 
 impl<S: tracing::Subscriber> tracing_subscriber::Layer<S> for OwnEvents {
     fn on_event(&self, event: &tracing::Event<'_>, _: tracing_subscriber::layer::Context<'_, S>) {
-        let Some(sender) = OWN_EVENTS.get() else {
+        let sender = OWN_EVENTS.get();
+        if sender.is_none() && !self.print {
             return;
-        };
+        }
         let mut fields = Fields::default();
         event.record(&mut fields);
         let meta = event.metadata();
@@ -231,9 +279,15 @@ impl<S: tracing::Subscriber> tracing_subscriber::Layer<S> for OwnEvents {
             fields: fields.others,
             file: meta.file().unwrap_or("").to_string(),
             line: meta.line().unwrap_or(0),
-            time: None,
+            time: Some(utc_time_of_day()),
         };
-        let _ = sender.try_send(e.log_line("up"));
+        let console = super::console::global();
+        if self.print {
+            console.print(&e.human(OWN_NAME.get().copied(), console.colour()));
+        }
+        if let Some(sender) = sender {
+            let _ = sender.try_send(e.log_line(OWN_NAME.get().copied().unwrap_or("up")));
+        }
     }
 }
 
@@ -352,13 +406,13 @@ mod tests {
 
     #[test]
     fn a_child_json_line_reads_as_prefixed_text_and_a_log_line() {
-        let v: Value = serde_json::from_str(
+        let v: JsonLine = serde_json::from_str(
             r#"{"timestamp":"2026-04-20T10:00:00.123456Z","level":"WARN","fields":{"message":"health changed","from":"OK","age":"12 ms"},"filename":"clients/health/src/monitor.rs","line_number":160}"#,
         )
         .unwrap();
-        let e = Event::from_json(&v);
+        let e = Event::from_json(v);
         assert_eq!(
-            e.human("health", false),
+            e.human(Some("health"), false),
             "[health] 10:00:00.123  WARN health changed from=OK age=12 ms\n"
         );
         let line = e.log_line("health");
@@ -370,4 +424,19 @@ mod tests {
         );
         assert_eq!(LogLevel::from_code(line.level), Some(LogLevel::Warn));
     }
+}
+
+/// `HH:MM:SS.mmm` of the current UTC time, as the children's JSON lines stamp theirs.
+fn utc_time_of_day() -> String {
+    let ms = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_millis())
+        % 86_400_000;
+    format!(
+        "{:02}:{:02}:{:02}.{:03}",
+        ms / 3_600_000,
+        ms / 60_000 % 60,
+        ms / 1000 % 60,
+        ms % 1000
+    )
 }
