@@ -423,6 +423,7 @@ pub(crate) fn check_bridges(
         log_dir: log_dir.to_path_buf(),
         processes: decoded.iter().map(|d| d.process.clone()).collect(),
         polling: None,
+        site: crate::site::Site::default(),
         origin: doc.origin.to_string(),
     };
     for entry in decoded.iter_mut() {

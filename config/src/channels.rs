@@ -86,7 +86,7 @@ pub fn channels_of(process: &Process) -> Vec<PublishedChannel> {
             .collect(),
         Role::Controller(c) => vec![own(Channel::Command, c.rate_hz)],
         Role::Health(h) => vec![own(Channel::Health, h.rate_hz)],
-        Role::Logger(_) => Vec::new(),
+        Role::Logger(_) | Role::Foxglove(_) => Vec::new(),
         Role::Bridge(bridge) => bridge
             .imported
             .iter()

@@ -497,7 +497,7 @@ fn sim_csv() {
     })
     .collect();
     let mut writer = SimCsvWriter::new(Vec::new()).unwrap();
-    for record in Simulation::new(Scenario::Manoeuvre.trajectory(), rig, 3, true, 1.0) {
+    for record in Simulation::new(Scenario::Manoeuvre.trajectory(3), rig, 3, true, 1.0) {
         writer.write(&record).unwrap();
     }
     let seeds = vec![writer.finish().unwrap()];

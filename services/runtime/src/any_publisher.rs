@@ -6,7 +6,7 @@
 use serde::de::DeserializeOwned;
 use shm_types::{
     Channel, ClimateSample, ControllerCommand, FusedState, GnssFix, Header, HealthReport,
-    ImuSample, MagSample, Payload, RangeSample, TruthSample,
+    ImuSample, LogLine, MagSample, Payload, RangeSample, TruthSample,
 };
 
 use crate::bus::{Bus, BusError};
@@ -95,5 +95,6 @@ pub fn forwarder(
         Channel::Command => typed::<ControllerCommand>(bus, published),
         Channel::Health => typed::<HealthReport>(bus, published),
         Channel::Truth => typed::<TruthSample>(bus, published),
+        Channel::Log => typed::<LogLine>(bus, published),
     }
 }

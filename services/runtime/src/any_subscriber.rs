@@ -1,16 +1,16 @@
 //! Subscribers of any payload type behind one interface, for the processes that treat every
-//! channel alike: the logger (samples as JSON), the health monitor (headers only), `shmfusion
-//! echo` and the bridge (samples as JSON or bincode). The first three drain on their own
-//! schedule, so theirs are polling subscribers ([`Subscriber::polling`]): publishers send them
-//! no wake-ups. The bridge forwards each sample as it comes ([`subscribe_woken`]).
+//! channel alike: the logger and the live view (whole samples), the health monitor (headers
+//! only), `shmfusion echo` and the bridge (samples as JSON or bincode). All but the bridge drain
+//! on their own schedule, so theirs are polling subscribers ([`Subscriber::polling`]):
+//! publishers send them no wake-ups. The bridge forwards each sample as it comes
+//! ([`subscribe_woken`]).
 
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::ipc;
-use schemars::JsonSchema;
 use serde::Serialize;
 use shm_types::{
     Channel, ClimateSample, ControllerCommand, FusedState, GnssFix, Header, HealthReport,
-    ImuSample, MagSample, Payload, RangeSample, TruthSample,
+    ImuSample, LogLine, MagSample, Payload, RangeSample, TruthSample,
 };
 
 use crate::bus::{Bus, BusError};
@@ -41,20 +41,81 @@ pub trait AnySubscriber {
     /// The payload's iceoryx2 type name, which carries the layout version
     /// (`shmfusion/v3/FusedState`).
     fn type_name(&self) -> &'static str;
-    /// The JSON Schema of the payload's JSON encoding.
-    fn json_schema(&self) -> String;
-    /// The schema's name: the payload's type name without the version.
-    fn schema_name(&self) -> &'static str;
+    /// Drains the queue, handing a copy of each sample to `f`.
+    fn drain_samples(&self, f: &mut dyn FnMut(AnySample)) -> Result<usize, BusError>;
+}
+
+/// A copy of one sample of any channel (payloads are plain data: copying one out of shared
+/// memory lets another thread take it). The two large payloads are boxed, so that a queue of
+/// samples costs what its samples do, not what the largest payload would.
+#[derive(Debug, Clone)]
+pub enum AnySample {
+    Imu(ImuSample),
+    Magnetometer(MagSample),
+    Climate(ClimateSample),
+    Ultrasonic(RangeSample),
+    Gnss(GnssFix),
+    Fused(FusedState),
+    Command(ControllerCommand),
+    Health(Box<HealthReport>),
+    Truth(TruthSample),
+    Log(Box<LogLine>),
+}
+
+impl AnySample {
+    pub fn header(&self) -> &Header {
+        match self {
+            AnySample::Imu(s) => s.header(),
+            AnySample::Magnetometer(s) => s.header(),
+            AnySample::Climate(s) => s.header(),
+            AnySample::Ultrasonic(s) => s.header(),
+            AnySample::Gnss(s) => s.header(),
+            AnySample::Fused(s) => s.header(),
+            AnySample::Command(s) => s.header(),
+            AnySample::Health(s) => s.header(),
+            AnySample::Truth(s) => s.header(),
+            AnySample::Log(s) => s.header(),
+        }
+    }
+}
+
+/// A payload that can be wrapped as an [`AnySample`].
+pub trait IntoAny: Payload {
+    fn into_any(self) -> AnySample;
+}
+
+macro_rules! into_any {
+    ($($ty:ty => $variant:ident $(boxed $boxed:tt)?),* $(,)?) => {
+        $(impl IntoAny for $ty {
+            fn into_any(self) -> AnySample {
+                AnySample::$variant(into_any!(@wrap self $($boxed)?))
+            }
+        })*
+    };
+    (@wrap $value:ident) => { $value };
+    (@wrap $value:ident yes) => { Box::new($value) };
+}
+
+into_any! {
+    ImuSample => Imu,
+    MagSample => Magnetometer,
+    ClimateSample => Climate,
+    RangeSample => Ultrasonic,
+    GnssFix => Gnss,
+    FusedState => Fused,
+    ControllerCommand => Command,
+    HealthReport => Health boxed yes,
+    TruthSample => Truth,
+    LogLine => Log boxed yes,
 }
 
 struct Typed<T: Payload> {
     published: PublishedChannel,
     subscriber: Subscriber<T>,
-    schema_name: &'static str,
     buffer: std::cell::RefCell<Vec<u8>>,
 }
 
-impl<T: Payload + Plausible + Serialize + JsonSchema> AnySubscriber for Typed<T> {
+impl<T: Payload + Plausible + Serialize + IntoAny> AnySubscriber for Typed<T> {
     fn published(&self) -> &PublishedChannel {
         &self.published
     }
@@ -107,21 +168,14 @@ impl<T: Payload + Plausible + Serialize + JsonSchema> AnySubscriber for Typed<T>
         // SAFETY: type_name only returns the name given by the derive attribute.
         unsafe { <T as iceoryx2::prelude::ZeroCopySend>::type_name() }
     }
-    fn json_schema(&self) -> String {
-        let schema = schemars::generate::SchemaSettings::draft07()
-            .into_generator()
-            .into_root_schema_for::<T>();
-        serde_json::to_string(&schema).unwrap_or_else(|_| "{}".to_string())
-    }
-    fn schema_name(&self) -> &'static str {
-        self.schema_name
+    fn drain_samples(&self, f: &mut dyn FnMut(AnySample)) -> Result<usize, BusError> {
+        self.subscriber.drain(|s| f((*s).into_any()))
     }
 }
 
-fn typed<T: Payload + Plausible + Serialize + JsonSchema>(
+fn typed<T: Payload + Plausible + Serialize + IntoAny>(
     bus: &Bus,
     published: &PublishedChannel,
-    schema_name: &'static str,
     woken: bool,
 ) -> Result<Box<dyn AnySubscriber>, BusError> {
     let subscriber = if woken {
@@ -132,7 +186,6 @@ fn typed<T: Payload + Plausible + Serialize + JsonSchema>(
     Ok(Box::new(Typed::<T> {
         subscriber,
         published: published.clone(),
-        schema_name,
         buffer: Default::default(),
     }))
 }
@@ -161,16 +214,15 @@ fn open(
 ) -> Result<Box<dyn AnySubscriber>, BusError> {
     let p = published;
     match published.channel {
-        Channel::Imu => typed::<ImuSample>(bus, p, "shmfusion.ImuSample", woken),
-        Channel::Magnetometer => typed::<MagSample>(bus, p, "shmfusion.MagSample", woken),
-        Channel::Climate => typed::<ClimateSample>(bus, p, "shmfusion.ClimateSample", woken),
-        Channel::Ultrasonic => typed::<RangeSample>(bus, p, "shmfusion.RangeSample", woken),
-        Channel::Gnss => typed::<GnssFix>(bus, p, "shmfusion.GnssFix", woken),
-        Channel::Fused => typed::<FusedState>(bus, p, "shmfusion.FusedState", woken),
-        Channel::Command => {
-            typed::<ControllerCommand>(bus, p, "shmfusion.ControllerCommand", woken)
-        }
-        Channel::Health => typed::<HealthReport>(bus, p, "shmfusion.HealthReport", woken),
-        Channel::Truth => typed::<TruthSample>(bus, p, "shmfusion.TruthSample", woken),
+        Channel::Imu => typed::<ImuSample>(bus, p, woken),
+        Channel::Magnetometer => typed::<MagSample>(bus, p, woken),
+        Channel::Climate => typed::<ClimateSample>(bus, p, woken),
+        Channel::Ultrasonic => typed::<RangeSample>(bus, p, woken),
+        Channel::Gnss => typed::<GnssFix>(bus, p, woken),
+        Channel::Fused => typed::<FusedState>(bus, p, woken),
+        Channel::Command => typed::<ControllerCommand>(bus, p, woken),
+        Channel::Health => typed::<HealthReport>(bus, p, woken),
+        Channel::Truth => typed::<TruthSample>(bus, p, woken),
+        Channel::Log => typed::<LogLine>(bus, p, woken),
     }
 }

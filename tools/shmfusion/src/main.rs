@@ -23,11 +23,12 @@ use clap::{Parser, Subcommand};
 #[command(
     name = "shmfusion",
     version,
-    about = "Sensor fusion over iceoryx2 shared memory"
+    about = "Sensor fusion over iceoryx2 shared memory",
+    arg_required_else_help = true
 )]
 struct Cli {
     #[command(subcommand)]
-    command: Option<Command>,
+    command: Command,
 }
 
 #[derive(Debug, Subcommand)]
@@ -90,6 +91,10 @@ pub struct UpArgs {
     /// loop, seconds; longer is an error at start-up (and a crash later).
     #[arg(long, default_value_t = 10.0, value_parser = positive_seconds)]
     pub ready_timeout: f64,
+    /// Where the live view (Foxglove WebSocket server) listens, overriding the configuration's
+    /// (127.0.0.1:8765 by default: this machine only; 0.0.0.0:8765 for every network), or `off`.
+    #[arg(long, value_name = "ADDR|off", value_parser = up::parse_live_view)]
+    pub foxglove: Option<up::LiveView>,
 }
 
 impl Default for UpArgs {
@@ -104,6 +109,7 @@ impl Default for UpArgs {
             restart_limit: limit.burst,
             restart_window: limit.window.as_secs_f64(),
             ready_timeout: supervision.ready_timeout.as_secs_f64(),
+            foxglove: None,
         }
     }
 }
@@ -121,15 +127,34 @@ fn positive_seconds(text: &str) -> Result<f64, String> {
     }
 }
 
+/// Prints a command-line or configuration error as clap prints its own: `error: …` and a
+/// pointer to `--help`, with nothing else on the line.
+pub fn usage_error(message: &str) {
+    let label = if shmfusion_runtime::process::colour_stderr() {
+        "\x1b[1;31merror:\x1b[0m"
+    } else {
+        "error:"
+    };
+    up::console::global().print(&format!(
+        "{label} {message}\n\nFor more information, try '--help'.\n"
+    ));
+}
+
 fn main() -> ExitCode {
     shmfusion_bridge::quiet_zenoh_logs();
-    shmfusion_runtime::process::init_logging();
+    // Human lines are printed by OwnEvents in the children's form; JSON lines by tracing's own
+    // formatter. Both go through the console, which keeps the health table in place.
+    let json = shmfusion_runtime::process::json_logs();
+    shmfusion_runtime::process::init_logging_with(
+        json.then(up::console::make_writer),
+        Some(Box::new(up::relay::OwnEvents { print: !json })),
+    );
     shmfusion_runtime::process::private_files();
     let cli = match shmfusion_runtime::process::parse_args::<Cli>() {
         Ok(cli) => cli,
         Err(code) => return code,
     };
-    match cli.command.unwrap_or(Command::Up(UpArgs::default())) {
+    match cli.command {
         Command::Up(args) => up::run(args),
         Command::Chaos(args) => chaos::run(args),
         Command::Replay(args) => replay::run(args),

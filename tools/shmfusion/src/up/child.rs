@@ -85,7 +85,7 @@ pub struct Supervised {
     pub spec: ChildSpec,
     child: Option<Child>,
     /// The newest lines of its standard error, over all its runs.
-    stderr_tail: Arc<Mutex<VecDeque<String>>>,
+    stderr_tail: StderrTail,
     /// When it crashed, within the restart limit's window.
     crashes: VecDeque<Instant>,
     readiness: Option<Readiness>,
@@ -126,10 +126,19 @@ impl Supervised {
 
     fn spawn(&mut self) -> anyhow::Result<()> {
         let mut command = Command::new(&self.spec.program);
+        // Standard error is always read (its last lines are quoted when the child fails): by
+        // the relay when there is one, else forwarded with the child's name.
         command
             .args(&self.spec.args)
             .stdin(Stdio::null())
             .stderr(Stdio::piped());
+        if self.spec.relay.is_some() {
+            // JSON lines, which the relay reads level, file and line from.
+            command.env(shmfusion_runtime::process::LOG_FORMAT_ENV, "json");
+            if self.spec.stdout.is_none() {
+                command.stdout(Stdio::piped());
+            }
+        }
         if let Some(path) = &self.spec.stdout {
             let file = File::options()
                 .create(true)
@@ -156,11 +165,17 @@ impl Supervised {
         let mut child = command
             .spawn()
             .map_err(|e| anyhow::anyhow!("cannot start {}: {e}", self.spec.program.display()))?;
+        let tail = Arc::clone(&self.stderr_tail);
+        match (&self.spec.relay, child.stderr.take()) {
+            (Some(relay), Some(stderr)) => relay.stderr(&self.spec.name, stderr, tail),
+            (None, Some(stderr)) => forward_stderr(&self.spec.name, stderr, tail),
+            (_, None) => {}
+        }
+        if let (Some(relay), Some(stdout)) = (&self.spec.relay, child.stdout.take()) {
+            relay.tables(stdout);
+        }
         // Only the child holds the write end now: its exit closes the pipe.
         drop(pipe.child_end);
-        if let Some(stderr) = child.stderr.take() {
-            forward_stderr(&self.spec.name, stderr, Arc::clone(&self.stderr_tail));
-        }
         tracing::debug!(process = %self.spec.name, pid = child.id(), "started");
         self.runs.push(RunRecord {
             pid: child.id(),
@@ -327,11 +342,7 @@ impl Supervised {
 /// Copies the child's standard error to this process's, each line marked with the child's name
 /// (`[imu] …`, as `ros2 launch` does; in JSON log mode a `"process"` field is added to each line
 /// instead, so the lines stay JSON), and keeps the newest lines in `tail`.
-fn forward_stderr(
-    name: &str,
-    stderr: std::process::ChildStderr,
-    tail: Arc<Mutex<VecDeque<String>>>,
-) {
+fn forward_stderr(name: &str, stderr: std::process::ChildStderr, tail: StderrTail) {
     let json = std::env::var("SHMFUSION_LOG_FORMAT").is_ok_and(|v| v == "json");
     let thread_name = format!("stderr-{name}");
     let name = name.to_string();
@@ -349,16 +360,24 @@ fn forward_stderr(
                 };
                 // One write per line: lines of different children never interleave.
                 let _ = writeln!(std::io::stderr().lock(), "{marked}");
-                let mut kept = tail.lock().unwrap_or_else(|p| p.into_inner());
-                if kept.len() == KEPT_STDERR_LINES {
-                    kept.pop_front();
-                }
-                kept.push_back(line);
+                keep_line(&tail, line);
             }
         });
     if let Err(e) = spawned {
         tracing::warn!("cannot forward a child's standard error: {e}");
     }
+}
+
+/// The newest lines of a child's standard error, over all its runs.
+pub type StderrTail = Arc<Mutex<VecDeque<String>>>;
+
+/// Keeps `line` among the newest [`KEPT_STDERR_LINES`] of `tail`.
+pub fn keep_line(tail: &StderrTail, line: String) {
+    let mut kept = tail.lock().unwrap_or_else(|p| p.into_inner());
+    if kept.len() == KEPT_STDERR_LINES {
+        kept.pop_front();
+    }
+    kept.push_back(line);
 }
 
 /// "exit 0", "exit 3", "signal 9".
