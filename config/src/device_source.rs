@@ -290,7 +290,7 @@ fn check_kind(
     if allowed.contains(&kind) {
         return Ok(());
     }
-    let names: Vec<&str> = allowed.iter().map(SensorKind::name).collect();
+    let names: Vec<&str> = allowed.iter().map(|k| k.name()).collect();
     Err(field.error(
         &table.doc,
         format!(

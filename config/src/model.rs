@@ -13,8 +13,9 @@ use shmfusion_sim::{Preset, Scenario, Trajectory};
 /// Time constant of the complementary filter when neither `tau_s` nor the noise figures are given.
 pub const DEFAULT_TAU_S: f64 = 0.5;
 
-/// How many nominal periods a publisher may stay silent before the health monitor calls it stale.
-pub const DEFAULT_STALE_AFTER_PERIODS: f64 = 3.0;
+/// How many nominal periods a publisher may stay silent before the health monitor calls it stale
+/// (the one staleness rule of every process).
+pub const DEFAULT_STALE_AFTER_PERIODS: f64 = shm_types::rules::STALE_AFTER_PERIODS;
 
 /// MCAP chunk size when the logger's `chunk_size_bytes` is absent.
 pub const DEFAULT_CHUNK_SIZE_BYTES: u64 = 262_144;
@@ -98,47 +99,8 @@ impl Role {
     }
 }
 
-/// The sensors a driver process can publish.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum SensorKind {
-    Imu,
-    Magnetometer,
-    Climate,
-    Ultrasonic,
-    Gnss,
-}
-
-impl SensorKind {
-    /// The `kind` value in the file.
-    pub fn name(&self) -> &'static str {
-        match self {
-            SensorKind::Imu => "imu",
-            SensorKind::Magnetometer => "magnetometer",
-            SensorKind::Climate => "climate",
-            SensorKind::Ultrasonic => "ultrasonic",
-            SensorKind::Gnss => "gnss",
-        }
-    }
-
-    /// Every sensor kind, in the order the default configuration lists them.
-    pub fn all() -> [SensorKind; 5] {
-        [
-            SensorKind::Imu,
-            SensorKind::Magnetometer,
-            SensorKind::Climate,
-            SensorKind::Ultrasonic,
-            SensorKind::Gnss,
-        ]
-    }
-
-    /// The inverse of [`SensorKind::name`].
-    pub fn from_name(name: &str) -> Option<SensorKind> {
-        SensorKind::all()
-            .into_iter()
-            .find(|kind| kind.name() == name)
-    }
-}
+/// The sensors a driver process can publish: the registry's kinds (`shm_types`).
+pub use shm_types::SensorKind;
 
 /// Settings of a sensor driver process.
 #[derive(Debug, Clone, PartialEq)]
@@ -156,6 +118,23 @@ pub struct SensorSettings {
     pub sim: SimSettings,
     /// Its polls in the polling program; `None` for a sensor on its own fixed rate.
     pub polled: Option<Polled>,
+    /// An odometry sensor's wheel radius, track and encoder counts per revolution (the keys
+    /// `wheel_radius_m`, `track_m`, `ticks_per_rev`); `None` for every other kind.
+    pub wheels: Option<shmfusion_formats::Wheels>,
+}
+
+impl SensorSettings {
+    /// The simulated device of a `sim` source: the preset's, with an odometry sensor's wheel
+    /// geometry as configured (its errors stay the preset's).
+    pub fn sim_device(&self) -> shmfusion_sim::SensorSettings {
+        match (self.sim.preset.settings(), self.wheels) {
+            (shmfusion_sim::SensorSettings::Odometry(mut odometry), Some(wheels)) => {
+                odometry.wheels = wheels;
+                shmfusion_sim::SensorSettings::Odometry(odometry)
+            }
+            (settings, _) => settings,
+        }
+    }
 }
 
 /// Where the polling program samples one sensor: at `offsets_ns` into every cycle of
@@ -288,13 +267,7 @@ impl SimScenario {
 
 /// The channel a sensor kind publishes on.
 pub fn sensor_channel(kind: SensorKind) -> Channel {
-    match kind {
-        SensorKind::Imu => Channel::Imu,
-        SensorKind::Magnetometer => Channel::Magnetometer,
-        SensorKind::Climate => Channel::Climate,
-        SensorKind::Ultrasonic => Channel::Ultrasonic,
-        SensorKind::Gnss => Channel::Gnss,
-    }
+    kind.channel()
 }
 
 /// Where a driver gets its samples. Every source but `sim` has a settings table of the same name
@@ -658,7 +631,7 @@ mod tests {
 
     #[test]
     fn names_round_trip() {
-        for kind in SensorKind::all() {
+        for kind in SensorKind::ALL {
             assert_eq!(SensorKind::from_name(kind.name()), Some(kind));
         }
         for compression in Compression::all() {

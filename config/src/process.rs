@@ -24,12 +24,13 @@ use crate::validate::{is_valid_chunk_size, is_valid_name, NAME_RULE};
 const MAX_STALE_AFTER_PERIODS: f64 = 1e6;
 
 /// Every accepted `kind`, in the order error messages list them.
-pub(crate) const KINDS: [&str; 11] = [
+pub(crate) const KINDS: [&str; 12] = [
     "imu",
     "magnetometer",
     "climate",
     "ultrasonic",
     "gnss",
+    "odometry",
     "fusion",
     "controller",
     "health",
@@ -40,6 +41,20 @@ pub(crate) const KINDS: [&str; 11] = [
 
 const SENSOR_KEYS: &[&str] = &[
     "name", "kind", "rate_hz", "source", "sim", "replay", "serial", "i2c",
+];
+/// An odometry process's keys: a sensor's and the robot's wheel geometry.
+const ODOMETRY_KEYS: &[&str] = &[
+    "name",
+    "kind",
+    "rate_hz",
+    "source",
+    "sim",
+    "replay",
+    "serial",
+    "i2c",
+    "wheel_radius_m",
+    "track_m",
+    "ticks_per_rev",
 ];
 const FUSION_KEYS: &[&str] = &[
     "name",
@@ -170,7 +185,15 @@ fn rate(section: &Section<'_>, kind: &str) -> Result<f64> {
 }
 
 fn sensor_settings(section: &Section<'_>, kind: SensorKind) -> Result<SensorSettings> {
-    section.deny_unknown(SENSOR_KEYS, &what(kind.name()))?;
+    let keys = match kind {
+        SensorKind::Odometry => ODOMETRY_KEYS,
+        _ => SENSOR_KEYS,
+    };
+    section.deny_unknown(keys, &what(kind.name()))?;
+    let wheels = match kind {
+        SensorKind::Odometry => Some(wheels(section)?),
+        _ => None,
+    };
     let rate_hz = rate(section, kind.name())?;
     let (field, name) = section.required_string("source", &format!("for {}", what(kind.name())))?;
     let Some(source) = Source::from_name(name) else {
@@ -198,7 +221,33 @@ fn sensor_settings(section: &Section<'_>, kind: SensorKind) -> Result<SensorSett
         device,
         sim,
         polled: None,
+        wheels,
     })
+}
+
+/// An odometry process's wheel geometry; absent keys keep the defaults
+/// ([`shmfusion_formats::Wheels::default`]).
+fn wheels(section: &Section<'_>) -> Result<shmfusion_formats::Wheels> {
+    let mut wheels = shmfusion_formats::Wheels::default();
+    let metres = "must be a positive number of metres";
+    if let Some(r) = optional_positive(section, "wheel_radius_m", metres)? {
+        wheels.wheel_radius_m = r;
+    }
+    if let Some(t) = optional_positive(section, "track_m", metres)? {
+        wheels.track_m = t;
+    }
+    if let Some((field, ticks)) = section.integer("ticks_per_rev")? {
+        wheels.ticks_per_rev = u32::try_from(ticks)
+            .ok()
+            .filter(|t| *t > 0)
+            .ok_or_else(|| {
+                field.error(
+                    &section.doc,
+                    "must be a whole number of encoder counts per revolution, 1 to 4294967295",
+                )
+            })?;
+    }
+    Ok(wheels)
 }
 
 fn fusion_settings<'a>(

@@ -83,6 +83,12 @@ struct ProcessTable<'a> {
     #[serde(skip_serializing_if = "Option::is_none")]
     address: Option<String>,
     #[serde(skip_serializing_if = "Option::is_none")]
+    wheel_radius_m: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    track_m: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    ticks_per_rev: Option<u32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     replay: Option<SourceTable>,
     #[serde(skip_serializing_if = "Option::is_none")]
     serial: Option<SourceTable>,
@@ -148,6 +154,9 @@ impl<'a> ProcessTable<'a> {
             replay: None,
             serial: None,
             i2c: None,
+            wheel_radius_m: None,
+            track_m: None,
+            ticks_per_rev: None,
             sim: None,
             calibration: None,
             prefilter: None,
@@ -160,6 +169,11 @@ impl<'a> ProcessTable<'a> {
                     table.rate_hz = Some(polled.written_rate_hz);
                 }
                 table.source = Some(sensor.source);
+                if let Some(wheels) = sensor.wheels {
+                    table.wheel_radius_m = Some(wheels.wheel_radius_m);
+                    table.track_m = Some(wheels.track_m);
+                    table.ticks_per_rev = Some(wheels.ticks_per_rev);
+                }
                 let slot = match &sensor.device {
                     Some(DeviceSource::Replay(_)) => &mut table.replay,
                     Some(DeviceSource::Serial(_)) => &mut table.serial,

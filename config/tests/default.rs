@@ -35,7 +35,7 @@ fn default_has_nine_processes_with_documented_rates() {
 fn default_lists_every_sensor_kind_once_simulated() {
     let config = default();
     let kinds: Vec<SensorKind> = config.sensors().map(|(_, s)| s.kind).collect();
-    assert_eq!(kinds, SensorKind::all());
+    assert_eq!(kinds, SensorKind::ALL);
     for (process, sensor) in config.sensors() {
         assert_eq!(process.name, sensor.kind.name());
         assert_eq!(process.role.kind_name(), sensor.kind.name());

@@ -2,7 +2,7 @@ use iceoryx2::prelude::ZeroCopySend;
 
 use crate::{
     ClimateSample, ControllerCommand, FusedState, GnssFix, Header, HealthReport, ImuSample,
-    LogLine, MagSample, RangeSample, TruthSample,
+    LogLine, MagSample, OdometrySample, RangeSample, SensorKind, TruthSample,
 };
 
 /// The version of every layout in this crate. Bump it (and the `vN` in every `type_name`) with
@@ -17,6 +17,7 @@ pub enum Channel {
     Climate,
     Ultrasonic,
     Gnss,
+    Odometry,
     Fused,
     Command,
     Health,
@@ -35,6 +36,7 @@ impl Channel {
             Channel::Climate => "climate",
             Channel::Ultrasonic => "ultrasonic",
             Channel::Gnss => "gnss",
+            Channel::Odometry => "odometry",
             Channel::Fused => "fused",
             Channel::Command => "command",
             Channel::Health => "health",
@@ -48,12 +50,18 @@ impl Channel {
         Channel::ALL.into_iter().find(|c| c.name() == name)
     }
 
-    pub const ALL: [Channel; 10] = [
+    /// The sensor kind whose samples travel on this channel; `None` for the others.
+    pub fn sensor(self) -> Option<SensorKind> {
+        SensorKind::ALL.into_iter().find(|k| k.channel() == self)
+    }
+
+    pub const ALL: [Channel; 11] = [
         Channel::Imu,
         Channel::Magnetometer,
         Channel::Climate,
         Channel::Ultrasonic,
         Channel::Gnss,
+        Channel::Odometry,
         Channel::Fused,
         Channel::Command,
         Channel::Health,
@@ -97,6 +105,7 @@ payload! {
     ClimateSample => Climate,
     RangeSample => Ultrasonic,
     GnssFix => Gnss,
+    OdometrySample => Odometry,
     FusedState => Fused,
     ControllerCommand => Command,
     HealthReport => Health,
@@ -122,6 +131,7 @@ mod tests {
             type_name::<ClimateSample>(),
             type_name::<RangeSample>(),
             type_name::<GnssFix>(),
+            type_name::<OdometrySample>(),
             type_name::<FusedState>(),
             type_name::<ControllerCommand>(),
             type_name::<HealthReport>(),
@@ -130,6 +140,17 @@ mod tests {
         ] {
             assert!(name.contains(&tag), "{name} lacks {tag}");
         }
+    }
+
+    #[test]
+    fn every_sensor_kind_has_its_channel_and_name() {
+        for kind in SensorKind::ALL {
+            assert_eq!(kind.channel().sensor(), Some(kind));
+            assert_eq!(kind.channel().name(), kind.name());
+            assert_eq!(SensorKind::from_name(kind.name()), Some(kind));
+            assert_eq!(SensorKind::ALL[kind.index()], kind);
+        }
+        assert_eq!(Channel::Fused.sensor(), None);
     }
 
     #[test]
@@ -148,6 +169,7 @@ mod tests {
         assert_eq!(size_of::<ImuSample>(), size_of::<Header>() + 8 * 7);
         assert_eq!(size_of::<RangeSample>(), size_of::<Header>() + 8 * 4 + 8);
         assert_eq!(size_of::<GnssFix>(), size_of::<Header>() + 8 * 9 + 8);
+        assert_eq!(size_of::<OdometrySample>(), size_of::<Header>() + 8 * 6);
         assert_eq!(size_of::<TruthSample>(), size_of::<Header>() + 8 * 22);
     }
 

@@ -2,7 +2,7 @@ use iceoryx2::prelude::ZeroCopySend;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use crate::{FixedName, Header, SensorIndex};
+use crate::{FixedName, Header, SensorKind};
 
 /// Number of states whose variance a fused state carries: attitude (roll, pitch, yaw), velocity
 /// (3), position (3), gyro bias (3), accelerometer bias (3). An estimator that does not estimate
@@ -18,18 +18,18 @@ pub const STATUS_DIVERGED_RESET: u32 = 1 << 31;
 pub const STATUS_RESTARTED_AFTER_GAP: u32 = 1 << 30;
 
 /// Status bits of one sensor kind in [`FusedState::status`]. Each kind has three bits, at
-/// `3 * SensorIndex`: used (it went into this estimate), stale (nothing new within its
+/// `3 * SensorKind`: used (it went into this estimate), stale (nothing new within its
 /// deadline) and rejected (an input of it failed the checks or a pre-filter since the
 /// estimator's previous state, or was refused on the bus).
 pub mod sensor_status {
-    use super::SensorIndex;
+    use super::SensorKind;
 
     pub const USED: u32 = 0b001;
     pub const STALE: u32 = 0b010;
     pub const REJECTED: u32 = 0b100;
 
     /// The bit mask of `flag` (one of [`USED`], [`STALE`], [`REJECTED`]) for `sensor`.
-    pub const fn bit(sensor: SensorIndex, flag: u32) -> u32 {
+    pub const fn bit(sensor: SensorKind, flag: u32) -> u32 {
         flag << (3 * sensor as u32)
     }
 }
@@ -97,4 +97,4 @@ pub struct ControllerCommand {
 }
 
 #[allow(dead_code)]
-const _STATUS_FITS: () = assert!(3 * (SensorIndex::Gnss as u32 + 1) <= 31);
+const _STATUS_FITS: () = assert!(3 * (SensorKind::Gnss as u32 + 1) <= 31);

@@ -57,6 +57,7 @@ mod fused;
 mod header;
 mod health;
 mod log_line;
+pub mod rules;
 mod sensors;
 mod truth;
 
@@ -72,6 +73,6 @@ pub use health::{
 };
 pub use log_line::{LogLevel, LogLine, LOG_FILE_BYTES, LOG_MESSAGE_BYTES};
 pub use sensors::{
-    ClimateSample, FixKind, GnssFix, ImuSample, MagSample, RangeSample, SensorIndex,
+    ClimateSample, FixKind, GnssFix, ImuSample, MagSample, OdometrySample, RangeSample, SensorKind,
 };
 pub use truth::TruthSample;

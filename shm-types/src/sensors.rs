@@ -4,16 +4,71 @@ use serde::{Deserialize, Serialize};
 
 use crate::Header;
 
-/// The position of each sensor kind in the fused state's status bits
-/// (see [`crate::sensor_status`]).
+/// The sensor kinds: the one list every layer uses (configuration `kind`, channel, engine
+/// sample, record, simulator, driver, fusion input, log topic), under these names. The
+/// discriminant is the kind's position in the fused state's status bits
+/// (see [`crate::sensor_status`]); append new kinds at the end.
 #[repr(u32)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum SensorIndex {
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SensorKind {
     Imu = 0,
     Magnetometer = 1,
     Climate = 2,
     Ultrasonic = 3,
     Gnss = 4,
+    /// Wheel encoders of a differential-drive robot (dissertation §1.2.3).
+    Odometry = 5,
+}
+
+impl SensorKind {
+    /// Every kind, in status-bit order (the order the default configuration lists them).
+    pub const ALL: [SensorKind; 6] = [
+        SensorKind::Imu,
+        SensorKind::Magnetometer,
+        SensorKind::Climate,
+        SensorKind::Ultrasonic,
+        SensorKind::Gnss,
+        SensorKind::Odometry,
+    ];
+
+    /// How many kinds there are: the length of every per-kind table.
+    pub const COUNT: usize = Self::ALL.len();
+
+    /// Its position in per-kind tables and status bits.
+    pub const fn index(self) -> usize {
+        self as usize
+    }
+
+    /// Its name: the configuration's `kind`, the channel's segment in service names, the log
+    /// topic, the driver binary.
+    pub const fn name(self) -> &'static str {
+        match self {
+            SensorKind::Imu => "imu",
+            SensorKind::Magnetometer => "magnetometer",
+            SensorKind::Climate => "climate",
+            SensorKind::Ultrasonic => "ultrasonic",
+            SensorKind::Gnss => "gnss",
+            SensorKind::Odometry => "odometry",
+        }
+    }
+
+    /// The inverse of [`SensorKind::name`].
+    pub fn from_name(name: &str) -> Option<SensorKind> {
+        Self::ALL.into_iter().find(|kind| kind.name() == name)
+    }
+
+    /// The channel its samples travel on.
+    pub const fn channel(self) -> crate::Channel {
+        match self {
+            SensorKind::Imu => crate::Channel::Imu,
+            SensorKind::Magnetometer => crate::Channel::Magnetometer,
+            SensorKind::Climate => crate::Channel::Climate,
+            SensorKind::Ultrasonic => crate::Channel::Ultrasonic,
+            SensorKind::Gnss => crate::Channel::Gnss,
+            SensorKind::Odometry => crate::Channel::Odometry,
+        }
+    }
 }
 
 /// One inertial measurement, in the body frame (FLU).
@@ -142,4 +197,29 @@ pub struct GnssFix {
     /// A [`FixKind`] as its number.
     pub fix_kind: u32,
     pub satellites: u32,
+}
+
+/// One reading of the drive wheels' encoders of a differential-drive robot (dissertation
+/// §1.2.3), with what the driver derives from it with its wheel radius and track.
+///
+/// Counts are cumulative since the driver started (signed: a wheel turning backwards counts
+/// down), so a lost sample loses no distance; the speeds are over the interval since the
+/// driver's previous reading.
+#[repr(C)]
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema,
+)]
+#[type_name("shmfusion/v3/OdometrySample")]
+pub struct OdometrySample {
+    pub header: Header,
+    /// Left and right encoder counts.
+    pub left_ticks: i64,
+    pub right_ticks: i64,
+    /// Left and right wheel (rim) speeds, m/s.
+    pub left_speed_m_s: f64,
+    pub right_speed_m_s: f64,
+    /// Forward speed of the body midway between the wheels, (left + right)/2, m/s.
+    pub forward_speed_m_s: f64,
+    /// Yaw rate of the body, (right − left)/track, rad/s (counter-clockwise positive).
+    pub yaw_rate_rad_s: f64,
 }

@@ -2,7 +2,7 @@
 //! of the kill, `up` restarts only the driver, the fusion daemon flags the IMU stale meanwhile,
 //! keeps publishing, and uses the IMU again within 100 ms of its first new sample.
 
-use shm_types::{sensor_status, HealthState, SensorIndex};
+use shm_types::{sensor_status, HealthState, SensorKind};
 use shmfusion_tests::running::{all_finite, first_in_state, longest_gap, Pipeline};
 
 const MS: u64 = 1_000_000;
@@ -78,8 +78,8 @@ fn a_killed_driver_is_dead_within_the_bound_then_restarted_and_used_again() {
         "fused stream silent for {:.1} ms at {at}",
         gap as f64 / 1e6
     );
-    let stale = sensor_status::bit(SensorIndex::Imu, sensor_status::STALE) as u64;
-    let used = sensor_status::bit(SensorIndex::Imu, sensor_status::USED) as u64;
+    let stale = sensor_status::bit(SensorKind::Imu, sensor_status::STALE) as u64;
+    let used = sensor_status::bit(SensorKind::Imu, sensor_status::USED) as u64;
     let status = |m: &shmfusion_tests::Logged| m.json["status"].as_u64().unwrap();
     let unflagged: Vec<_> = fused
         .iter()

@@ -2,7 +2,7 @@
 //! monitor calls the publisher STALE, never DEAD, and OK again when it resumes; the fusion daemon
 //! flags the stalled IMU and uses it again within 100 ms of its first new sample.
 
-use shm_types::{sensor_status, HealthState, SensorIndex};
+use shm_types::{sensor_status, HealthState, SensorKind};
 use shmfusion_tests::running::{all_finite, first_in_state, health_of, longest_gap, Pipeline};
 
 const MS: u64 = 1_000_000;
@@ -86,7 +86,7 @@ fn stopped_and_stalled_publishers_are_stale_and_recover() {
         stall["at_ns"].as_u64().unwrap(),
         stall["end_ns"].as_u64().unwrap(),
     );
-    let stale_bit = sensor_status::bit(SensorIndex::Imu, sensor_status::STALE) as u64;
+    let stale_bit = sensor_status::bit(SensorKind::Imu, sensor_status::STALE) as u64;
     let status = |m: &shmfusion_tests::Logged| m.json["status"].as_u64().unwrap();
     let unflagged: Vec<_> = fused
         .iter()

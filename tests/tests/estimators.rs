@@ -5,7 +5,7 @@
 //! Only the IMU driver, the daemon and the logger run; the configured magnetometer is never
 //! started.
 
-use shm_types::{sensor_status, SensorIndex};
+use shm_types::{sensor_status, SensorKind};
 use shmfusion_tests::{leftovers, read_log, unique_prefix, write_config, Started};
 
 const DURATION_S: f64 = 3.0;
@@ -87,9 +87,9 @@ kind = "logger"
     }
 
     let log = read_log(&mcap).unwrap();
-    let mag_stale = sensor_status::bit(SensorIndex::Magnetometer, sensor_status::STALE) as u64;
-    let mag_used = sensor_status::bit(SensorIndex::Magnetometer, sensor_status::USED) as u64;
-    let imu_used = sensor_status::bit(SensorIndex::Imu, sensor_status::USED) as u64;
+    let mag_stale = sensor_status::bit(SensorKind::Magnetometer, sensor_status::STALE) as u64;
+    let mag_used = sensor_status::bit(SensorKind::Magnetometer, sensor_status::USED) as u64;
+    let imu_used = sensor_status::bit(SensorKind::Imu, sensor_status::USED) as u64;
     for (estimator, rate) in [("fast", 200.0), ("slow", 40.0)] {
         let states = log
             .topics

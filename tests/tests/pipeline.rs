@@ -4,7 +4,7 @@
 //! the records and every process's log lines; every message validates against its schema with
 //! independent validators; and nothing is left in shared memory.
 
-use shm_types::{sensor_status, SensorIndex};
+use shm_types::{sensor_status, SensorKind};
 use shmfusion_config::{Config, Role};
 use shmfusion_tests::{leftovers, read_log, run, unique_prefix};
 
@@ -245,7 +245,7 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
     let mut worst_at = String::new();
     // A state whose IMU input went stale (the machine stalled the driver for more than 50 ms)
     // says so in its status bits; it is judged by that flag, not by its angles.
-    let imu_stale = sensor_status::bit(SensorIndex::Imu, sensor_status::STALE) as u64;
+    let imu_stale = sensor_status::bit(SensorKind::Imu, sensor_status::STALE) as u64;
     let fresh: Vec<_> = fused
         .iter()
         .filter(|m| m.json["status"].as_u64().unwrap() & imu_stale == 0)

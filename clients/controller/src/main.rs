@@ -15,7 +15,7 @@ use std::process::ExitCode;
 use shm_types::{ControllerCommand, FusedState};
 use shmfusion_config::{Role, Trigger};
 use shmfusion_runtime::bench::Series;
-use shmfusion_runtime::clock::{monotonic_ns, sleep_until_ns};
+use shmfusion_runtime::clock::monotonic_ns;
 use shmfusion_runtime::schedule::Due;
 use shmfusion_runtime::{Inbox, ProcessContext, Publisher, Schedule, Subscriber};
 
@@ -68,8 +68,12 @@ fn run(context: ProcessContext) -> anyhow::Result<()> {
     let mut state = Loop {
         commands: Publisher::<ControllerCommand>::create(&context.bus)?,
         newest: None,
-        // A state older than three of the estimator's periods (at least 50 ms) is not acted on.
-        max_age_ns: ((3e9 / fusion_rate) as u64).max(50_000_000),
+        // A stale state (the one rule: three of the estimator's periods, at least 50 ms) is
+        // not acted on.
+        max_age_ns: shm_types::rules::stale_after_ns(
+            fusion_rate,
+            shm_types::rules::STALE_AFTER_PERIODS,
+        ),
         ages: command::AgeStats::default(),
         age_series: Series::new("state_age"),
         sample_to_command: Series::new("sample_to_command"),
@@ -138,7 +142,7 @@ fn at_own_rate(
     while !context.should_stop() {
         match schedule.due(monotonic_ns()) {
             Due::Wait { deadline_ns } => {
-                sleep_until_ns(context.bounded(deadline_ns));
+                context.sleep_until(deadline_ns);
             }
             Due::Tick { .. } => {
                 let fresh = states.latest()?;

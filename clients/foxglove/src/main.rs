@@ -12,7 +12,7 @@ use foxglove::{PartialMetadata, RawChannel};
 use shmfusion_config::Role;
 use shmfusion_record::{outputs, Encoder, UnixClock};
 use shmfusion_runtime::any_subscriber::{self, AnySubscriber};
-use shmfusion_runtime::clock::{monotonic_ns, sleep_until_ns};
+use shmfusion_runtime::clock::monotonic_ns;
 use shmfusion_runtime::process::StartError;
 use shmfusion_runtime::schedule::Due;
 use shmfusion_runtime::topology::published_channels;
@@ -81,7 +81,7 @@ fn run(context: ProcessContext) -> anyhow::Result<()> {
     context.ready();
     while !context.should_stop() {
         if let Due::Wait { deadline_ns } = schedule.due(monotonic_ns()) {
-            sleep_until_ns(context.bounded(deadline_ns));
+            context.sleep_until(deadline_ns);
             continue;
         }
         for (s, raw) in subscribers.iter().zip(&topics) {

@@ -16,13 +16,11 @@ use shmfusion_runtime::topology::PublishedChannel;
 use crate::liveness::NodeLiveness;
 use crate::rate_window::RateWindow;
 
-/// A publisher faster than this multiple of its nominal rate is flooding.
-const FLOOD_FACTOR: f64 = 2.0;
+use shm_types::rules::{stale_after_ns, FLOOD_FACTOR};
+
 /// Lateness beyond two periods that a publisher may show before the monitor lists the nodes
 /// afresh (a scheduler hiccup, not yet a suspicion).
 const LISTING_SLACK_NS: u64 = 2_000_000;
-/// The shortest silence that counts as stale.
-const MIN_STALE_NS: u64 = 50_000_000;
 /// The rate is not judged before this much of its window (a second, [`RateWindow`]) has
 /// passed: a flood shows within a fifth of a second.
 const MIN_RATE_WINDOW_NS: u64 = 200_000_000;
@@ -92,8 +90,9 @@ impl Monitor {
                 label: c.topic(),
                 process: c.process.clone(),
                 nominal_rate_hz: c.rate_hz,
-                // Never below 50 ms: a scheduler hiccup on a loaded machine is not a stall.
-                stale_after_ns: ((stale_after_periods * 1e9 / c.rate_hz) as u64).max(MIN_STALE_NS),
+                // The one staleness rule: never below 50 ms, a scheduler hiccup on a loaded
+                // machine is not a stall.
+                stale_after_ns: stale_after_ns(c.rate_hz, stale_after_periods),
                 received: 0,
                 window: RateWindow::default(),
                 flooding: false,

@@ -28,7 +28,6 @@ use shmfusion_config::Role;
 use shmfusion_record::UnixClock;
 use shmfusion_runtime::any_subscriber::{self, AnySubscriber};
 use shmfusion_runtime::clock::monotonic_ns;
-use shmfusion_runtime::clock::sleep_until_ns;
 use shmfusion_runtime::schedule::Due;
 use shmfusion_runtime::topology::published_channels;
 use shmfusion_runtime::{ProcessContext, Schedule};
@@ -96,7 +95,7 @@ fn run(context: ProcessContext) -> anyhow::Result<()> {
         if !stopping {
             if let Due::Wait { deadline_ns } = schedule.due(monotonic_ns()) {
                 // A signal cuts the sleep short; the loop condition then sees it.
-                sleep_until_ns(context.bounded(deadline_ns));
+                context.sleep_until(deadline_ns);
                 continue;
             }
         }

@@ -3,27 +3,20 @@
 use schemars::JsonSchema;
 use serde::Serialize;
 use shm_types::{
-    sensor_status, ControllerCommand, FusedState, SensorIndex, TruthSample, COVARIANCE_STATES,
+    sensor_status, ControllerCommand, FusedState, SensorKind, TruthSample, COVARIANCE_STATES,
     STATUS_DIVERGED_RESET, STATUS_RESTARTED_AFTER_GAP,
 };
 
 use crate::header::{HeaderRecord, UnixClock};
 use crate::number::{readings3, Reading};
 
-const SENSORS: [(SensorIndex, &str); 5] = [
-    (SensorIndex::Imu, "imu"),
-    (SensorIndex::Magnetometer, "magnetometer"),
-    (SensorIndex::Climate, "climate"),
-    (SensorIndex::Ultrasonic, "ultrasonic"),
-    (SensorIndex::Gnss, "gnss"),
-];
-
 /// The names of the bits set in a fused state's `status`: `{sensor}_used`, `{sensor}_stale`,
 /// `{sensor}_rejected`, `diverged_reset`, `restarted_after_gap`, and `bit_N` for any other.
 pub fn status_flags(status: u32) -> Vec<String> {
     let mut flags = Vec::new();
     let mut known = 0u32;
-    for (sensor, name) in SENSORS {
+    for sensor in SensorKind::ALL {
+        let name = sensor.name();
         for (flag, what) in [
             (sensor_status::USED, "used"),
             (sensor_status::STALE, "stale"),
@@ -209,8 +202,8 @@ mod tests {
 
     #[test]
     fn status_bits_have_names() {
-        let status = sensor_status::bit(SensorIndex::Imu, sensor_status::USED)
-            | sensor_status::bit(SensorIndex::Gnss, sensor_status::STALE)
+        let status = sensor_status::bit(SensorKind::Imu, sensor_status::USED)
+            | sensor_status::bit(SensorKind::Gnss, sensor_status::STALE)
             | STATUS_DIVERGED_RESET
             | (1 << 20);
         assert_eq!(

@@ -88,6 +88,7 @@ pub fn outputs(published: &PublishedChannel) -> Vec<Output> {
         Channel::Magnetometer => vec![record::<sensors::MagRecord>(topic, m)],
         Channel::Climate => vec![record::<sensors::ClimateRecord>(topic, m)],
         Channel::Ultrasonic => vec![record::<sensors::RangeRecord>(topic, m)],
+        Channel::Odometry => vec![record::<sensors::OdometryRecord>(topic, m)],
         Channel::Gnss => vec![
             record::<sensors::GnssRecord>(topic.clone(), m),
             well_known::<LocationFix>(format!("{topic}/fix"), m),
@@ -180,6 +181,7 @@ impl Encoder {
             AnySample::Magnetometer(s) => emit(0, &mut json(sensors::MagRecord::new(s, &clock))),
             AnySample::Climate(s) => emit(0, &mut json(sensors::ClimateRecord::new(s, &clock))),
             AnySample::Ultrasonic(s) => emit(0, &mut json(sensors::RangeRecord::new(s, &clock))),
+            AnySample::Odometry(s) => emit(0, &mut json(sensors::OdometryRecord::new(s, &clock))),
             AnySample::Gnss(s) => {
                 emit(0, &mut json(sensors::GnssRecord::new(s, &clock)));
                 let frame = format!("gnss_{}", header.source_id);

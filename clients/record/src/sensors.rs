@@ -3,7 +3,9 @@
 
 use schemars::JsonSchema;
 use serde::Serialize;
-use shm_types::{ClimateSample, FixKind, GnssFix, ImuSample, MagSample, RangeSample};
+use shm_types::{
+    ClimateSample, FixKind, GnssFix, ImuSample, MagSample, OdometrySample, RangeSample,
+};
 
 use crate::header::{HeaderRecord, UnixClock};
 use crate::number::{readings3, Reading};
@@ -184,6 +186,38 @@ impl GnssRecord {
             fix_kind: FixName::of(s.fix_kind),
             fix_kind_code: s.fix_kind,
             satellites: s.satellites,
+        }
+    }
+}
+
+/// One reading of the drive wheels' encoders (counts since the driver started) with the speeds
+/// the driver derived from them with its wheel radius and track.
+#[derive(Debug, Serialize, JsonSchema)]
+#[schemars(rename = "shmfusion.OdometrySample")]
+pub struct OdometryRecord {
+    pub header: HeaderRecord,
+    /// Left and right encoder counts (signed: a wheel turning backwards counts down).
+    pub left_ticks: i64,
+    pub right_ticks: i64,
+    /// Left and right wheel rim speeds, m/s.
+    pub left_speed_m_s: Reading,
+    pub right_speed_m_s: Reading,
+    /// Forward speed of the body, m/s.
+    pub forward_speed_m_s: Reading,
+    /// Yaw rate of the body, rad/s, counter-clockwise positive.
+    pub yaw_rate_rad_s: Reading,
+}
+
+impl OdometryRecord {
+    pub fn new(s: &OdometrySample, clock: &UnixClock) -> Self {
+        Self {
+            header: HeaderRecord::new(&s.header, clock),
+            left_ticks: s.left_ticks,
+            right_ticks: s.right_ticks,
+            left_speed_m_s: Reading(s.left_speed_m_s),
+            right_speed_m_s: Reading(s.right_speed_m_s),
+            forward_speed_m_s: Reading(s.forward_speed_m_s),
+            yaw_rate_rad_s: Reading(s.yaw_rate_rad_s),
         }
     }
 }

@@ -1,7 +1,7 @@
 //! The loop every driver runs.
 
 use shm_types::{Payload, TruthSample};
-use shmfusion_runtime::clock::{monotonic_ns, sleep_until_ns};
+use shmfusion_runtime::clock::monotonic_ns;
 use shmfusion_runtime::schedule::Due;
 use shmfusion_runtime::{ProcessContext, Publisher, Schedule};
 
@@ -91,7 +91,7 @@ pub fn run_fallible<T: Payload>(
             }
             Due::Wait { deadline_ns } => {
                 // A signal cuts the sleep short; the loop condition then sees it.
-                sleep_until_ns(context.bounded(deadline_ns));
+                context.sleep_until(deadline_ns);
             }
         }
     }
@@ -149,7 +149,7 @@ fn run_sim(
     kind: shmfusion_config::SensorKind,
     settings: shmfusion_config::SensorSettings,
 ) -> anyhow::Result<()> {
-    use shm_types::{ClimateSample, GnssFix, ImuSample, MagSample, RangeSample};
+    use shm_types::{ClimateSample, GnssFix, ImuSample, MagSample, OdometrySample, RangeSample};
     use shmfusion_config::{sensor_channel, SensorKind};
 
     // The configuration pairs presets with their kinds; this guards hand-built settings, so
@@ -166,6 +166,7 @@ fn run_sim(
     let source = SimSource::new(
         context.name(),
         &settings.sim,
+        settings.sim_device(),
         settings.rate_hz,
         context.epoch_ns,
     );
@@ -179,6 +180,7 @@ fn run_sim(
         SensorKind::Climate => run_source::<ClimateSample>(context, source, None),
         SensorKind::Ultrasonic => run_source::<RangeSample>(context, source, None),
         SensorKind::Gnss => run_source::<GnssFix>(context, source, None),
+        SensorKind::Odometry => run_source::<OdometrySample>(context, source, None),
     }
 }
 

@@ -4,7 +4,7 @@
 //! magnetometer sample); each driver process publishes only its own kind and passes over the rest.
 
 use shm_types::Payload;
-use shm_types::{ClimateSample, GnssFix, ImuSample, MagSample, RangeSample};
+use shm_types::{ClimateSample, GnssFix, ImuSample, MagSample, OdometrySample, RangeSample};
 use shmfusion_config::SensorKind;
 use shmfusion_formats::Record;
 use shmfusion_runtime::{Bus, BusError, Publisher, Shutdown};
@@ -15,6 +15,7 @@ pub enum RecordPublisher {
     Climate(Publisher<ClimateSample>),
     Ultrasonic(Publisher<RangeSample>),
     Gnss(Publisher<GnssFix>),
+    Odometry(Publisher<OdometrySample>),
 }
 
 impl RecordPublisher {
@@ -40,6 +41,7 @@ impl RecordPublisher {
             SensorKind::Climate => RecordPublisher::Climate(make(bus, lossless)?),
             SensorKind::Ultrasonic => RecordPublisher::Ultrasonic(make(bus, lossless)?),
             SensorKind::Gnss => RecordPublisher::Gnss(make(bus, lossless)?),
+            SensorKind::Odometry => RecordPublisher::Odometry(make(bus, lossless)?),
         })
     }
 
@@ -52,6 +54,7 @@ impl RecordPublisher {
                 | (RecordPublisher::Climate(_), Record::Climate(_))
                 | (RecordPublisher::Ultrasonic(_), Record::Ultrasonic(_))
                 | (RecordPublisher::Gnss(_), Record::Gnss(_))
+                | (RecordPublisher::Odometry(_), Record::Odometry(_))
         )
     }
 
@@ -74,6 +77,9 @@ impl RecordPublisher {
             (RecordPublisher::Gnss(p), Record::Gnss(s)) => {
                 p.publish(s)?;
             }
+            (RecordPublisher::Odometry(p), Record::Odometry(s)) => {
+                p.publish(s)?;
+            }
             _ => return Ok(false),
         }
         Ok(true)
@@ -86,6 +92,7 @@ impl RecordPublisher {
             RecordPublisher::Climate(p) => p.service(),
             RecordPublisher::Ultrasonic(p) => p.service(),
             RecordPublisher::Gnss(p) => p.service(),
+            RecordPublisher::Odometry(p) => p.service(),
         }
     }
 
@@ -96,6 +103,7 @@ impl RecordPublisher {
             RecordPublisher::Climate(p) => p.subscriber_count(),
             RecordPublisher::Ultrasonic(p) => p.subscriber_count(),
             RecordPublisher::Gnss(p) => p.subscriber_count(),
+            RecordPublisher::Odometry(p) => p.subscriber_count(),
         }
     }
 
@@ -107,6 +115,7 @@ impl RecordPublisher {
             RecordPublisher::Climate(p) => p.next_seq(),
             RecordPublisher::Ultrasonic(p) => p.next_seq(),
             RecordPublisher::Gnss(p) => p.next_seq(),
+            RecordPublisher::Odometry(p) => p.next_seq(),
         }
     }
 }

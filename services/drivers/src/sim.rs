@@ -26,16 +26,18 @@ pub struct SimSource {
 }
 
 impl SimSource {
-    /// The sensor of process `name`, sampled at `rate_hz`, on the motion epoch `epoch_ns`.
-    pub fn new(name: &str, settings: &SimSettings, rate_hz: f64, epoch_ns: u64) -> Self {
+    /// The sensor `device` of process `name`, sampled at `rate_hz`, on the motion epoch
+    /// `epoch_ns`.
+    pub fn new(
+        name: &str,
+        settings: &SimSettings,
+        device: shmfusion_sim::SensorSettings,
+        rate_hz: f64,
+        epoch_ns: u64,
+    ) -> Self {
         Self {
             trajectory: settings.trajectory(),
-            sensor: SimSensor::new(
-                settings.preset.settings(),
-                name,
-                settings.seed,
-                settings.device_errors,
-            ),
+            sensor: SimSensor::new(device, name, settings.seed, settings.device_errors),
             epoch_ns,
             nominal_period_s: 1.0 / rate_hz,
             last_ns: None,
@@ -87,12 +89,16 @@ mod tests {
         let mut imu = SimSource::new(
             "imu",
             &SimSettings::default_for(SensorKind::Imu),
+            SimSettings::default_for(SensorKind::Imu).preset.settings(),
             200.0,
             epoch,
         );
         let mut mag = SimSource::new(
             "magnetometer",
             &SimSettings::default_for(SensorKind::Magnetometer),
+            SimSettings::default_for(SensorKind::Magnetometer)
+                .preset
+                .settings(),
             50.0,
             epoch,
         );

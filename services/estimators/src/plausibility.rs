@@ -3,8 +3,8 @@
 
 use nalgebra::Vector3;
 
-/// Limits of plausible IMU input. Defaults are the MPU-6050's widest ranges (±16 g, ±2000 °/s)
-/// with 10 % margin.
+/// Limits of plausible IMU input. Defaults are the limits table's ([`shm_types::rules`]): the
+/// MPU-6050's widest ranges (±16 g, ±2000 °/s) with 10 % margin.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ImuLimits {
     pub max_specific_force_m_s2: f64,
@@ -14,8 +14,8 @@ pub struct ImuLimits {
 impl Default for ImuLimits {
     fn default() -> Self {
         Self {
-            max_specific_force_m_s2: 1.1 * 16.0 * 9.80665,
-            max_angular_rate_rad_s: 1.1 * 2000f64.to_radians(),
+            max_specific_force_m_s2: shm_types::rules::SPECIFIC_FORCE_M_S2.plausible.high,
+            max_angular_rate_rad_s: shm_types::rules::ANGULAR_RATE_RAD_S.plausible.high,
         }
     }
 }
@@ -33,7 +33,7 @@ impl ImuLimits {
 }
 
 /// Earth's field is 25–65 µT; a reading beyond 10 times that is a fault, not a field.
-pub const MAX_MAGNETIC_FIELD_UT: f64 = 650.0;
+pub const MAX_MAGNETIC_FIELD_UT: f64 = shm_types::rules::MAGNETIC_FIELD_UT.plausible.high;
 
 #[cfg(test)]
 mod tests {

@@ -33,7 +33,9 @@ use std::path::{Path, PathBuf};
 use mcap::records::op;
 use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use serde_json::Value;
-use shm_types::{ClimateSample, GnssFix, Header, ImuSample, MagSample, RangeSample};
+use shm_types::{
+    ClimateSample, GnssFix, Header, ImuSample, MagSample, OdometrySample, RangeSample,
+};
 
 use crate::error::{FormatError, LineError, Position, Problem};
 use crate::record::Record;
@@ -57,6 +59,7 @@ enum SensorSchema {
     Climate,
     Ultrasonic,
     Gnss,
+    Odometry,
 }
 
 impl SensorSchema {
@@ -67,6 +70,7 @@ impl SensorSchema {
             "shmfusion.ClimateSample" => SensorSchema::Climate,
             "shmfusion.RangeSample" => SensorSchema::Ultrasonic,
             "shmfusion.GnssFix" => SensorSchema::Gnss,
+            "shmfusion.OdometrySample" => SensorSchema::Odometry,
             _ => return None,
         })
     }
@@ -479,6 +483,13 @@ impl<'a> Object<'a> {
         })
     }
 
+    fn signed(&self, name: &str) -> Result<i64, LineError> {
+        let (value, path) = self.get(name)?;
+        value
+            .as_i64()
+            .ok_or_else(|| LineError::field(path, format!("expected an integer, found {value}")))
+    }
+
     fn u32(&self, name: &str) -> Result<u32, LineError> {
         let x = self.unsigned(name)?;
         u32::try_from(x).map_err(|_| {
@@ -568,6 +579,15 @@ fn decode(schema: SensorSchema, data: &[u8]) -> Result<Record, LineError> {
                 None => o.u32("fix_kind")?,
             },
             satellites: o.u32("satellites")?,
+        }),
+        SensorSchema::Odometry => Record::Odometry(OdometrySample {
+            header,
+            left_ticks: o.signed("left_ticks")?,
+            right_ticks: o.signed("right_ticks")?,
+            left_speed_m_s: o.float("left_speed_m_s")?,
+            right_speed_m_s: o.float("right_speed_m_s")?,
+            forward_speed_m_s: o.float("forward_speed_m_s")?,
+            yaw_rate_rad_s: o.float("yaw_rate_rad_s")?,
         }),
     })
 }

@@ -1,7 +1,8 @@
 //! What a reader yields: one sensor sample, with its time in its header.
 
 use shm_types::{
-    Channel, ClimateSample, GnssFix, Header, ImuSample, MagSample, Payload, RangeSample,
+    Channel, ClimateSample, GnssFix, Header, ImuSample, MagSample, OdometrySample, Payload,
+    RangeSample,
 };
 
 /// One sensor sample out of a file, in SI units and the body frame (FLU).
@@ -17,6 +18,7 @@ pub enum Record {
     Climate(ClimateSample),
     Ultrasonic(RangeSample),
     Gnss(GnssFix),
+    Odometry(OdometrySample),
 }
 
 impl Record {
@@ -27,6 +29,7 @@ impl Record {
             Record::Climate(s) => s.header(),
             Record::Ultrasonic(s) => s.header(),
             Record::Gnss(s) => s.header(),
+            Record::Odometry(s) => s.header(),
         }
     }
 
@@ -37,6 +40,7 @@ impl Record {
             Record::Climate(s) => s.header_mut(),
             Record::Ultrasonic(s) => s.header_mut(),
             Record::Gnss(s) => s.header_mut(),
+            Record::Odometry(s) => s.header_mut(),
         }
     }
 
@@ -53,6 +57,7 @@ impl Record {
             Record::Climate(_) => Channel::Climate,
             Record::Ultrasonic(_) => Channel::Ultrasonic,
             Record::Gnss(_) => Channel::Gnss,
+            Record::Odometry(_) => Channel::Odometry,
         }
     }
 }

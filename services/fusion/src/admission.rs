@@ -23,8 +23,8 @@ use shm_types::{CorruptCounts, Payload};
 use shmfusion_runtime::screen::{self, Fault, OrderCheck, Plausible};
 
 /// Samples of a sensor are admitted up to this multiple of its nominal rate (the health
-/// monitor calls a publisher above it a flood).
-pub const FLOOD_FACTOR: f64 = 2.0;
+/// monitor calls a publisher above it a flood): the one rule of every process.
+pub use shm_types::rules::FLOOD_FACTOR;
 /// The burst the token bucket allows, seconds of samples at the admitted rate.
 pub const BURST_S: f64 = 0.1;
 

@@ -1,8 +1,7 @@
 //! An engine output as the fused-state payload.
 
 use shm_types::{
-    sensor_status, FixedName, FusedState, SensorIndex, STATUS_DIVERGED_RESET,
-    STATUS_RESTARTED_AFTER_GAP,
+    sensor_status, FixedName, FusedState, STATUS_DIVERGED_RESET, STATUS_RESTARTED_AFTER_GAP,
 };
 use shmfusion_estimators::engine::{Output, Sensor, Status};
 
@@ -16,13 +15,7 @@ pub fn status_bits(status: &Status) -> u32 {
         bits |= STATUS_RESTARTED_AFTER_GAP;
     }
     for sensor in Sensor::ALL {
-        let index = match sensor {
-            Sensor::Imu => SensorIndex::Imu,
-            Sensor::Magnetometer => SensorIndex::Magnetometer,
-            Sensor::Climate => SensorIndex::Climate,
-            Sensor::Ultrasonic => SensorIndex::Ultrasonic,
-            Sensor::Gnss => SensorIndex::Gnss,
-        };
+        let index = sensor;
         let flags = status.sensor(sensor);
         for (set, flag) in [
             (flags.used, sensor_status::USED),
@@ -65,6 +58,7 @@ pub fn fused_state(name: &FixedName, output: &Output, sample_ns: u64) -> FusedSt
 #[cfg(test)]
 mod tests {
     use super::*;
+    use shm_types::SensorKind;
     use shmfusion_estimators::engine::SensorFlags;
 
     #[test]
@@ -83,9 +77,9 @@ mod tests {
         let bits = status_bits(&status);
         assert_eq!(
             bits,
-            sensor_status::bit(SensorIndex::Imu, sensor_status::USED)
-                | sensor_status::bit(SensorIndex::Gnss, sensor_status::STALE)
-                | sensor_status::bit(SensorIndex::Gnss, sensor_status::REJECTED)
+            sensor_status::bit(SensorKind::Imu, sensor_status::USED)
+                | sensor_status::bit(SensorKind::Gnss, sensor_status::STALE)
+                | sensor_status::bit(SensorKind::Gnss, sensor_status::REJECTED)
                 | STATUS_DIVERGED_RESET
         );
     }

@@ -3,10 +3,14 @@
 
 use std::cell::{Cell, RefCell};
 
+use shm_types::rules::{stale_after_ns, STALE_AFTER_PERIODS};
 use shm_types::{
-    sensor_status, ClimateSample, GnssFix, ImuSample, MagSample, Payload, RangeSample, SensorIndex,
+    sensor_status, ClimateSample, GnssFix, ImuSample, MagSample, OdometrySample, Payload,
+    RangeSample, SensorKind,
 };
-use shmfusion_config::{Config, SensorKind};
+use shmfusion_config::Config;
+use shmfusion_estimators::engine::Sample;
+use shmfusion_fusion::samples::EngineSample;
 use shmfusion_runtime::clock::monotonic_ns;
 use shmfusion_runtime::inbox::WatchGuard;
 use shmfusion_runtime::screen::Plausible;
@@ -27,11 +31,11 @@ pub struct Freshness {
 }
 
 impl Freshness {
-    /// A sensor is stale when nothing newer than 3 nominal periods (at least 50 ms) arrived.
+    /// A sensor is stale by the one rule ([`shm_types::rules::stale_after_ns`]): nothing newer
+    /// than 3 nominal periods (at least 50 ms) arrived.
     pub fn new(rate_hz: f64) -> Self {
-        let three_periods = (3e9 / rate_hz) as u64;
         Self {
-            stale_after_ns: three_periods.max(50_000_000),
+            stale_after_ns: stale_after_ns(rate_hz, STALE_AFTER_PERIODS),
             newest_sample_ns: None,
             rejected: false,
         }
@@ -55,9 +59,34 @@ impl Freshness {
     }
 }
 
+/// An admitted sample, where the drain loop sends it: IMU samples wait for their tick, every
+/// other kind goes to the engine's queue at once.
+pub enum Admitted {
+    Imu(ImuSample),
+    Engine(Sample),
+}
+
+/// A payload the daemon subscribes to: its checks, its engine sample, where it goes.
+pub trait InputPayload: Payload + Plausible + EngineSample {
+    fn admitted(&self) -> Admitted {
+        Admitted::Engine(self.engine_sample())
+    }
+}
+
+impl InputPayload for ImuSample {
+    fn admitted(&self) -> Admitted {
+        Admitted::Imu(*self)
+    }
+}
+impl InputPayload for MagSample {}
+impl InputPayload for ClimateSample {}
+impl InputPayload for RangeSample {}
+impl InputPayload for GnssFix {}
+impl InputPayload for OdometrySample {}
+
 /// One subscribed sensor.
 pub struct Input<T: Payload> {
-    pub index: SensorIndex,
+    pub index: SensorKind,
     pub subscriber: Subscriber<T>,
     /// Interior-mutable so that draining needs only `&self`: the WaitSet guards borrow the
     /// subscribers' listeners for as long as the daemon runs.
@@ -68,20 +97,38 @@ pub struct Input<T: Payload> {
 }
 
 impl<T: Payload> Input<T> {
-    fn open(bus: &Bus, owner: &str, index: SensorIndex, rate_hz: f64) -> anyhow::Result<Self> {
-        Ok(Self {
+    fn open(
+        bus: &Bus,
+        owner: &str,
+        index: SensorKind,
+        rate_hz: f64,
+    ) -> anyhow::Result<Box<dyn AnyInput>>
+    where
+        T: InputPayload,
+    {
+        Ok(Box::new(Self {
             index,
             subscriber: Subscriber::create(bus, owner)?,
             freshness: RefCell::new(Freshness::new(rate_hz)),
             gate: RefCell::new(Gate::new(rate_hz)),
             logged: Cell::new((0, 0)),
-        })
+        }))
     }
 }
 
 /// What every input is seen as, whatever its payload.
-trait AnyInput {
-    fn index(&self) -> SensorIndex;
+pub trait AnyInput {
+    /// Attaches its subscriber's wake-up listener to `inbox`.
+    fn watch<'w, 'l>(&'l self, inbox: &'w Inbox) -> anyhow::Result<WatchGuard<'w, 'l>>;
+    /// Drains it through its admission gate, handing admitted samples to `keep` (see
+    /// [`drain`]).
+    fn drain(
+        &self,
+        inbox: &Inbox,
+        guard: &WatchGuard<'_, '_>,
+        keep: &mut dyn FnMut(Admitted),
+    ) -> anyhow::Result<usize>;
+    fn index(&self) -> SensorKind;
     fn owner(&self) -> &str;
     fn freshness(&self) -> Freshness;
     fn refusals(&self) -> Refusals;
@@ -90,8 +137,19 @@ trait AnyInput {
     fn gaps(&self) -> u64;
 }
 
-impl<T: Payload> AnyInput for Input<T> {
-    fn index(&self) -> SensorIndex {
+impl<T: InputPayload> AnyInput for Input<T> {
+    fn watch<'w, 'l>(&'l self, inbox: &'w Inbox) -> anyhow::Result<WatchGuard<'w, 'l>> {
+        inbox.watch_subscriber(&self.subscriber)
+    }
+    fn drain(
+        &self,
+        inbox: &Inbox,
+        guard: &WatchGuard<'_, '_>,
+        keep: &mut dyn FnMut(Admitted),
+    ) -> anyhow::Result<usize> {
+        drain(self, (inbox, guard), |s| keep(s.admitted()))
+    }
+    fn index(&self) -> SensorKind {
         self.index
     }
     fn owner(&self) -> &str {
@@ -114,70 +172,56 @@ impl<T: Payload> AnyInput for Input<T> {
     }
 }
 
-/// Every sensor the daemon reads.
+/// Every sensor the daemon reads, one collection whatever their kinds, in file order.
 #[derive(Default)]
 pub struct Inputs {
-    pub imu: Vec<Input<ImuSample>>,
-    pub magnetometer: Vec<Input<MagSample>>,
-    pub climate: Vec<Input<ClimateSample>>,
-    pub ultrasonic: Vec<Input<RangeSample>>,
-    pub gnss: Vec<Input<GnssFix>>,
+    all: Vec<Box<dyn AnyInput>>,
 }
 
 impl Inputs {
     /// Subscribes to every sensor process of the configuration.
     pub fn subscribe(bus: &Bus, config: &Config) -> anyhow::Result<Self> {
-        let mut inputs = Inputs::default();
+        let mut all = Vec::new();
         for (process, sensor) in config.sensors() {
-            let (name, rate) = (process.name.as_str(), sensor.rate_hz);
-            match sensor.kind {
-                SensorKind::Imu => inputs
-                    .imu
-                    .push(Input::open(bus, name, SensorIndex::Imu, rate)?),
-                SensorKind::Magnetometer => inputs.magnetometer.push(Input::open(
-                    bus,
-                    name,
-                    SensorIndex::Magnetometer,
-                    rate,
-                )?),
-                SensorKind::Climate => {
-                    inputs
-                        .climate
-                        .push(Input::open(bus, name, SensorIndex::Climate, rate)?)
-                }
-                SensorKind::Ultrasonic => {
-                    inputs
-                        .ultrasonic
-                        .push(Input::open(bus, name, SensorIndex::Ultrasonic, rate)?)
-                }
-                SensorKind::Gnss => {
-                    inputs
-                        .gnss
-                        .push(Input::open(bus, name, SensorIndex::Gnss, rate)?)
-                }
-            }
+            let (name, rate, kind) = (process.name.as_str(), sensor.rate_hz, sensor.kind);
+            all.push(match kind {
+                SensorKind::Imu => Input::<ImuSample>::open(bus, name, kind, rate)?,
+                SensorKind::Magnetometer => Input::<MagSample>::open(bus, name, kind, rate)?,
+                SensorKind::Climate => Input::<ClimateSample>::open(bus, name, kind, rate)?,
+                SensorKind::Ultrasonic => Input::<RangeSample>::open(bus, name, kind, rate)?,
+                SensorKind::Gnss => Input::<GnssFix>::open(bus, name, kind, rate)?,
+                SensorKind::Odometry => Input::<OdometrySample>::open(bus, name, kind, rate)?,
+            });
         }
-        Ok(inputs)
+        Ok(Inputs { all })
     }
 
     /// Attaches every subscriber's wake-up listener to `inbox`.
     pub fn watch<'w, 'l>(&'l self, inbox: &'w Inbox) -> anyhow::Result<Watches<'w, 'l>> {
         Ok(Watches {
             inbox,
-            imu: watch_all(inbox, &self.imu)?,
-            magnetometer: watch_all(inbox, &self.magnetometer)?,
-            climate: watch_all(inbox, &self.climate)?,
-            ultrasonic: watch_all(inbox, &self.ultrasonic)?,
-            gnss: watch_all(inbox, &self.gnss)?,
+            guards: self
+                .all
+                .iter()
+                .map(|i| i.watch(inbox))
+                .collect::<anyhow::Result<_>>()?,
         })
     }
 
+    /// Drains every input once, in file order, handing each admitted sample to `keep`.
+    pub fn drain_all(
+        &self,
+        watches: &Watches<'_, '_>,
+        keep: &mut dyn FnMut(Admitted),
+    ) -> anyhow::Result<()> {
+        for (input, guard) in self.all.iter().zip(&watches.guards) {
+            input.drain(watches.inbox, guard, keep)?;
+        }
+        Ok(())
+    }
+
     fn all(&self) -> impl Iterator<Item = &dyn AnyInput> {
-        let imu = self.imu.iter().map(|i| i as &dyn AnyInput);
-        imu.chain(self.magnetometer.iter().map(|i| i as &dyn AnyInput))
-            .chain(self.climate.iter().map(|i| i as &dyn AnyInput))
-            .chain(self.ultrasonic.iter().map(|i| i as &dyn AnyInput))
-            .chain(self.gnss.iter().map(|i| i as &dyn AnyInput))
+        self.all.iter().map(|i| i.as_ref())
     }
 
     /// The stale and rejected bits of every sensor at `now_ns` (used bits are the estimator's).
@@ -238,26 +282,12 @@ impl Inputs {
     }
 }
 
-/// The attachments of every input's listener to the daemon's inbox, per kind in the order of
+/// The attachments of every input's listener to the daemon's inbox, in the order of
 /// [`Inputs`]; they keep the listeners attached while they live, and tell [`drain`] which
 /// listeners woke the last wait.
 pub struct Watches<'w, 'l> {
     pub inbox: &'w Inbox,
-    pub imu: Vec<WatchGuard<'w, 'l>>,
-    pub magnetometer: Vec<WatchGuard<'w, 'l>>,
-    pub climate: Vec<WatchGuard<'w, 'l>>,
-    pub ultrasonic: Vec<WatchGuard<'w, 'l>>,
-    pub gnss: Vec<WatchGuard<'w, 'l>>,
-}
-
-fn watch_all<'w, 'l, T: Payload>(
-    inbox: &'w Inbox,
-    inputs: &'l [Input<T>],
-) -> anyhow::Result<Vec<WatchGuard<'w, 'l>>> {
-    inputs
-        .iter()
-        .map(|i| inbox.watch_subscriber(&i.subscriber))
-        .collect()
+    guards: Vec<WatchGuard<'w, 'l>>,
 }
 
 /// Drains `input` through its admission gate, handing admitted samples to `keep`.

@@ -28,7 +28,7 @@ use shmfusion_runtime::inbox::Wake;
 use shmfusion_runtime::{Inbox, ProcessContext, Publisher};
 
 use cadence::{Cadence, Step};
-use inputs::{drain, Inputs};
+use inputs::{Admitted, Inputs};
 use pending::PendingImu;
 
 fn main() -> ExitCode {
@@ -98,27 +98,13 @@ fn run(mut context: ProcessContext) -> anyhow::Result<()> {
                         pending: &mut PendingImu,
                         cadence: &mut Cadence|
      -> anyhow::Result<()> {
-        let inbox = watches.inbox;
-        for (input, guard) in inputs.imu.iter().zip(&watches.imu) {
-            drain(input, (inbox, guard), |s| {
+        inputs.drain_all(&watches, &mut |admitted| match admitted {
+            Admitted::Imu(s) => {
                 cadence.saw_imu(s.header.sample_ns);
-                pending.push(*s);
-            })?;
-        }
-        for (input, guard) in inputs.magnetometer.iter().zip(&watches.magnetometer) {
-            drain(input, (inbox, guard), |s| {
-                engine.push(samples::magnetometer(s))
-            })?;
-        }
-        for (input, guard) in inputs.climate.iter().zip(&watches.climate) {
-            drain(input, (inbox, guard), |s| engine.push(samples::climate(s)))?;
-        }
-        for (input, guard) in inputs.ultrasonic.iter().zip(&watches.ultrasonic) {
-            drain(input, (inbox, guard), |s| engine.push(samples::range(s)))?;
-        }
-        for (input, guard) in inputs.gnss.iter().zip(&watches.gnss) {
-            drain(input, (inbox, guard), |s| engine.push(samples::gnss(s)))?;
-        }
+                pending.push(s);
+            }
+            Admitted::Engine(sample) => engine.push(sample),
+        })?;
         Ok(())
     };
 

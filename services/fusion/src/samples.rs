@@ -2,7 +2,9 @@
 //! same fields, with the sample time in seconds.
 
 use nalgebra::Vector3;
-use shm_types::{ClimateSample, FixKind, GnssFix, ImuSample, MagSample, RangeSample};
+use shm_types::{
+    ClimateSample, FixKind, GnssFix, ImuSample, MagSample, OdometrySample, RangeSample,
+};
 use shmfusion_estimators::engine::{self as engine, Sample};
 
 /// Nanoseconds to the engine's seconds.
@@ -36,7 +38,7 @@ pub fn climate(s: &ClimateSample) -> Sample {
 }
 
 pub fn range(s: &RangeSample) -> Sample {
-    Sample::Range(engine::RangeSample {
+    Sample::Ultrasonic(engine::RangeSample {
         t_s: seconds(s.header.sample_ns),
         echo_count: s.echo_count,
         counter_period_s: s.counter_period_s,
@@ -57,4 +59,39 @@ pub fn gnss(s: &GnssFix) -> Sample {
         speed_accuracy_m_s: s.speed_accuracy_m_s,
         has_fix: s.fix_kind != FixKind::None as u32,
     })
+}
+
+pub fn odometry(s: &OdometrySample) -> Sample {
+    Sample::Odometry(engine::OdometrySample {
+        t_s: seconds(s.header.sample_ns),
+        left_speed_m_s: s.left_speed_m_s,
+        right_speed_m_s: s.right_speed_m_s,
+        forward_speed_m_s: s.forward_speed_m_s,
+        yaw_rate_rad_s: s.yaw_rate_rad_s,
+    })
+}
+
+/// A sensor payload the engine takes: its conversion to an engine sample, written once per
+/// payload so that the daemon's drain loop and replay share it.
+pub trait EngineSample {
+    fn engine_sample(&self) -> Sample;
+}
+
+macro_rules! engine_sample {
+    ($($ty:ty => $f:ident),* $(,)?) => {
+        $(impl EngineSample for $ty {
+            fn engine_sample(&self) -> Sample {
+                $f(self)
+            }
+        })*
+    };
+}
+
+engine_sample! {
+    ImuSample => imu,
+    MagSample => magnetometer,
+    ClimateSample => climate,
+    RangeSample => range,
+    GnssFix => gnss,
+    OdometrySample => odometry,
 }

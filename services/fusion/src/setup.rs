@@ -3,13 +3,13 @@
 
 use shmfusion_config::{
     ChannelFilter, Config, EstimatorMethod, Extrapolation, FusionSettings,
-    LnsModel as LnsModelName, PrefilterConfig, SensorCalibration, SensorKind,
+    LnsModel as LnsModelName, PrefilterConfig, SensorCalibration,
 };
 use shmfusion_estimators::calibration::{seed, CalibrationError, LinearSensorModel};
 use shmfusion_estimators::complementary::filtered_sigma;
 use shmfusion_estimators::engine::{
     stale_after_s, Calibration, ComplementaryConfig, EngineSettings, EstimatorSpec, Method,
-    PrefilterSettings, Sensor,
+    PrefilterSettings,
 };
 use shmfusion_estimators::error_state::ErrorStateSettings;
 use shmfusion_estimators::gravity_kf::GravityKfSettings;
@@ -67,24 +67,13 @@ pub fn engine_settings(
         ..Default::default()
     };
     for (_, sensor) in config.sensors() {
-        let index = sensor_of(sensor.kind).index();
+        let index = sensor.kind.index();
         // With two sensors of a kind, the slower one's limit: stale means all are silent.
         let limit = stale_after_s(sensor.rate_hz);
         let slot = &mut settings.stale_after_s[index];
         *slot = Some(slot.map_or(limit, |l: f64| l.max(limit)));
     }
     Ok(settings)
-}
-
-/// The engine's sensor of a configured sensor kind.
-fn sensor_of(kind: SensorKind) -> Sensor {
-    match kind {
-        SensorKind::Imu => Sensor::Imu,
-        SensorKind::Magnetometer => Sensor::Magnetometer,
-        SensorKind::Climate => Sensor::Climate,
-        SensorKind::Ultrasonic => Sensor::Ultrasonic,
-        SensorKind::Gnss => Sensor::Gnss,
-    }
 }
 
 /// The fusion process of `config`: the first one, or the one called `name`.
@@ -206,6 +195,7 @@ fn estimator_spec(configured: &shmfusion_config::EstimatorSettings, g: f64) -> E
 #[cfg(test)]
 mod tests {
     use super::*;
+    use shmfusion_estimators::engine::Sensor;
 
     #[test]
     fn the_default_configuration_gives_every_estimator_and_sensor_limit() {

@@ -6,7 +6,7 @@
 use serde::de::DeserializeOwned;
 use shm_types::{
     Channel, ClimateSample, ControllerCommand, FusedState, GnssFix, Header, HealthReport,
-    ImuSample, LogLine, MagSample, Payload, RangeSample, TruthSample,
+    ImuSample, LogLine, MagSample, OdometrySample, Payload, RangeSample, TruthSample,
 };
 
 use crate::bus::{Bus, BusError};
@@ -91,6 +91,7 @@ pub fn forwarder(
         Channel::Climate => typed::<ClimateSample>(bus, published),
         Channel::Ultrasonic => typed::<RangeSample>(bus, published),
         Channel::Gnss => typed::<GnssFix>(bus, published),
+        Channel::Odometry => typed::<OdometrySample>(bus, published),
         Channel::Fused => typed::<FusedState>(bus, published),
         Channel::Command => typed::<ControllerCommand>(bus, published),
         Channel::Health => typed::<HealthReport>(bus, published),

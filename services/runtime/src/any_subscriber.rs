@@ -10,7 +10,7 @@ use iceoryx2::prelude::ipc;
 use serde::Serialize;
 use shm_types::{
     Channel, ClimateSample, ControllerCommand, FusedState, GnssFix, Header, HealthReport,
-    ImuSample, LogLine, MagSample, Payload, RangeSample, TruthSample,
+    ImuSample, LogLine, MagSample, OdometrySample, Payload, RangeSample, TruthSample,
 };
 
 use crate::bus::{Bus, BusError};
@@ -55,6 +55,7 @@ pub enum AnySample {
     Climate(ClimateSample),
     Ultrasonic(RangeSample),
     Gnss(GnssFix),
+    Odometry(OdometrySample),
     Fused(FusedState),
     Command(ControllerCommand),
     Health(Box<HealthReport>),
@@ -70,6 +71,7 @@ impl AnySample {
             AnySample::Climate(s) => s.header(),
             AnySample::Ultrasonic(s) => s.header(),
             AnySample::Gnss(s) => s.header(),
+            AnySample::Odometry(s) => s.header(),
             AnySample::Fused(s) => s.header(),
             AnySample::Command(s) => s.header(),
             AnySample::Health(s) => s.header(),
@@ -102,6 +104,7 @@ into_any! {
     ClimateSample => Climate,
     RangeSample => Ultrasonic,
     GnssFix => Gnss,
+    OdometrySample => Odometry,
     FusedState => Fused,
     ControllerCommand => Command,
     HealthReport => Health boxed yes,
@@ -219,6 +222,7 @@ fn open(
         Channel::Climate => typed::<ClimateSample>(bus, p, woken),
         Channel::Ultrasonic => typed::<RangeSample>(bus, p, woken),
         Channel::Gnss => typed::<GnssFix>(bus, p, woken),
+        Channel::Odometry => typed::<OdometrySample>(bus, p, woken),
         Channel::Fused => typed::<FusedState>(bus, p, woken),
         Channel::Command => typed::<ControllerCommand>(bus, p, woken),
         Channel::Health => typed::<HealthReport>(bus, p, woken),

@@ -106,6 +106,13 @@ impl ProcessContext {
             .map_or(deadline_ns, |stop| deadline_ns.min(stop))
     }
 
+    /// Sleeps until `deadline_ns`, or the end of `--duration` if that comes first (a signal
+    /// cuts it short too; the loop's [`Self::should_stop`] then sees it): the one stop-bounded
+    /// sleep of every loop.
+    pub fn sleep_until(&self, deadline_ns: u64) {
+        crate::clock::sleep_until_ns(self.bounded(deadline_ns));
+    }
+
     /// Whether the loop should end: a signal came, or `--duration` is over.
     pub fn should_stop(&self) -> bool {
         if let Some(stop) = self.stop_at_ns {

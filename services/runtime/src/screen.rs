@@ -4,17 +4,18 @@
 //! measure, a sample time from the future, a sample time older than the previous one of the same
 //! publisher, or the same sequence number twice in a row. The health monitor counts corrupt
 //! samples per publisher; the fusion daemon refuses them before any estimator sees them. Both use
-//! this one module so that they agree on what "corrupt" means.
+//! this one module so that they agree on what "corrupt" means, and its ranges are the `corrupt`
+//! severity of the one limits table ([`shm_types::rules`]), whose `plausible` severity the
+//! fusion engine's checks apply.
 
 use std::collections::HashMap;
 
-use nalgebra::Vector3;
+use shm_types::rules;
 use shm_types::{
     ClimateSample, ControllerCommand, CorruptCounts, FixKind, FusedState, GnssFix, Header,
-    HealthReport, ImuSample, LogLevel, LogLine, MagSample, RangeSample, TruthSample,
-    MAX_HEALTH_ENTRIES,
+    HealthReport, ImuSample, LogLevel, LogLine, MagSample, OdometrySample, RangeSample,
+    TruthSample, MAX_HEALTH_ENTRIES,
 };
-use shmfusion_estimators::plausibility::{within, ImuLimits, MAX_MAGNETIC_FIELD_UT};
 
 /// A sample time this far ahead of the reader's clock is impossible (both use
 /// `CLOCK_MONOTONIC`; the margin covers the moment between the reader's clock read and the
@@ -67,27 +68,38 @@ impl Plausible for ImuSample {
             .iter()
             .chain(&self.angular_rate_rad_s)
             .chain(measured.then_some(&self.temperature_c));
-        let in_range = ImuLimits::default().accepts(
-            &Vector3::from(self.specific_force_m_s2),
-            &Vector3::from(self.angular_rate_rad_s),
-        ) && (!measured || (-60.0..=150.0).contains(&self.temperature_c));
+        let in_range = rules::SPECIFIC_FORCE_M_S2
+            .corrupt
+            .contains_all(&self.specific_force_m_s2)
+            && rules::ANGULAR_RATE_RAD_S
+                .corrupt
+                .contains_all(&self.angular_rate_rad_s)
+            && (!measured
+                || rules::DIE_TEMPERATURE_C
+                    .corrupt
+                    .contains(self.temperature_c));
         judge(values, in_range)
     }
 }
 
 impl Plausible for MagSample {
     fn value_fault(&self) -> Option<Fault> {
-        let in_range = within(&Vector3::from(self.field_ut), MAX_MAGNETIC_FIELD_UT);
+        let in_range = rules::MAGNETIC_FIELD_UT
+            .corrupt
+            .contains_all(&self.field_ut);
         judge(&self.field_ut, in_range)
     }
 }
 
 impl Plausible for ClimateSample {
     fn value_fault(&self) -> Option<Fault> {
-        // Air a robot drives in: Antarctic winter to desert sun, sea level to high mountains.
-        let in_range = (-90.0..=90.0).contains(&self.temperature_c)
-            && (30_000.0..=120_000.0).contains(&self.pressure_pa)
-            && (0.0..=100.0).contains(&self.humidity_percent);
+        let in_range = rules::AIR_TEMPERATURE_C
+            .corrupt
+            .contains(self.temperature_c)
+            && rules::AIR_PRESSURE_PA.corrupt.contains(self.pressure_pa)
+            && rules::HUMIDITY_PERCENT
+                .corrupt
+                .contains(self.humidity_percent);
         judge(
             &[self.temperature_c, self.pressure_pa, self.humidity_percent],
             in_range,
@@ -102,8 +114,10 @@ impl Plausible for RangeSample {
         let distance = if self.valid { self.distance_m } else { 0.0 };
         let values = [self.counter_period_s, self.speed_of_sound_m_s, distance];
         let in_range = self.counter_period_s > 0.0
-            && (250.0..=450.0).contains(&self.speed_of_sound_m_s)
-            && (!self.valid || (0.0..=100.0).contains(&self.distance_m));
+            && rules::SPEED_OF_SOUND_M_S
+                .corrupt
+                .contains(self.speed_of_sound_m_s)
+            && (!self.valid || rules::RANGE_M.corrupt.contains(self.distance_m));
         judge(&values, in_range)
     }
 }
@@ -121,11 +135,30 @@ impl Plausible for GnssFix {
         let values = scalars.iter().chain(&self.velocity_ned_m_s);
         let in_range = self.latitude_rad.abs() <= std::f64::consts::FRAC_PI_2
             && self.longitude_rad.abs() <= std::f64::consts::PI
-            && (-1_000.0..=20_000.0).contains(&self.height_m)
+            && rules::GNSS_HEIGHT_M.corrupt.contains(self.height_m)
+            && rules::GNSS_VELOCITY_M_S
+                .corrupt
+                .contains_all(&self.velocity_ned_m_s)
             && self.horizontal_accuracy_m >= 0.0
             && self.vertical_accuracy_m >= 0.0
             && self.speed_accuracy_m_s >= 0.0
             && self.fix_kind <= FixKind::RtkFixed as u32;
+        judge(values, in_range)
+    }
+}
+
+impl Plausible for OdometrySample {
+    fn value_fault(&self) -> Option<Fault> {
+        let speeds = [
+            self.left_speed_m_s,
+            self.right_speed_m_s,
+            self.forward_speed_m_s,
+        ];
+        let values = speeds.iter().chain([&self.yaw_rate_rad_s]);
+        let in_range = rules::WHEEL_SPEED_M_S.corrupt.contains_all(&speeds)
+            && rules::ODOMETRY_YAW_RATE_RAD_S
+                .corrupt
+                .contains(self.yaw_rate_rad_s);
         judge(values, in_range)
     }
 }

@@ -5,7 +5,7 @@
 //! | columns | meaning |
 //! |---|---|
 //! | `t_ns` | sample time, ns since the motion epoch (integer; also the header's `sample_ns`) |
-//! | `channel` | `imu`, `magnetometer`, `climate`, `ultrasonic` or `gnss` |
+//! | `channel` | a sensor kind's name: `imu`, `magnetometer`, `climate`, `ultrasonic`, `gnss` or `odometry` |
 //! | `source` | the sensor's name (its random stream) |
 //! | `seq` | the sensor's sample number, from 0 |
 //! | `fx fy fz` | imu: specific force, body FLU, m/s² |
@@ -24,6 +24,7 @@
 //! | `true_pe true_pn true_pu` | truth: position, ENU from the start, m |
 //! | `true_temperature_c true_pressure_pa true_humidity_percent` | truth: the air |
 //! | `true_distance_m` | truth: one-way distance to the ultrasonic target, m |
+//! | `left_ticks right_ticks left_speed_m_s right_speed_m_s forward_speed_m_s yaw_rate_rad_s` | odometry: encoder counts, wheel speeds, body forward speed (m/s) and yaw rate (rad/s) |
 //!
 //! Numbers are written in Rust's shortest round-trip form, so reading a file back gives the
 //! exact values written, and the same records give the same bytes.
@@ -39,14 +40,16 @@ use std::io::{BufReader, Read, Write};
 use std::path::Path;
 
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
-use shm_types::{Channel, ClimateSample, GnssFix, ImuSample, MagSample, RangeSample};
+use shm_types::{
+    Channel, ClimateSample, GnssFix, ImuSample, MagSample, OdometrySample, RangeSample,
+};
 
 use crate::sensor::Measurement;
 use crate::simulation::SimRecord;
 use crate::truth::Truth;
 
 /// The header row.
-pub const COLUMNS: [&str; 59] = [
+pub const COLUMNS: [&str; 65] = [
     "t_ns",
     "channel",
     "source",
@@ -106,10 +109,16 @@ pub const COLUMNS: [&str; 59] = [
     "true_temperature_c",
     "true_pressure_pa",
     "true_humidity_percent",
-    "true_distance_m",
+    "true_distance_m", //
+    "left_ticks",
+    "right_ticks",
+    "left_speed_m_s",
+    "right_speed_m_s",
+    "forward_speed_m_s",
+    "yaw_rate_rad_s",
 ];
 
-/// Longest line the reader takes: a row of 59 shortest-round-trip numbers is under 1.5 KB.
+/// Longest line the reader takes: a row of 65 shortest-round-trip numbers is under 1.5 KB.
 pub const MAX_LINE_BYTES: usize = 4096;
 
 /// First column of each group.
@@ -120,6 +129,10 @@ const RANGE: usize = 17;
 const GNSS: usize = 22;
 const TRUTH: usize = 33;
 const ENVIRONMENT: usize = 55;
+const ODOMETRY: usize = 59;
+
+/// What the `channel` column may hold.
+const SENSOR_NAMES: &str = "expected imu, magnetometer, climate, ultrasonic, gnss or odometry";
 
 /// A file that cannot be written or read as simulator output.
 #[derive(Debug, thiserror::Error)]
@@ -217,6 +230,21 @@ impl<W: Write> SimCsvWriter<W> {
                 );
                 row[GNSS + 9] = s.fix_kind.to_string();
                 row[GNSS + 10] = s.satellites.to_string();
+                s.header.seq
+            }
+            Measurement::Odometry(s) => {
+                row[ODOMETRY] = s.left_ticks.to_string();
+                row[ODOMETRY + 1] = s.right_ticks.to_string();
+                put(
+                    &mut row,
+                    ODOMETRY + 2,
+                    &[
+                        s.left_speed_m_s,
+                        s.right_speed_m_s,
+                        s.forward_speed_m_s,
+                        s.yaw_rate_rad_s,
+                    ],
+                );
                 s.header.seq
             }
         };
@@ -488,9 +516,7 @@ impl Row<'_> {
         let channel = Channel::ALL
             .into_iter()
             .find(|c| c.name() == self.cell(1))
-            .ok_or_else(|| {
-                self.error(1, "expected imu, magnetometer, climate, ultrasonic or gnss")
-            })?;
+            .ok_or_else(|| self.error(1, SENSOR_NAMES))?;
         let mut measurement = match channel {
             Channel::Imu => {
                 let [temperature_c] = self.numbers(IMU + 6)?;
@@ -547,9 +573,20 @@ impl Row<'_> {
                     ..Default::default()
                 })
             }
-            _ => {
-                return Err(self.error(1, "expected imu, magnetometer, climate, ultrasonic or gnss"))
+            Channel::Odometry => {
+                let [left_speed_m_s, right_speed_m_s, forward_speed_m_s, yaw_rate_rad_s] =
+                    self.numbers(ODOMETRY + 2)?;
+                Measurement::Odometry(OdometrySample {
+                    left_ticks: self.parse(ODOMETRY, "a whole encoder count")?,
+                    right_ticks: self.parse(ODOMETRY + 1, "a whole encoder count")?,
+                    left_speed_m_s,
+                    right_speed_m_s,
+                    forward_speed_m_s,
+                    yaw_rate_rad_s,
+                    ..Default::default()
+                })
             }
+            _ => return Err(self.error(1, SENSOR_NAMES)),
         };
         let header = measurement.header_mut();
         header.seq = seq;
@@ -594,6 +631,7 @@ mod tests {
             (Preset::Bme280, 10.0),
             (Preset::Ma40b8, 10.0),
             (Preset::GnssL1, 5.0),
+            (Preset::Encoders, 50.0),
         ]
         .into_iter()
         .map(|(p, rate_hz)| RigSensor {

@@ -7,8 +7,8 @@
 //! * [`noise`]: the per-axis random errors (turn-on bias, white noise, Markov bias instability,
 //!   random walk, temperature coefficient), discretised exactly for any step;
 //! * [`triaxial`]: the deterministic device errors through the §6.3 calibration model, with
-//!   saturation and quantisation; [`imu`], [`magnetometer`], [`climate`], [`ranger`], [`gnss`]:
-//!   the sensors; [`presets`]: the named devices with the dissertation's figures;
+//!   saturation and quantisation; [`imu`], [`magnetometer`], [`climate`], [`ranger`], [`gnss`],
+//!   [`odometry`]: the sensors; [`presets`]: the named devices with the dissertation's figures;
 //! * [`simulation`]: a rig sampled offline, merged in time; [`csv`]: its file format.
 //!
 //! Deterministic: every sensor draws from its own ChaCha20 stream derived from the seed and its
@@ -22,6 +22,7 @@ pub mod handheld;
 pub mod imu;
 pub mod magnetometer;
 pub mod noise;
+pub mod odometry;
 pub mod presets;
 pub mod ranger;
 pub mod rng;

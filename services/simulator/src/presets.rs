@@ -13,6 +13,7 @@ use crate::environment::NOMINAL_PRESSURE_PA;
 use crate::gnss::{GnssSettings, Outages};
 use crate::imu::ImuSettings;
 use crate::noise::NoiseFigures;
+use crate::odometry::OdometrySettings;
 use crate::ranger::RangerSettings;
 use crate::triaxial::TriaxialSettings;
 
@@ -42,6 +43,9 @@ pub enum Preset {
     Ma40b8,
     /// A single-frequency GNSS receiver with the §2.3 error budget.
     GnssL1,
+    /// Quadrature encoders (1024 counts per revolution) on the two drive wheels of a small
+    /// differential-drive robot (§1.2.3).
+    Encoders,
 }
 
 /// The settings of any simulated sensor.
@@ -54,6 +58,7 @@ pub enum SensorSettings {
     Climate(ClimateSettings),
     Ultrasonic(RangerSettings),
     Gnss(GnssSettings),
+    Odometry(OdometrySettings),
 }
 
 impl Preset {
@@ -66,10 +71,11 @@ impl Preset {
             Preset::Bme280 => "bme280",
             Preset::Ma40b8 => "ma40b8",
             Preset::GnssL1 => "gnss-l1",
+            Preset::Encoders => "encoders",
         }
     }
 
-    pub fn all() -> [Preset; 7] {
+    pub fn all() -> [Preset; 8] {
         [
             Preset::Mpu6050,
             Preset::Gemini,
@@ -78,6 +84,7 @@ impl Preset {
             Preset::Bme280,
             Preset::Ma40b8,
             Preset::GnssL1,
+            Preset::Encoders,
         ]
     }
 
@@ -93,6 +100,7 @@ impl Preset {
             Preset::Bme280 => Channel::Climate,
             Preset::Ma40b8 => Channel::Ultrasonic,
             Preset::GnssL1 => Channel::Gnss,
+            Preset::Encoders => Channel::Odometry,
         }
     }
 
@@ -122,6 +130,7 @@ impl Preset {
             Preset::Bme280 => SensorSettings::Climate(bme280()),
             Preset::Ma40b8 => SensorSettings::Ultrasonic(ma40b8()),
             Preset::GnssL1 => SensorSettings::Gnss(gnss_l1()),
+            Preset::Encoders => SensorSettings::Odometry(encoders()),
         }
     }
 }
@@ -305,6 +314,19 @@ pub fn gnss_l1() -> GnssSettings {
     }
 }
 
+/// Wheel encoders of a small robot. Not in the dissertation (§1.2.3 names odometry without
+/// figures): each wheel's rolling radius is within 0.1 % (one sigma) of the nominal one after a
+/// calibration run, the track within 0.5 % (the contact patches have width), and each wheel's
+/// rim speed slips by 0.5 % (one sigma, per sample) on a hard floor.
+pub fn encoders() -> OdometrySettings {
+    OdometrySettings {
+        wheels: shmfusion_formats::Wheels::default(),
+        radius_error_sigma: 1e-3,
+        track_error_sigma: 5e-3,
+        slip_sigma: 5e-3,
+    }
+}
+
 /// Each sensor's settings default to the dissertation's device of that kind.
 impl Default for ImuSettings {
     fn default() -> Self {
@@ -345,6 +367,7 @@ mod tests {
                     | (Channel::Climate, SensorSettings::Climate(_))
                     | (Channel::Ultrasonic, SensorSettings::Ultrasonic(_))
                     | (Channel::Gnss, SensorSettings::Gnss(_))
+                    | (Channel::Odometry, SensorSettings::Odometry(_))
             );
             assert!(matches, "{p:?}");
         }

@@ -1,12 +1,15 @@
 //! Any simulated sensor, behind one type: what the offline simulation and the drivers build
 //! from a preset.
 
-use shm_types::{Channel, ClimateSample, GnssFix, ImuSample, MagSample, RangeSample};
+use shm_types::{
+    Channel, ClimateSample, GnssFix, ImuSample, MagSample, OdometrySample, RangeSample,
+};
 
 use crate::climate::ClimateSim;
 use crate::gnss::GnssSim;
 use crate::imu::ImuSim;
 use crate::magnetometer::MagnetometerSim;
+use crate::odometry::OdometrySim;
 use crate::presets::SensorSettings;
 use crate::ranger::RangerSim;
 use crate::rng::stream;
@@ -20,6 +23,7 @@ pub enum Measurement {
     Climate(ClimateSample),
     Ultrasonic(RangeSample),
     Gnss(GnssFix),
+    Odometry(OdometrySample),
 }
 
 impl Measurement {
@@ -30,6 +34,7 @@ impl Measurement {
             Measurement::Climate(_) => Channel::Climate,
             Measurement::Ultrasonic(_) => Channel::Ultrasonic,
             Measurement::Gnss(_) => Channel::Gnss,
+            Measurement::Odometry(_) => Channel::Odometry,
         }
     }
 
@@ -40,6 +45,7 @@ impl Measurement {
             Measurement::Climate(s) => &mut s.header,
             Measurement::Ultrasonic(s) => &mut s.header,
             Measurement::Gnss(s) => &mut s.header,
+            Measurement::Odometry(s) => &mut s.header,
         }
     }
 }
@@ -69,6 +75,7 @@ from_measurement! {
     ClimateSample => Climate,
     RangeSample => Ultrasonic,
     GnssFix => Gnss,
+    OdometrySample => Odometry,
 }
 
 /// One running sensor of any kind.
@@ -81,6 +88,7 @@ pub enum SimSensor {
     Climate(ClimateSim),
     Ultrasonic(RangerSim),
     Gnss(GnssSim),
+    Odometry(OdometrySim),
 }
 
 impl SimSensor {
@@ -96,6 +104,7 @@ impl SimSensor {
             SensorSettings::Climate(s) => SimSensor::Climate(ClimateSim::new(s, rng)),
             SensorSettings::Ultrasonic(s) => SimSensor::Ultrasonic(RangerSim::new(s, rng)),
             SensorSettings::Gnss(s) => SimSensor::Gnss(GnssSim::new(s, rng)),
+            SensorSettings::Odometry(s) => SimSensor::Odometry(OdometrySim::new(s, rng)),
         }
     }
 
@@ -106,6 +115,7 @@ impl SimSensor {
             SimSensor::Climate(_) => Channel::Climate,
             SimSensor::Ultrasonic(_) => Channel::Ultrasonic,
             SimSensor::Gnss(_) => Channel::Gnss,
+            SimSensor::Odometry(_) => Channel::Odometry,
         }
     }
 
@@ -117,6 +127,7 @@ impl SimSensor {
             SimSensor::Climate(s) => Measurement::Climate(s.sample(truth, dt)),
             SimSensor::Ultrasonic(s) => Measurement::Ultrasonic(s.sample(truth, dt)),
             SimSensor::Gnss(s) => Measurement::Gnss(s.sample(truth, dt)),
+            SimSensor::Odometry(s) => Measurement::Odometry(s.sample(truth, dt)),
         }
     }
 }

@@ -277,6 +277,7 @@ pub fn read(
             Record::Climate(s) => samples::climate(&s),
             Record::Ultrasonic(s) => samples::range(&s),
             Record::Gnss(s) => samples::gnss(&s),
+            Record::Odometry(s) => samples::odometry(&s),
         })
         .map_err(anyhow::Error::from)
     };
@@ -306,6 +307,7 @@ pub fn read(
                     Measurement::Climate(s) => samples::climate(s),
                     Measurement::Ultrasonic(s) => samples::range(s),
                     Measurement::Gnss(s) => samples::gnss(s),
+                    Measurement::Odometry(s) => samples::odometry(s),
                 })
             }))
         }

@@ -105,7 +105,7 @@ fn plan(args: &SimArgs) -> anyhow::Result<Plan> {
         .map(|(process, s)| RigSensor {
             name: process.name.clone(),
             rate_hz: s.rate_hz,
-            settings: s.sim.preset.settings(),
+            settings: s.sim_device(),
         })
         .collect();
     let samples_per_second = rig.iter().map(|s| s.rate_hz).sum();

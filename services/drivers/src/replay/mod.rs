@@ -29,7 +29,7 @@ use std::time::Duration;
 
 use shmfusion_config::{ReplayFormat, ReplaySettings, ReplayTiming, SensorKind};
 use shmfusion_formats::Format;
-use shmfusion_runtime::clock::{monotonic_ns, sleep_until_ns};
+use shmfusion_runtime::clock::monotonic_ns;
 use shmfusion_runtime::{BusError, ProcessContext};
 
 use crate::bad_input::BadInput;
@@ -121,7 +121,7 @@ pub fn run(
         "replay finished"
     );
     while !context.should_stop() {
-        sleep_until_ns(context.bounded(monotonic_ns() + 1_000_000_000));
+        context.sleep_until(monotonic_ns() + 1_000_000_000);
     }
     Ok(())
 }
@@ -152,7 +152,7 @@ fn wait_until(context: &ProcessContext, deadline_ns: u64) -> bool {
         if context.should_stop() {
             return false;
         }
-        sleep_until_ns(context.bounded(deadline_ns));
+        context.sleep_until(deadline_ns);
     }
     !context.should_stop()
 }

@@ -229,7 +229,7 @@ fn read_session(
 
 fn sleep_unless_stopped(context: &ProcessContext, duration: Duration) {
     let until = monotonic_ns() + duration.as_nanos() as u64;
-    shmfusion_runtime::clock::sleep_until_ns(context.bounded(until));
+    context.sleep_until(until);
 }
 
 #[cfg(test)]

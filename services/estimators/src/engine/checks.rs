@@ -1,12 +1,14 @@
 //! The first thing every sample meets: non-finite numbers and values no sensor of its kind can
 //! produce are rejected here, before calibration, pre-filters or any estimator.
 
-use crate::plausibility::{within, ImuLimits, MAX_MAGNETIC_FIELD_UT};
+use crate::plausibility::{within, ImuLimits};
+use shm_types::rules::{self, Bounds};
 use std::f64::consts::{FRAC_PI_2, PI};
 
 use super::sample::Sample;
 
-/// Plausible ranges of every input.
+/// Plausible ranges of every input: the `plausible` severity of the one limits table
+/// ([`shm_types::rules`]), which the health monitor's corrupt ranges contain.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct InputLimits {
     pub imu: ImuLimits,
@@ -19,17 +21,24 @@ pub struct InputLimits {
     pub max_range_m: f64,
     /// Fastest a ground robot's GNSS velocity may be, m/s.
     pub max_gnss_speed_m_s: f64,
+    /// Fastest a ground robot's wheels may turn (rim speed), m/s.
+    pub max_wheel_speed_m_s: f64,
+}
+
+fn pair(b: Bounds) -> (f64, f64) {
+    (b.low, b.high)
 }
 
 impl Default for InputLimits {
     fn default() -> Self {
         Self {
             imu: ImuLimits::default(),
-            max_magnetic_field_ut: MAX_MAGNETIC_FIELD_UT,
-            temperature_c: (-60.0, 85.0),
-            pressure_pa: (30_000.0, 120_000.0),
-            max_range_m: 20.0,
-            max_gnss_speed_m_s: 100.0,
+            max_magnetic_field_ut: rules::MAGNETIC_FIELD_UT.plausible.high,
+            temperature_c: pair(rules::AIR_TEMPERATURE_C.plausible),
+            pressure_pa: pair(rules::AIR_PRESSURE_PA.plausible),
+            max_range_m: rules::RANGE_M.plausible.high,
+            max_gnss_speed_m_s: rules::GNSS_VELOCITY_M_S.plausible.high,
+            max_wheel_speed_m_s: rules::WHEEL_SPEED_M_S.plausible.high,
         }
     }
 }
@@ -41,6 +50,7 @@ fn in_range(x: f64, (low, high): (f64, f64)) -> bool {
 impl InputLimits {
     /// Whether `sample` is finite and plausible.
     pub fn accepts(&self, sample: &Sample) -> bool {
+        let height = pair(rules::GNSS_HEIGHT_M.plausible);
         sample.t_s().is_finite()
             && match sample {
                 Sample::Imu(s) => self.imu.accepts(&s.specific_force, &s.angular_rate),
@@ -48,9 +58,11 @@ impl InputLimits {
                 Sample::Climate(s) => {
                     in_range(s.temperature_c, self.temperature_c)
                         && in_range(s.pressure_pa, self.pressure_pa)
-                        && in_range(s.humidity_percent, (0.0, 100.0))
+                        && rules::HUMIDITY_PERCENT
+                            .plausible
+                            .contains(s.humidity_percent)
                 }
-                Sample::Range(s) => {
+                Sample::Ultrasonic(s) => {
                     !s.valid
                         || (in_range(s.distance_m, (0.0, self.max_range_m))
                             && s.counter_period_s.is_finite()
@@ -60,7 +72,7 @@ impl InputLimits {
                     !s.has_fix
                         || (in_range(s.latitude_rad, (-FRAC_PI_2, FRAC_PI_2))
                             && in_range(s.longitude_rad, (-PI, PI))
-                            && in_range(s.height_m, (-1000.0, 10_000.0))
+                            && in_range(s.height_m, height)
                             && within(&s.velocity_ned_m_s, self.max_gnss_speed_m_s)
                             && [
                                 s.horizontal_accuracy_m,
@@ -69,6 +81,13 @@ impl InputLimits {
                             ]
                             .iter()
                             .all(|a| a.is_finite() && *a >= 0.0))
+                }
+                Sample::Odometry(s) => {
+                    let wheels = (-self.max_wheel_speed_m_s, self.max_wheel_speed_m_s);
+                    [s.left_speed_m_s, s.right_speed_m_s, s.forward_speed_m_s]
+                        .iter()
+                        .all(|v| in_range(*v, wheels))
+                        && self.imu.max_angular_rate_rad_s >= s.yaw_rate_rad_s.abs()
                 }
             }
     }

@@ -25,7 +25,7 @@ pub struct EngineSettings {
     pub prefilters: PrefilterSettings,
     /// Per sensor ([`Sensor::index`]): how long it may stay silent before it is flagged stale,
     /// s; `None` for a sensor that is not expected.
-    pub stale_after_s: [Option<f64>; 5],
+    pub stale_after_s: [Option<f64>; Sensor::COUNT],
 }
 
 /// A setting the engine cannot run with.
@@ -71,9 +71,9 @@ struct Slot {
     estimator: Box<dyn Estimator>,
     period_s: f64,
     next_tick: u64,
-    used: [bool; 5],
+    used: [bool; Sensor::COUNT],
     /// Each sensor's rejection count at this estimator's previous output.
-    rejected_seen: [u64; 5],
+    rejected_seen: [u64; Sensor::COUNT],
     reset_pending: bool,
     restart_pending: bool,
     counts: EstimatorCounts,
@@ -90,8 +90,8 @@ pub struct Engine {
     limits: InputLimits,
     calibration: Calibration,
     filters: ChannelFilters,
-    sensors: [Freshness; 5],
-    counts: [SampleCounts; 5],
+    sensors: [Freshness; Sensor::COUNT],
+    counts: [SampleCounts; Sensor::COUNT],
     /// Waiting samples, in time order (equal times in push order).
     queue: std::collections::VecDeque<Sample>,
     origin_s: Option<f64>,
@@ -119,14 +119,14 @@ impl Engine {
                 spec: spec.clone(),
                 period_s: 1.0 / spec.rate_hz,
                 next_tick: 0,
-                used: [false; 5],
-                rejected_seen: [0; 5],
+                used: [false; Sensor::COUNT],
+                rejected_seen: [0; Sensor::COUNT],
                 reset_pending: false,
                 restart_pending: false,
                 counts: EstimatorCounts::default(),
             });
         }
-        let mut sensors = [Freshness::default(); 5];
+        let mut sensors = [Freshness::default(); Sensor::COUNT];
         for (sensor, limit) in sensors.iter_mut().zip(settings.stale_after_s) {
             sensor.stale_after_s = limit;
         }
@@ -136,7 +136,7 @@ impl Engine {
             calibration: settings.calibration.clone(),
             filters: ChannelFilters::new(&settings.prefilters),
             sensors,
-            counts: [SampleCounts::default(); 5],
+            counts: [SampleCounts::default(); Sensor::COUNT],
             queue: Default::default(),
             origin_s: None,
             processed_to_s: f64::NEG_INFINITY,
@@ -186,7 +186,7 @@ impl Engine {
     }
 
     /// What happened to each sensor's samples so far, by [`Sensor::index`].
-    pub fn sample_counts(&self) -> &[SampleCounts; 5] {
+    pub fn sample_counts(&self) -> &[SampleCounts; Sensor::COUNT] {
         &self.counts
     }
 
@@ -323,7 +323,7 @@ impl Engine {
         if estimate.diverged_reset {
             slot.counts.resets += 1;
         }
-        slot.used = [false; 5];
+        slot.used = [false; Sensor::COUNT];
         slot.rejected_seen = rejections;
         slot.reset_pending = false;
         slot.restart_pending = false;

@@ -27,7 +27,9 @@ pub use engine::{Engine, EngineError, EngineSettings, EstimatorCounts, Output};
 pub use estimate::{Estimate, COVARIANCE_STATES, NOT_ESTIMATED};
 pub use estimator::{ComplementaryConfig, Estimator, EstimatorSpec, Handled, Method};
 pub use prefilter::PrefilterSettings;
-pub use sample::{ClimateSample, GnssSample, ImuSample, MagSample, RangeSample, Sample, Sensor};
+pub use sample::{
+    ClimateSample, GnssSample, ImuSample, MagSample, OdometrySample, RangeSample, Sample, Sensor,
+};
 pub use status::{stale_after_s, SampleCounts, SensorFlags, Status};
 
 #[cfg(test)]

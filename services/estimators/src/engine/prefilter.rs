@@ -79,7 +79,7 @@ impl ChannelFilters {
                 .magnetometer
                 .filter(&m.field_ut)
                 .map(|f| m.field_ut = f),
-            Sample::Range(r) if r.valid => {
+            Sample::Ultrasonic(r) if r.valid => {
                 self.range.filter(r.distance_m).map(|d| r.distance_m = d)
             }
             Sample::Climate(c) => self
@@ -90,7 +90,7 @@ impl ChannelFilters {
                     c.temperature_c = t;
                     c.pressure_pa = p;
                 }),
-            Sample::Range(_) | Sample::Gnss(_) => Ok(()),
+            Sample::Ultrasonic(_) | Sample::Gnss(_) | Sample::Odometry(_) => Ok(()),
         };
         match passed {
             Err(_) => Filtered::Refused,

@@ -4,39 +4,8 @@
 
 use nalgebra::Vector3;
 
-/// The sensor kinds, in the order of the fused state's status bits.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Sensor {
-    Imu = 0,
-    Magnetometer = 1,
-    Climate = 2,
-    Ultrasonic = 3,
-    Gnss = 4,
-}
-
-impl Sensor {
-    pub const ALL: [Sensor; 5] = [
-        Sensor::Imu,
-        Sensor::Magnetometer,
-        Sensor::Climate,
-        Sensor::Ultrasonic,
-        Sensor::Gnss,
-    ];
-
-    pub fn index(self) -> usize {
-        self as usize
-    }
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Sensor::Imu => "imu",
-            Sensor::Magnetometer => "magnetometer",
-            Sensor::Climate => "climate",
-            Sensor::Ultrasonic => "ultrasonic",
-            Sensor::Gnss => "gnss",
-        }
-    }
-}
+/// The sensor kinds, in the order of the fused state's status bits: the registry's.
+pub use shm_types::SensorKind as Sensor;
 
 /// Specific force (m/s², at rest and level (0, 0, +g)) and angular rate (rad/s), body FLU.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -92,14 +61,28 @@ pub struct GnssSample {
     pub has_fix: bool,
 }
 
+/// One reading of a differential-drive robot's wheel encoders, as the driver derived it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OdometrySample {
+    pub t_s: f64,
+    /// Left and right wheel rim speeds, m/s.
+    pub left_speed_m_s: f64,
+    pub right_speed_m_s: f64,
+    /// Forward speed of the body, m/s.
+    pub forward_speed_m_s: f64,
+    /// Yaw rate of the body (counter-clockwise positive), rad/s.
+    pub yaw_rate_rad_s: f64,
+}
+
 /// A sample of any sensor.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Sample {
     Imu(ImuSample),
     Magnetometer(MagSample),
     Climate(ClimateSample),
-    Range(RangeSample),
+    Ultrasonic(RangeSample),
     Gnss(GnssSample),
+    Odometry(OdometrySample),
 }
 
 impl Sample {
@@ -108,8 +91,9 @@ impl Sample {
             Sample::Imu(s) => s.t_s,
             Sample::Magnetometer(s) => s.t_s,
             Sample::Climate(s) => s.t_s,
-            Sample::Range(s) => s.t_s,
+            Sample::Ultrasonic(s) => s.t_s,
             Sample::Gnss(s) => s.t_s,
+            Sample::Odometry(s) => s.t_s,
         }
     }
 
@@ -118,8 +102,9 @@ impl Sample {
             Sample::Imu(_) => Sensor::Imu,
             Sample::Magnetometer(_) => Sensor::Magnetometer,
             Sample::Climate(_) => Sensor::Climate,
-            Sample::Range(_) => Sensor::Ultrasonic,
+            Sample::Ultrasonic(_) => Sensor::Ultrasonic,
             Sample::Gnss(_) => Sensor::Gnss,
+            Sample::Odometry(_) => Sensor::Odometry,
         }
     }
 }

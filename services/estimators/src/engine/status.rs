@@ -18,7 +18,7 @@ pub struct SensorFlags {
 /// Flags of one output: one [`SensorFlags`] per [`Sensor`], and divergence.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Status {
-    pub sensors: [SensorFlags; 5],
+    pub sensors: [SensorFlags; Sensor::COUNT],
     /// The estimator diverged (non-finite or implausible state) and was reset.
     pub diverged_reset: bool,
     /// The IMU fell silent for longer than the estimator can integrate across (the sensor or
@@ -68,8 +68,6 @@ impl Freshness {
     }
 }
 
-/// The staleness limit of a sensor publishing at `rate_hz`: three periods, at least 50 ms (the
-/// daemon's rule for its inputs).
-pub fn stale_after_s(rate_hz: f64) -> f64 {
-    (3.0 / rate_hz).max(0.05)
-}
+/// The staleness limit of a sensor publishing at `rate_hz`, s: the one rule of every process
+/// ([`shm_types::rules::stale_after_s`]).
+pub use shm_types::rules::stale_after_s;

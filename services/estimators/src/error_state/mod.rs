@@ -30,6 +30,7 @@ mod ground;
 mod kalman;
 mod magnetometer;
 mod nominal;
+mod odometry;
 mod rejection;
 mod settings;
 pub(crate) mod stationarity;
@@ -41,6 +42,7 @@ pub use covariance::{
     POSITION, REPORTED, VELOCITY,
 };
 pub use nominal::NominalState;
+pub use odometry::OdometryNoise;
 pub use rejection::{Aid, Rejected, ResetCause, Status};
 pub use settings::{
     AidingNoise, DivergenceLimits, ErrorStateSettings, GateProbability, GravityInMotion,

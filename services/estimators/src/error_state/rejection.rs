@@ -11,16 +11,20 @@ pub enum Aid {
     Gravity,
     ZeroRate,
     NonHolonomic,
+    Odometry,
+    OdometryYawRate,
 }
 
 impl Aid {
-    pub const ALL: [Aid; 6] = [
+    pub const ALL: [Aid; 8] = [
         Aid::Gnss,
         Aid::Magnetometer,
         Aid::ZeroVelocity,
         Aid::Gravity,
         Aid::ZeroRate,
         Aid::NonHolonomic,
+        Aid::Odometry,
+        Aid::OdometryYawRate,
     ];
 
     pub(crate) fn index(self) -> usize {

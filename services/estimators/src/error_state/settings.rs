@@ -226,6 +226,8 @@ pub struct ErrorStateSettings {
     /// The non-holonomic constraint of a ground robot, applied with every IMU sample; `None`
     /// (the default) for a body that may move in any direction.
     pub ground: Option<GroundConstraints>,
+    /// Noise of the wheel odometry's forward speed and yaw rate (`odometry.rs`).
+    pub odometry: super::OdometryNoise,
     /// How long a magnetometer heading or a GNSS velocity in motion keeps the heading
     /// observed, s. Past it, the heading is unobservable: zero-velocity, gravity and ground
     /// updates may then not change it (see `Gain::level_only`).
@@ -254,6 +256,7 @@ impl Default for ErrorStateSettings {
             divergence: DivergenceLimits::default(),
             gravity_in_motion: None,
             ground: None,
+            odometry: super::OdometryNoise::default(),
             heading_aid_memory_s: 30.0,
             imu_limits: ImuLimits::default(),
             max_step_s: 0.1,

@@ -57,6 +57,11 @@ impl Measured for GnssFix {
         &mut self.latitude_rad
     }
 }
+impl Measured for shm_types::OdometrySample {
+    fn measured(&mut self) -> &mut f64 {
+        &mut self.forward_speed_m_s
+    }
+}
 
 /// Floods or corrupts the target sensor's channel at `rate_hz` for `duration_s`.
 pub fn run(
@@ -77,6 +82,7 @@ pub fn run(
     let source = SimSource::new(
         &format!("chaos-{}", target.name),
         &sensor.sim,
+        sensor.sim_device(),
         rate_hz,
         target.state.epoch_ns,
     );
@@ -93,6 +99,7 @@ pub fn run(
         SensorKind::Climate => job.publish::<ClimateSample>(source),
         SensorKind::Ultrasonic => job.publish::<RangeSample>(source),
         SensorKind::Gnss => job.publish::<GnssFix>(source),
+        SensorKind::Odometry => job.publish::<shm_types::OdometrySample>(source),
     };
     bus.close();
     report

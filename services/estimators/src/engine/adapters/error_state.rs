@@ -4,7 +4,8 @@
 //! a gravity update (at rest, or in moderate motion with wide noise) and, for a ground robot, the
 //! non-holonomic constraint; each
 //! magnetometer sample updates the heading and each GNSS fix position and velocity, in ENU
-//! metres from the first fix.
+//! metres from the first fix; each wheel-odometry sample the body velocity (forward speed,
+//! none across or up) and the gyro's vertical bias (`error_state/odometry.rs`).
 
 use nalgebra::Vector3;
 
@@ -28,8 +29,8 @@ pub struct ErrorStateAdapter {
     /// The first fix: the origin of the ENU frame.
     reference: Option<GnssSample>,
     resets_seen: u32,
-    /// The ground robot's LNS: the same filter on the IMU alone (the dissertation's autonomous
-    /// mode), reported as kind `lns`.
+    /// The ground robot's LNS: the same filter on the robot's own sensors, the IMU and the
+    /// wheels (the dissertation's autonomous mode), reported as kind `lns`.
     imu_only: bool,
 }
 
@@ -137,7 +138,7 @@ impl Estimator for ErrorStateAdapter {
     }
 
     fn handle(&mut self, sample: &Sample) -> Handled {
-        if self.imu_only && !matches!(sample, Sample::Imu(_)) {
+        if self.imu_only && !matches!(sample, Sample::Imu(_) | Sample::Odometry(_)) {
             return Handled::Ignored;
         }
         match sample {
@@ -153,7 +154,16 @@ impl Estimator for ErrorStateAdapter {
                 }
             }
             Sample::Gnss(fix) => self.gnss(fix),
-            Sample::Climate(_) | Sample::Range(_) => Handled::Ignored,
+            Sample::Odometry(odometry) => {
+                if self.steps.newest().is_none() {
+                    return Handled::Ignored;
+                }
+                let update = self
+                    .filter
+                    .update_odometry(odometry.forward_speed_m_s, Some(odometry.yaw_rate_rad_s));
+                Handled::after_update(update.is_ok(), true)
+            }
+            Sample::Climate(_) | Sample::Ultrasonic(_) => Handled::Ignored,
         }
     }
 
