@@ -7,6 +7,7 @@
 //! error `R_true = R·(I + [δθ]×)`, `v_b,true ≈ v_b + Rᵀ·δv + [v_b]×·δθ` (as in `ground.rs`).
 //! Like every velocity-only update it may not turn a heading nothing observes
 //! (`Gain::level_only`): the position then follows the gyro's heading with the wheels' speed.
+//! A run of gated speeds adopts the wheels' velocity (as GNSS does its fix).
 //!
 //! The yaw rate from the wheels, `(right − left)/track`, measures the gyro's vertical bias:
 //! `ω_odo = (ω_gyro − b_g)·z + n`. Its noise grows with the speed (unequal wheel radii read as
@@ -43,9 +44,9 @@ impl Default for OdometryNoise {
     /// 0.5 % slip, 50 mm wheels, 1024 counts at 50 Hz).
     fn default() -> Self {
         Self {
-            forward_m_s: 0.02,
-            forward_relative: 5e-3,
-            lateral_m_s: 0.05,
+            forward_m_s: 0.01,
+            forward_relative: 2e-3,
+            lateral_m_s: 0.02,
             yaw_rate_rad_s: 0.05,
             yaw_rate_per_speed_rad_m: 0.01,
             yaw_rate_relative: 0.01,
@@ -123,7 +124,15 @@ impl ErrorStateEkf {
                 ..Gain::OPTIMAL
             },
         };
-        self.correct(Aid::Odometry, &measurement, None::<fn(&mut Self)>)
+        // A run of gated speeds means the filter's velocity left the wheels' (a drift the
+        // gate then keeps out for good): take the wheels' velocity along the body's axis.
+        let sigma2 = forward_sigma.powi(2).max(noise.lateral_m_s.powi(2));
+        let adopt = move |filter: &mut Self| {
+            filter.nominal.velocity =
+                filter.nominal.attitude * Vector3::new(forward_speed_m_s, 0.0, 0.0);
+            filter.reset_block(VELOCITY, [sigma2; 3]);
+        };
+        self.correct(Aid::Odometry, &measurement, Some(adopt))
     }
 
     fn update_wheel_yaw_rate(

@@ -12,11 +12,17 @@ use nalgebra::Vector3;
 use super::imu_steps::ImuSteps;
 use crate::engine::estimate::Estimate;
 use crate::engine::estimator::{Estimator, Handled};
-use crate::engine::sample::{GnssSample, MagSample, Sample};
+use crate::engine::sample::{GnssSample, MagSample, OdometrySample, Sample};
 use crate::error_state::{ErrorStateEkf, ErrorStateSettings};
 
 /// A magnetometer field older than this is not used to align the heading, s.
 const MAG_MAX_AGE_S: f64 = 0.1;
+
+/// Wheel odometry older than this says nothing about whether the body moves now, s.
+const ODOMETRY_MAX_AGE_S: f64 = 0.1;
+/// Wheels turning faster than this (rim speed, m/s) move the body: a few encoder counts per
+/// sample of a small robot.
+const WHEELS_MOVING_M_S: f64 = 0.01;
 
 /// WGS-84 semi-major axis, m, and first eccentricity squared.
 const WGS84_A: f64 = 6_378_137.0;
@@ -26,6 +32,9 @@ pub struct ErrorStateAdapter {
     filter: ErrorStateEkf,
     steps: ImuSteps,
     newest_mag: Option<MagSample>,
+    /// The newest wheel odometry: turning wheels overrule the IMU's stationarity detector,
+    /// which cannot tell a straight drive at constant speed from rest.
+    newest_odometry: Option<OdometrySample>,
     /// The first fix: the origin of the ENU frame.
     reference: Option<GnssSample>,
     resets_seen: u32,
@@ -40,6 +49,7 @@ impl ErrorStateAdapter {
             filter: ErrorStateEkf::new(*settings),
             steps: ImuSteps::default(),
             newest_mag: None,
+            newest_odometry: None,
             reference: None,
             resets_seen: 0,
             imu_only: false,
@@ -83,7 +93,11 @@ impl ErrorStateAdapter {
         }
         // A gated or refused update is the filter's decision; the prediction stands. The gravity
         // update runs in motion too (with wide noise, while the specific force is about g).
-        if self.filter.is_stationary() {
+        let wheels_turn = self.newest_odometry.is_some_and(|o| {
+            imu.t_s - o.t_s <= ODOMETRY_MAX_AGE_S
+                && o.left_speed_m_s.abs().max(o.right_speed_m_s.abs()) > WHEELS_MOVING_M_S
+        });
+        if self.filter.is_stationary() && !wheels_turn {
             let _ = self.filter.update_zero_velocity();
             let _ = self.filter.update_zero_rate();
         }
@@ -158,6 +172,7 @@ impl Estimator for ErrorStateAdapter {
                 if self.steps.newest().is_none() {
                     return Handled::Ignored;
                 }
+                self.newest_odometry = Some(*odometry);
                 let update = self
                     .filter
                     .update_odometry(odometry.forward_speed_m_s, Some(odometry.yaw_rate_rad_s));
