@@ -46,7 +46,7 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&summary_path).unwrap()).unwrap();
     let processes = summary["processes"].as_array().unwrap();
-    assert_eq!(processes.len(), 10);
+    assert_eq!(processes.len(), 11);
     for p in processes {
         assert_eq!(p["exit"], "exit 0", "{p}");
         assert_eq!(p["restarts"], 0, "{p}");
@@ -70,6 +70,7 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
         ("/climate/climate", 10.0),
         ("/ultrasonic/ultrasonic", 10.0),
         ("/gnss/gnss", 5.0),
+        ("/odometry/odometry", 50.0),
         ("/fused/complementary", 200.0),
         ("/fused/gravity_kf", 100.0),
         ("/fused/lns", 100.0),
@@ -129,9 +130,15 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
     }
     // A health report has one entry per watched publisher: every channel but its own.
     for m in &log.topics["/health/health"] {
-        assert_eq!(
-            m.json["entries"].as_array().unwrap().len(),
-            expected.len() - 1
+        let entries = m.json["entries"].as_array().unwrap();
+        assert_eq!(entries.len(), expected.len() - 1);
+        // The sixth sensor is watched like the others.
+        assert!(
+            entries
+                .iter()
+                .any(|e| e["publisher"] == "/odometry/odometry"),
+            "odometry not watched: {}",
+            m.json
         );
     }
     for (topic, rate) in expected {
