@@ -106,20 +106,21 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_default_pipeline_publishes_twelve_channels() {
+    fn the_default_pipeline_publishes_fourteen_channels() {
         let config = Config::load(None).unwrap();
         let channels = published_channels(&config);
         let topics: Vec<_> = channels.iter().map(|c| c.topic()).collect();
-        // Five sensors, the IMU's truth, four estimators, controller and health.
-        assert_eq!(topics.len(), 12, "{topics:?}");
+        // Six sensors, the IMU's truth, five estimators, controller and health.
+        assert_eq!(topics.len(), 14, "{topics:?}");
         assert!(topics.contains(&"/truth/imu".to_string()));
         assert!(topics.contains(&"/imu/imu".to_string()));
+        assert!(topics.contains(&"/odometry/odometry".to_string()));
         assert!(topics.contains(&"/fused/complementary".to_string()));
         let fused: Vec<_> = channels
             .iter()
             .filter(|c| c.channel == Channel::Fused)
             .collect();
-        assert_eq!(fused.len(), 4);
+        assert_eq!(fused.len(), 5);
         assert!(fused.iter().all(|c| c.process == "fusion"));
         assert!(topics.contains(&"/command/controller".to_string()));
         assert!(topics.contains(&"/health/health".to_string()));
