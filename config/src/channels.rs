@@ -106,12 +106,13 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_default_pipeline_publishes_twelve_channels() {
+    fn the_default_pipeline_publishes_thirteen_channels() {
         let config = Config::load(None).unwrap();
         let channels = published_channels(&config);
         let topics: Vec<_> = channels.iter().map(|c| c.topic()).collect();
-        // Five sensors, the IMU's truth, four estimators, controller and health.
-        assert_eq!(topics.len(), 12, "{topics:?}");
+        // Five sensors, the IMU's truth, five estimators, controller and health (the logger
+        // and the live view publish nothing).
+        assert_eq!(topics.len(), 13, "{topics:?}");
         assert!(topics.contains(&"/truth/imu".to_string()));
         assert!(topics.contains(&"/imu/imu".to_string()));
         assert!(topics.contains(&"/fused/complementary".to_string()));
@@ -119,7 +120,7 @@ mod tests {
             .iter()
             .filter(|c| c.channel == Channel::Fused)
             .collect();
-        assert_eq!(fused.len(), 4);
+        assert_eq!(fused.len(), 5);
         assert!(fused.iter().all(|c| c.process == "fusion"));
         assert!(topics.contains(&"/command/controller".to_string()));
         assert!(topics.contains(&"/health/health".to_string()));

@@ -1,6 +1,6 @@
 """Reads an MCAP file whose writer was killed (no summary, maybe a torn last chunk) with the
 independent `mcap` Python package's streaming reader, as far as its records are whole, and
-prints as JSON the message count per topic, the newest log time, and what stopped the reading.
+prints as JSON the message count per topic (JSON ones checked to parse), the newest log time, and what stopped the reading.
 The logger test compares this with what the Rust reader salvaged.
 
 usage: python3 mcap_salvage.py FILE.mcap
@@ -21,10 +21,11 @@ def main(path):
         try:
             for record in StreamReader(f, validate_crcs=True).records:
                 if isinstance(record, Channel):
-                    channels[record.id] = record.topic
+                    channels[record.id] = (record.topic, record.message_encoding)
                 elif isinstance(record, Message):
-                    json.loads(record.data)  # every salvaged message must be valid JSON
-                    topic = channels[record.channel_id]
+                    topic, encoding = channels[record.channel_id]
+                    if encoding == "json":
+                        json.loads(record.data)  # every salvaged JSON message must be valid
                     topics[topic] = topics.get(topic, 0) + 1
                     newest = max(newest, record.log_time)
         except Exception as e:  # the torn end of the file

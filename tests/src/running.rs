@@ -199,13 +199,18 @@ impl Pipeline {
 
     /// The pid of process `name`: the child of this pipeline's `up` running its program.
     pub fn pid_of(&self, name: &str) -> u32 {
+        self.find_pid_of(name)
+            .unwrap_or_else(|| panic!("no `{name}` child of up"))
+    }
+
+    /// [`Pipeline::pid_of`], `None` while `up` has no such child (between a kill and the
+    /// restart).
+    pub fn find_pid_of(&self, name: &str) -> Option<u32> {
         let up = self.up.0.as_ref().unwrap().id();
         // /proc keeps 15 characters of a command name.
         let mut comm = format!("shmfusion-{name}");
         comm.truncate(15);
-        *crate::children_named(up, &comm)
-            .first()
-            .unwrap_or_else(|| panic!("no `{name}` child of up"))
+        crate::children_named(up, &comm).first().copied()
     }
 
     /// Waits for `up` to end by itself (it gave up, or its --duration is over), and returns
@@ -326,7 +331,12 @@ pub struct HealthSeen {
 
 /// Every report's entry for `publisher` (a topic like `/imu/imu`), in order.
 pub fn health_of(log: &Log, publisher: &str) -> Vec<HealthSeen> {
-    log.topics["/health/health"]
+    health_by(log, "/health/health", publisher)
+}
+
+/// [`health_of`] as the health monitor of topic `monitor` judged it.
+pub fn health_by(log: &Log, monitor: &str, publisher: &str) -> Vec<HealthSeen> {
+    log.topics[monitor]
         .iter()
         .filter_map(|m| {
             let entries = m.json["entries"].as_array()?;

@@ -169,8 +169,8 @@ fn the_station_sees_every_robot_state_and_a_foreign_client_reads_the_keys() {
     // The station's own monitor judged the imported channels OK at the end.
     let last = log.topics["/health/monitor"].last().unwrap();
     for entry in last.json["entries"].as_array().unwrap() {
-        if entry["name"].as_str().unwrap().starts_with("/fused/") {
-            assert_eq!(entry["state"], HealthState::Ok as u32, "{entry}");
+        if entry["publisher"].as_str().unwrap().starts_with("/fused/") {
+            assert_eq!(entry["state"], HealthState::Ok.name(), "{entry}");
             assert_eq!(entry["sequence_gaps"], 0, "{entry}");
         }
     }
@@ -203,13 +203,9 @@ fn bridge_counts(mcap: &Path, name: &str) -> serde_json::Value {
 
 /// The station monitor's verdicts on `publisher`: (report publish time, state), in order.
 fn verdicts(log: &Log, publisher: &str) -> Vec<(u64, u32)> {
-    log.topics["/health/monitor"]
-        .iter()
-        .filter_map(|m| {
-            let entries = m.json["entries"].as_array()?;
-            let e = entries.iter().find(|e| e["name"] == publisher)?;
-            Some((m.publish_time, e["state"].as_u64()? as u32))
-        })
+    shmfusion_tests::running::health_by(log, "/health/monitor", publisher)
+        .into_iter()
+        .map(|h| (h.published_ns, h.state))
         .collect()
 }
 

@@ -103,4 +103,37 @@ fn a_hundredfold_flood_is_reported_and_the_fusion_rate_holds() {
     );
     assert!(gap <= 500 * MS);
     assert!(fused.iter().all(|m| all_finite(&m.json)));
+
+    // The logger lost nothing silently: of each IMU publisher (driver and flood), every sample
+    // between its first and last logged one is either in the log or in the logger's loss
+    // account (missed in its queue, or dropped by its writer).
+    let imu_logged = &log.topics["/imu/imu"];
+    let mut ranges = std::collections::BTreeMap::<u64, (u64, u64, u64)>::new();
+    for m in imu_logged {
+        let (source, seq) = (
+            m.json["header"]["source_id"].as_u64().unwrap(),
+            m.json["header"]["seq"].as_u64().unwrap(),
+        );
+        let r = ranges.entry(source).or_insert((seq, seq, 0));
+        *r = (r.0.min(seq), r.1.max(seq), r.2 + 1);
+    }
+    assert_eq!(
+        ranges.len(),
+        2,
+        "expected the driver and the flood: {ranges:?}"
+    );
+    let published: u64 = ranges.values().map(|(lo, hi, _)| hi - lo + 1).sum();
+    let loss = log.topics["/logger/loss"].last().unwrap();
+    let lost: u64 = loss.json["topics"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|t| t["topic"] == "/imu/imu")
+        .map(|t| t["missed_in_queue"].as_u64().unwrap() + t["dropped_by_writer"].as_u64().unwrap())
+        .sum();
+    eprintln!(
+        "logger: {} IMU samples logged, {lost} counted lost, of {published} published",
+        imu_logged.len()
+    );
+    assert_eq!(imu_logged.len() as u64 + lost, published, "{loss:?}");
 }

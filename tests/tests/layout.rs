@@ -4,7 +4,9 @@
 use shm_types::LAYOUT_VERSION;
 use shmfusion_tests::{leftovers, run, unique_prefix, Started};
 
-fn wait_for_service(prefix: &str) {
+/// Waits for the first shared-memory file of `prefix` (the layout-v999 process creates one
+/// service only).
+fn wait_for_first_file(prefix: &str) {
     for _ in 0..400 {
         if !leftovers(prefix).is_empty() {
             // Give the port a moment past the first file.
@@ -23,7 +25,16 @@ fn a_newer_layout_is_refused_by_a_running_driver_s_service() {
         "shmfusion-imu",
         &["--name", "imu", "--prefix", &prefix, "--duration", "20"],
     );
-    wait_for_service(&prefix);
+    // The driver creates its truth service before its IMU service: wait for that one.
+    assert!(
+        shmfusion_tests::sources::wait_for_service(
+            &prefix,
+            shm_types::Channel::Imu,
+            "imu",
+            std::time::Duration::from_secs(20)
+        ),
+        "the driver never created its service"
+    );
     let out = run("shmfusion-test-layout-v999", &[&prefix, "subscribe", "imu"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(3), "{stderr}");
@@ -47,7 +58,7 @@ fn a_driver_refuses_a_service_of_another_layout() {
         "shmfusion-test-layout-v999",
         &[&prefix, "publish", "imu", "20"],
     );
-    wait_for_service(&prefix);
+    wait_for_first_file(&prefix);
     let out = run(
         "shmfusion-imu",
         &["--name", "imu", "--prefix", &prefix, "--duration", "5"],

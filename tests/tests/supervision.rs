@@ -96,8 +96,7 @@ fn a_child_that_keeps_crashing_stops_the_pipeline_naming_it() {
         pipeline.chaos(&["kill", "ultrasonic"]);
         let deadline = Instant::now() + Duration::from_secs(15);
         while Instant::now() < deadline {
-            let restarted =
-                std::panic::catch_unwind(|| pipeline.pid_of("ultrasonic")).is_ok_and(|p| p != pid);
+            let restarted = pipeline.find_pid_of("ultrasonic").is_some_and(|p| p != pid);
             if restarted {
                 break;
             }

@@ -102,9 +102,26 @@ pub fn iceoryx_root() -> std::path::PathBuf {
     crate::process::state_dir().join("iceoryx2")
 }
 
-/// The iceoryx2 configuration of pipeline `prefix`, for this user.
+/// The iceoryx2 configuration of pipeline `prefix`, for this user. Its root directory is
+/// created here, 0700, before iceoryx2 can create it with its own (group-readable) mode: every
+/// use of the bus, a node listing included, comes through here.
 pub fn iceoryx_config(prefix: &str) -> Result<IoxConfig, BusError> {
-    iceoryx_config_of(prefix, current_uid(), &iceoryx_root())
+    iceoryx_config_of(prefix, current_uid(), &private_root()?)
+}
+
+/// [`iceoryx_root`], created 0700 (with its parent) if missing.
+fn private_root() -> Result<std::path::PathBuf, BusError> {
+    use std::os::unix::fs::DirBuilderExt;
+    let root = iceoryx_root();
+    std::fs::DirBuilder::new()
+        .recursive(true)
+        .mode(0o700)
+        .create(&root)
+        .map_err(|e| BusError::Io {
+            service: "(all)".to_string(),
+            reason: format!("{}: cannot create: {e}", root.display()),
+        })?;
+    Ok(root)
 }
 
 /// The iceoryx2 configuration of pipeline `prefix` of user `uid`, whose static files are under
@@ -132,22 +149,14 @@ pub fn iceoryx_config_of(
 /// file of its name belongs to anybody else (another user who created one first would own the
 /// domain's node counter, or its samples).
 pub fn check_domain_is_ours(prefix: &str) -> Result<(), BusError> {
-    use std::os::unix::fs::{DirBuilderExt, MetadataExt};
+    use std::os::unix::fs::MetadataExt;
     let uid = current_uid();
     let foreign = |path: &std::path::Path, owner: u32, what: &str| BusError::Foreign {
         path: path.display().to_string(),
         owner,
         what: what.to_string(),
     };
-    let root = iceoryx_root();
-    std::fs::DirBuilder::new()
-        .recursive(true)
-        .mode(0o700)
-        .create(&root)
-        .map_err(|e| BusError::Io {
-            service: "(all)".to_string(),
-            reason: format!("{}: cannot create: {e}", root.display()),
-        })?;
+    let root = private_root()?;
     // The directory and the one it is in (`/tmp/shmfusion-{uid}` may be anybody's to create).
     for dir in [root.parent(), Some(root.as_path())].into_iter().flatten() {
         let meta = std::fs::metadata(dir).map_err(|e| BusError::Io {

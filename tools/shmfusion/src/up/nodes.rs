@@ -12,8 +12,7 @@ pub fn alive(config: &Config) -> anyhow::Result<Vec<String>> {
 pub fn remove_dead(config: &Config) {
     let _ = Node::<ipc::Service>::list(config, |state| {
         if let NodeState::Dead(view) = state {
-            if let Err(e) =
-                view.blocking_remove_stale_resources(std::time::Duration::from_millis(100))
+            if let Err(e) = view.blocking_remove_stale_resources(std::time::Duration::from_secs(1))
             {
                 tracing::warn!("cannot remove a dead node's resources: {e:?}");
             }
