@@ -117,6 +117,8 @@ fn a_websocket_client_sees_the_live_pipeline() {
     let entries = received["/health/health"]["first"]["entries"]
         .as_array()
         .unwrap();
-    assert_eq!(entries.len(), 11);
+    // Every publisher but the monitor itself: five sensors, the truth, five estimators and the
+    // controller.
+    assert_eq!(entries.len(), 12);
     assert!(entries.iter().all(|e| e["state"].is_string()));
 }
