@@ -110,7 +110,8 @@ mod tests {
         let config = Config::load(None).unwrap();
         let channels = published_channels(&config);
         let topics: Vec<_> = channels.iter().map(|c| c.topic()).collect();
-        // Six sensors, the IMU's truth, five estimators, controller and health.
+        // Six sensors, the IMU's truth, five estimators, controller and health (the logger
+        // and the live view publish nothing).
         assert_eq!(topics.len(), 14, "{topics:?}");
         assert!(topics.contains(&"/truth/imu".to_string()));
         assert!(topics.contains(&"/imu/imu".to_string()));

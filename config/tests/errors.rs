@@ -10,7 +10,7 @@ use shmfusion_config::{Config, ConfigError, DEFAULT_TOML, MISSING};
 const ORIGIN: &str = "config/bad.toml";
 
 /// Key path of the default's first estimator.
-const C: &str = "process[5] (fusion).estimator[0] (complementary).";
+const C: &str = "process[6] (fusion).estimator[0] (complementary).";
 
 /// The default with `from` (which must occur exactly once) replaced by `to`.
 fn edit(from: &str, to: &str) -> String {
@@ -181,7 +181,7 @@ fn key_of_another_kind_is_unknown() {
     check(
         &err,
         Some(line_of(&text, "rate_hz = 10\n")),
-        "process[8] (logger).rate_hz",
+        "process[9] (logger).rate_hz",
         "10",
         "unknown key in a process of kind logger",
     );
@@ -210,7 +210,7 @@ fn unknown_key_in_the_complementary_table() {
     check(
         &err,
         Some(line_of(&text, "alpha")),
-        "process[5] (fusion).estimator[0] (complementary).alpha",
+        "process[6] (fusion).estimator[0] (complementary).alpha",
         "0.98",
         "name, kind, rate_hz, tau_s, accel_vrw, gyro_arw",
     );
@@ -236,7 +236,7 @@ fn wrong_type_of_other_keys() {
     check(
         &err,
         Some(line_of(&text, "1.5e6")),
-        "process[8] (logger).chunk_size_bytes",
+        "process[9] (logger).chunk_size_bytes",
         "1.5e6",
         "expected an integer, found a float",
     );
@@ -256,7 +256,7 @@ fn wrong_type_of_other_keys() {
     check(
         &err,
         Some(line_of(&text, "estimator = [")),
-        "process[6] (controller).estimator",
+        "process[7] (controller).estimator",
         "[\"mekf\"]",
         "expected a string, found an array",
     );
@@ -266,7 +266,7 @@ fn wrong_type_of_other_keys() {
     check(
         &err,
         Some(line_of(&text, "estimator = 0.5")),
-        "process[5] (fusion).estimator",
+        "process[6] (fusion).estimator",
         "0.5",
         "expected an array of tables ([[process.estimator]]), found a float",
     );
@@ -317,17 +317,17 @@ fn rate_of_every_timed_kind_is_checked() {
         (
             "kind = \"controller\"\nrate_hz = 100.0",
             "kind = \"controller\"\nrate_hz = -1",
-            "process[6] (controller).rate_hz",
+            "process[7] (controller).rate_hz",
         ),
         (
             "rate_hz = 1.0 ",
             "rate_hz = 0   ",
-            "process[7] (health).rate_hz",
+            "process[8] (health).rate_hz",
         ),
         (
             "kind = \"fusion\"\nrate_hz = 200.0",
             "kind = \"fusion\"\nrate_hz = inf",
-            "process[5] (fusion).rate_hz",
+            "process[6] (fusion).rate_hz",
         ),
     ] {
         let text = edit(from, to);
@@ -390,7 +390,7 @@ fn missing_required_keys() {
     check(
         &rejected(&text),
         Some(header),
-        "process[6] (controller).estimator",
+        "process[7] (controller).estimator",
         MISSING,
         "required",
     );
@@ -479,7 +479,7 @@ fn estimator_naming_no_estimator() {
         check(
             &err,
             Some(line_of(&text, &format!("estimator = {shown}"))),
-            "process[6] (controller).estimator",
+            "process[7] (controller).estimator",
             shown,
             &format!(
                 "`{bad}` is not an estimator of any fusion process \
@@ -518,7 +518,7 @@ fn fusion_without_estimators() {
     check(
         &err,
         Some(line_of(&text, "kind = \"fusion\"") - 2),
-        "process[5] (fusion).estimator",
+        "process[6] (fusion).estimator",
         MISSING,
         "at least one [[process.estimator]] table",
     );
@@ -527,7 +527,7 @@ fn fusion_without_estimators() {
     check(
         &err,
         Some(line_of(&text, "estimator = []")),
-        "process[5] (fusion).estimator",
+        "process[6] (fusion).estimator",
         "[]",
         "at least one [[process.estimator]] table",
     );
@@ -587,7 +587,7 @@ fn estimator_errors_name_the_estimator() {
     check(
         &err,
         Some(line_of(&text, "\"a b\"")),
-        "process[5] (fusion).estimator[0].name",
+        "process[6] (fusion).estimator[0].name",
         "\"a b\"",
         "estimator name must be 1 to 32 characters",
     );
@@ -602,7 +602,7 @@ fn estimator_names_are_unique_across_the_file() {
     check(
         &err,
         Some(last_line_of(&text, "name = \"complementary\"")),
-        "process[5] (fusion).estimator[1] (complementary).name",
+        "process[6] (fusion).estimator[1] (complementary).name",
         "\"complementary\"",
         &format!(
             "duplicate estimator name `complementary` (first defined at line {})",
@@ -632,7 +632,7 @@ fn complementary_time_constant_not_positive() {
         check(
             &err,
             Some(line_of(&text, "tau_s =")),
-            "process[5] (fusion).estimator[0] (complementary).tau_s",
+            "process[6] (fusion).estimator[0] (complementary).tau_s",
             bad,
             "time constant must be a positive number of seconds",
         );
@@ -647,7 +647,7 @@ fn complementary_with_neither_form() {
     check(
         &err,
         Some(line_of(&text, "[[process.estimator]]")),
-        "process[5] (fusion).estimator[0] (complementary).gyro_arw",
+        "process[6] (fusion).estimator[0] (complementary).gyro_arw",
         MISSING,
         "give tau_s, or both accel_vrw and gyro_arw",
     );
@@ -657,7 +657,7 @@ fn complementary_with_neither_form() {
     check(
         &err,
         Some(line_of(&text, "[[process.estimator]]")),
-        "process[5] (fusion).estimator[0] (complementary).accel_vrw",
+        "process[6] (fusion).estimator[0] (complementary).accel_vrw",
         MISSING,
         "give tau_s",
     );
@@ -668,7 +668,7 @@ fn complementary_with_neither_form() {
     check(
         &err,
         Some(line_of(&text, "[[process.estimator]]")),
-        "process[5] (fusion).estimator[0] (complementary).tau_s",
+        "process[6] (fusion).estimator[0] (complementary).tau_s",
         MISSING,
         "give tau_s",
     );
@@ -681,7 +681,7 @@ fn complementary_noise_figures_not_positive() {
     check(
         &err,
         Some(line_of(&text, "accel_vrw")),
-        "process[5] (fusion).estimator[0] (complementary).accel_vrw",
+        "process[6] (fusion).estimator[0] (complementary).accel_vrw",
         "0",
         "noise figure must be a positive number",
     );
@@ -691,7 +691,7 @@ fn complementary_noise_figures_not_positive() {
     check(
         &err,
         Some(line_of(&text, "gyro_arw")),
-        "process[5] (fusion).estimator[0] (complementary).gyro_arw",
+        "process[6] (fusion).estimator[0] (complementary).gyro_arw",
         "-1.5961e-4",
         "noise figure must be a positive number",
     );
@@ -779,7 +779,7 @@ fn health_stale_after_periods_not_positive() {
     check(
         &err,
         Some(line_of(&text, "stale_after_periods")),
-        "process[7] (health).stale_after_periods",
+        "process[8] (health).stale_after_periods",
         "0",
         "must be a positive number of periods",
     );
@@ -792,7 +792,7 @@ fn logger_unknown_compression() {
     check(
         &err,
         Some(line_of(&text, "gzip")),
-        "process[8] (logger).compression",
+        "process[9] (logger).compression",
         "\"gzip\"",
         "unknown compression `gzip` (expected zstd, lz4 or none)",
     );
@@ -809,7 +809,7 @@ fn logger_chunk_too_small() {
         check(
             &err,
             Some(line_of(&text, "chunk_size_bytes")),
-            "process[8] (logger).chunk_size_bytes",
+            "process[9] (logger).chunk_size_bytes",
             bad,
             "chunk size must be from 1024 bytes",
         );
@@ -832,7 +832,7 @@ fn kalman_estimator_settings_are_checked() {
             "[[process.estimator]]\nname = \"k\"\nkind = \"{kind}\"\n{body}"
         ))
     };
-    let key = |k: &str| format!("process[5] (fusion).estimator[0] (k).{k}");
+    let key = |k: &str| format!("process[6] (fusion).estimator[0] (k).{k}");
     for kind in ["gravity_kf", "lns", "error_state"] {
         let text = table(kind, "gyro_noise = -1\n");
         check(
@@ -887,7 +887,7 @@ fn prefilter_tables_are_checked() {
             &format!("[process.prefilter]\n{body}# ---- clients"),
         )
     };
-    let key = |k: &str| format!("process[5] (fusion).prefilter.{k}");
+    let key = |k: &str| format!("process[6] (fusion).prefilter.{k}");
     let cases = [
         (
             "speed = { kind = \"median\", faults = 1 }\n",
