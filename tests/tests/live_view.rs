@@ -66,11 +66,11 @@ fn a_websocket_client_sees_the_live_pipeline() {
     assert!(seen["server"].as_str().unwrap().starts_with("shmfusion"));
     assert_eq!(seen["errors"], serde_json::json!([]), "{seen}");
     let advertised = &seen["advertised"];
-    // Every record and well-known topic of the default pipeline: 13 channels, 12 well-known
+    // Every record and well-known topic of the default pipeline: 14 channels, 12 well-known
     // topics (a fix, five transforms and poses, the truth's transform) and the log.
     assert_eq!(
         advertised.as_object().unwrap().len(),
-        13 + 12 + 1,
+        14 + 12 + 1,
         "{advertised}"
     );
     assert_eq!(advertised["/imu/imu"]["schema"], "shmfusion.ImuSample");
