@@ -46,9 +46,9 @@ impl ErrorStateEkf {
                 (
                     motion.noise_m_s2,
                     Gain {
-                        attitude_about: None,
                         frozen: &[ACCEL_BIAS],
                         level_only: self.level_only(),
+                        ..Gain::OPTIMAL
                     },
                 )
             }

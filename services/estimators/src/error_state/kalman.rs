@@ -30,10 +30,25 @@ pub struct Gain {
     pub frozen: &'static [usize],
     /// When given (a unit body-frame axis, the vertical), the correction may neither turn the
     /// body about it nor change the gyro bias along it: rows `K_θ` and `K_bg` become
-    /// `(I − u·uᵀ)·K`. A measurement that cannot see the heading (zero velocity, gravity, the
-    /// non-holonomic constraint) would otherwise move it through the correlations that turns and
-    /// accelerations build, which is a jump, not information, while nothing observes the heading.
+    /// `(I − u·uᵀ)·K`. A measurement that may not move the heading (zero velocity, gravity, the
+    /// non-holonomic constraint, the wheels' speed) would otherwise move it through the
+    /// correlations that turns and accelerations build, which is a jump, not information, while
+    /// nothing observes the heading.
+    ///
+    /// The measurement is then also linearised about the filter's heading as if it were right:
+    /// the attitude columns become `H_θ·(I − u·uᵀ)`, so the heading's (large, unobserved)
+    /// variance is not in `S`. Otherwise a body velocity across the wheels of 0.3 m/s at 4 m/s
+    /// (σ 0.02 m/s) looked explained by a 4° heading error (σ 10°), passed the gate with a NIS
+    /// below 1, and, the heading rows being removed, was hardly corrected at all: the velocity
+    /// did not follow the wheels, and the position drifted along the track by metres.
     pub level_only: Option<Vector3<f64>>,
+    /// When given (a unit body-frame axis, the vertical), the correction may not turn the body
+    /// about it, but may change the gyro bias along it: rows `K_θ` become `(I − u·uᵀ)·K_θ`. For
+    /// the measurements of the vertical bias (zero rate at rest, the wheels' yaw rate) while
+    /// nothing observes the heading: the optimal gain would turn the heading through its
+    /// correlations with the tilt and the horizontal biases, by tenths of a degree per second
+    /// of rest on the simulator's MPU-6050, and nothing takes such a jump back.
+    pub heading_fixed: Option<Vector3<f64>>,
 }
 
 impl Gain {
@@ -42,6 +57,7 @@ impl Gain {
         attitude_about: None,
         frozen: &[],
         level_only: None,
+        heading_fixed: None,
     };
 }
 
@@ -74,7 +90,13 @@ pub fn update<const M: usize>(
     measurement: &Measurement<M>,
     gate: f64,
 ) -> Result<Correction, UpdateFault> {
-    let h = &measurement.jacobian;
+    let mut h = measurement.jacobian;
+    if let Some(axis) = measurement.gain.level_only {
+        let across = nalgebra::Matrix3::identity() - axis * axis.transpose();
+        let columns = h.fixed_columns::<3>(ATTITUDE) * across;
+        h.fixed_columns_mut::<3>(ATTITUDE).copy_from(&columns);
+    }
+    let h = &h;
     let noise = &measurement.noise;
     let p_ht = p * h.transpose();
     let h_p_ht = h * p_ht;
@@ -99,6 +121,11 @@ pub fn update<const M: usize>(
             let rows = across * gain.fixed_rows::<3>(block);
             gain.fixed_rows_mut::<3>(block).copy_from(&rows);
         }
+    }
+    if let Some(axis) = measurement.gain.heading_fixed {
+        let across = nalgebra::Matrix3::identity() - axis * axis.transpose();
+        let rows = across * gain.fixed_rows::<3>(ATTITUDE);
+        gain.fixed_rows_mut::<3>(ATTITUDE).copy_from(&rows);
     }
     for &block in measurement.gain.frozen {
         gain.fixed_rows_mut::<3>(block).fill(0.0);

@@ -77,7 +77,7 @@ impl ErrorStateEkf {
             gain: Gain {
                 attitude_about: Some(self.nominal.attitude.inverse() * Vector3::z()),
                 frozen: &[ACCEL_BIAS],
-                level_only: None,
+                ..Gain::OPTIMAL
             },
         };
         let update = self.correct(Aid::Magnetometer, &measurement, Some(adopt))?;

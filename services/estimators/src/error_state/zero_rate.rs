@@ -1,7 +1,9 @@
 //! Zero-angular-rate update (ZARU): while the stationarity detector says the body is at rest,
 //! the gyro reads its bias alone, `ω_m = b_g + n`, which observes the bias on every axis,
-//! the vertical one included, which nothing else sees without a magnetometer. The attitude is
-//! not touched (the gain is the optimal one, but the measurement has no attitude column).
+//! the vertical one included, which nothing else sees without a magnetometer. The measurement
+//! has no attitude column, but the optimal gain corrects the attitude through its correlations
+//! with the bias: it levels the tilt, and while nothing observes the heading it may not turn
+//! that (`Gain::heading_fixed`).
 //!
 //! The noise is the gyro's white noise over the step, `N²/dt`, plus the settings'
 //! `zero_rate_rad_s` for the slow rotation the detector lets through.
@@ -25,7 +27,10 @@ impl ErrorStateEkf {
             jacobian: Self::select(&[GYRO_BIAS]),
             residual: gyro - self.nominal.gyro_bias,
             noise: Matrix3::identity() * variance,
-            gain: Gain::OPTIMAL,
+            gain: Gain {
+                heading_fixed: self.level_only(),
+                ..Gain::OPTIMAL
+            },
         };
         self.correct(Aid::ZeroRate, &measurement, None::<fn(&mut Self)>)
     }
