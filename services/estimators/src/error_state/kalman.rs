@@ -42,12 +42,15 @@ pub struct Gain {
     /// below 1, and, the heading rows being removed, was hardly corrected at all: the velocity
     /// did not follow the wheels, and the position drifted along the track by metres.
     pub level_only: Option<Vector3<f64>>,
-    /// When given (a unit body-frame axis, the vertical), the correction may not turn the body
-    /// about it, but may change the gyro bias along it: rows `K_θ` become `(I − u·uᵀ)·K_θ`. For
-    /// the measurements of the vertical bias (zero rate at rest, the wheels' yaw rate) while
-    /// nothing observes the heading: the optimal gain would turn the heading through its
-    /// correlations with the tilt and the horizontal biases, by tenths of a degree per second
-    /// of rest on the simulator's MPU-6050, and nothing takes such a jump back.
+    /// When given (a unit body-frame axis, the vertical), for the measurements of the gyro bias
+    /// (zero rate at rest, the wheels' yaw rate) while nothing observes the heading: the
+    /// correction may turn the body about the axis only by the heading error that the vertical
+    /// bias error integrated, `P_hb/P_bb` times the bias's correction (h the heading error,
+    /// b the vertical bias error); the tilt and the bias rows stay optimal. The optimal gain
+    /// would also turn the heading through its correlations with the tilt and the horizontal
+    /// biases (which a 10° heading variance and the gyro's noise build at rest): by tenths of a
+    /// degree per second of rest on the simulator's MPU-6050, and nothing takes that back.
+    /// Rows `K_θ` become `(I − u·uᵀ)·K_θ + u·(P_hb/P_bb)·uᵀ·K_bg`.
     pub heading_fixed: Option<Vector3<f64>>,
 }
 
@@ -124,7 +127,15 @@ pub fn update<const M: usize>(
     }
     if let Some(axis) = measurement.gain.heading_fixed {
         let across = nalgebra::Matrix3::identity() - axis * axis.transpose();
-        let rows = across * gain.fixed_rows::<3>(ATTITUDE);
+        let mut rows = across * gain.fixed_rows::<3>(ATTITUDE);
+        // The heading error the vertical bias error integrated, regressed on it: corrected
+        // with the bias (h = uᵀ·δθ, b = uᵀ·δb_g; δh = P_hb/P_bb·δb).
+        let p_hb = (axis.transpose() * p.fixed_view::<3, 3>(ATTITUDE, GYRO_BIAS) * axis)[0];
+        let p_bb = (axis.transpose() * p.fixed_view::<3, 3>(GYRO_BIAS, GYRO_BIAS) * axis)[0];
+        if p_bb > 0.0 {
+            let k_b = axis.transpose() * gain.fixed_rows::<3>(GYRO_BIAS);
+            rows += axis * k_b * (p_hb / p_bb);
+        }
         gain.fixed_rows_mut::<3>(ATTITUDE).copy_from(&rows);
     }
     for &block in measurement.gain.frozen {

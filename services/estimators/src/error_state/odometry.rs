@@ -10,7 +10,8 @@
 //! A run of gated speeds adopts the wheels' velocity (as GNSS does its fix).
 //!
 //! The yaw rate from the wheels, `(right − left)/track`, measures the gyro's vertical bias:
-//! `ω_odo = (ω_gyro − b_g)·z + n`. Its noise grows with the speed (unequal wheel radii read as
+//! `ω_odo = (ω_gyro − b_g)·z + n`; like the zero-rate update it may turn an unobserved heading
+//! only by what the bias error integrated (`Gain::heading_fixed`). Its noise grows with the speed (unequal wheel radii read as
 //! a turn) and with the turn rate (the track's error scales it), so it teaches the filter the
 //! bias mostly while the robot drives straight or slowly.
 
@@ -152,7 +153,10 @@ impl ErrorStateEkf {
             jacobian,
             residual: Vector1::new(yaw_rate_rad_s - predicted),
             noise: Matrix1::new(sigma * sigma),
-            gain: Gain::OPTIMAL,
+            gain: Gain {
+                heading_fixed: self.level_only(),
+                ..Gain::OPTIMAL
+            },
         };
         self.correct(Aid::OdometryYawRate, &measurement, None::<fn(&mut Self)>)
     }

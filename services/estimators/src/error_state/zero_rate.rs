@@ -2,8 +2,8 @@
 //! the gyro reads its bias alone, `ω_m = b_g + n`, which observes the bias on every axis,
 //! the vertical one included, which nothing else sees without a magnetometer. The measurement
 //! has no attitude column, but the optimal gain corrects the attitude through its correlations
-//! with the bias: it levels the tilt, and while nothing observes the heading it may not turn
-//! that (`Gain::heading_fixed`).
+//! with the bias: it levels the tilt, and while nothing observes the heading it may turn that
+//! only by what the vertical bias error integrated (`Gain::heading_fixed`).
 //!
 //! The noise is the gyro's white noise over the step, `N²/dt`, plus the settings'
 //! `zero_rate_rad_s` for the slow rotation the detector lets through.
