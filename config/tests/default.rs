@@ -11,13 +11,13 @@ fn default() -> Config {
 }
 
 #[test]
-fn default_has_nine_processes_with_documented_rates() {
+fn default_has_ten_processes_with_documented_rates() {
     let config = default();
     assert_eq!(config.origin, EMBEDDED_ORIGIN);
     assert_eq!(config.prefix, "shmfusion");
     assert_eq!(config.log_dir, std::path::PathBuf::from("shmfusion-logs"));
-    // Five sensor drivers, fusion, controller, health and logger.
-    assert_eq!(config.processes.len(), 9);
+    // Five sensor drivers, fusion, controller, health, logger and the live view.
+    assert_eq!(config.processes.len(), 10);
     let rate = |name: &str| config.process(name).unwrap().role.rate_hz();
     assert_eq!(rate("imu"), Some(200.0));
     assert_eq!(rate("magnetometer"), Some(50.0));
@@ -28,6 +28,7 @@ fn default_has_nine_processes_with_documented_rates() {
     assert_eq!(rate("controller"), Some(100.0));
     assert_eq!(rate("health"), Some(1.0));
     assert_eq!(rate("logger"), None);
+    assert_eq!(rate("foxglove"), None);
     assert!(config.process("nope").is_none());
 }
 
@@ -62,6 +63,7 @@ fn default_settings_of_the_other_kinds() {
         "controller",
         "health",
         "logger",
+        "foxglove",
     ];
     assert_eq!(kinds, expected);
     assert_eq!(names, expected);

@@ -307,6 +307,7 @@ fn plot_format(path: &Path) -> Option<PlotFormat> {
 
 fn draw(path: &Path, points: &[AllanPoint], fit: &AllanFit, column: &str) -> Result<(), String> {
     let size = (900, 600);
+    crate::font::register();
     match plot_format(path) {
         Some(PlotFormat::Svg) => chart(
             SVGBackend::new(path, size).into_drawing_area(),

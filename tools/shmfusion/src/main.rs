@@ -8,6 +8,7 @@ mod bridge;
 mod calibrate;
 mod chaos;
 mod eval;
+mod font;
 mod plan_rates;
 mod replay;
 mod sim;

@@ -33,6 +33,7 @@ pub fn write(path: &Path, curves: &[(String, Vec<(u64, f64)>)]) -> anyhow::Resul
         std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
     }
     let fail = |e: String| anyhow::anyhow!("{}: cannot draw the plot: {e}", path.display());
+    crate::font::register();
     match format_of(path)? {
         Format::Svg => draw(SVGBackend::new(path, SIZE).into_drawing_area(), curves).map_err(fail),
         Format::Png => {

@@ -20,6 +20,7 @@ const COLORS: [RGBColor; 6] = [
 /// Draws `series` (name, outputs) to `path`, SVG or PNG by its extension.
 pub fn draw(path: &Path, series: &[(String, Vec<ErrorSample>)]) -> Result<(), String> {
     let size = (1000, 900);
+    crate::font::register();
     match path
         .extension()
         .and_then(|e| e.to_str())
