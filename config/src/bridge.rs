@@ -524,7 +524,8 @@ mod tests {
         let mut s = settings(&[], &["robot/fused/**", "robot/health/*"]);
         s.check(&local, &remote).unwrap();
         let paths: Vec<_> = s.imported.iter().map(ImportedChannel::path).collect();
-        assert_eq!(paths.len(), 5, "{paths:?}");
+        // The default pipeline's five estimators and its health report.
+        assert_eq!(paths.len(), 6, "{paths:?}");
         assert!(paths.contains(&"health/health".to_string()));
         assert!(s.imported.iter().all(|i| i.remote_prefix == "robot"));
         let complementary = s.imported.iter().find(|i| i.owner == "complementary");

@@ -3,7 +3,7 @@
 
 use shm_types::Channel;
 
-use crate::model::{sensor_channel, Config, Process, Role, SensorKind, Source};
+use crate::model::{sensor_channel, Config, Process, Role, SensorKind, Source, Trigger};
 
 /// One channel published by one process.
 #[derive(Debug, Clone, PartialEq)]
@@ -44,7 +44,32 @@ pub fn publishes_truth(kind: SensorKind, source: Source) -> bool {
 /// publishes one fused-state channel per estimator, at the estimator's rate, and a bridge the
 /// channels it imports.
 pub fn published_channels(config: &Config) -> Vec<PublishedChannel> {
-    config.processes.iter().flat_map(channels_of).collect()
+    let mut channels: Vec<PublishedChannel> =
+        config.processes.iter().flat_map(channels_of).collect();
+    // A controller woken by its estimator's states commands at that estimator's rate (its own
+    // `rate_hz` is then only its watchdog's): the health monitor must expect that rate, or a
+    // healthy 200 Hz controller looks like twice its nominal rate, a flood.
+    for process in &config.processes {
+        let Role::Controller(c) = &process.role else {
+            continue;
+        };
+        if c.trigger != Trigger::State {
+            continue;
+        }
+        let state_rate = channels
+            .iter()
+            .find(|p| p.channel == Channel::Fused && p.owner == c.estimator)
+            .map(|p| p.rate_hz);
+        if let (Some(rate), Some(command)) = (
+            state_rate,
+            channels
+                .iter_mut()
+                .find(|p| p.channel == Channel::Command && p.process == process.name),
+        ) {
+            command.rate_hz = rate;
+        }
+    }
+    channels
 }
 
 /// The channels `config`'s own processes publish: [`published_channels`] without what bridges
@@ -106,12 +131,12 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_default_pipeline_publishes_twelve_channels() {
+    fn the_default_pipeline_publishes_thirteen_channels() {
         let config = Config::load(None).unwrap();
         let channels = published_channels(&config);
         let topics: Vec<_> = channels.iter().map(|c| c.topic()).collect();
-        // Five sensors, the IMU's truth, four estimators, controller and health.
-        assert_eq!(topics.len(), 12, "{topics:?}");
+        // Five sensors, the IMU's truth, five estimators, controller and health.
+        assert_eq!(topics.len(), 13, "{topics:?}");
         assert!(topics.contains(&"/truth/imu".to_string()));
         assert!(topics.contains(&"/imu/imu".to_string()));
         assert!(topics.contains(&"/fused/complementary".to_string()));
@@ -119,9 +144,15 @@ mod tests {
             .iter()
             .filter(|c| c.channel == Channel::Fused)
             .collect();
-        assert_eq!(fused.len(), 4);
+        assert_eq!(fused.len(), 5);
         assert!(fused.iter().all(|c| c.process == "fusion"));
         assert!(topics.contains(&"/command/controller".to_string()));
+        // Woken by mekf's states (200 Hz), not at its 100 Hz watchdog rate.
+        let command = channels
+            .iter()
+            .find(|c| c.channel == Channel::Command)
+            .unwrap();
+        assert_eq!(command.rate_hz, 200.0);
         assert!(topics.contains(&"/health/health".to_string()));
         assert!(channels.iter().all(|c| c.imported_from.is_none()));
     }

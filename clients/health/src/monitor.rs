@@ -287,17 +287,26 @@ pub fn duration(ns: u64) -> String {
 /// The compact table printed once per report, ended by an empty line (which is how `up`
 /// tells one table from the next).
 pub fn table(report: &HealthReport) -> String {
-    let mut out = String::from(
-        "publisher                 state     rate     nominal      age    gaps  corrupt\n",
+    let entries = &report.entries[..report.count as usize];
+    // As wide as the longest name, so that `/magnetometer/magnetometer` keeps the columns.
+    let width = entries
+        .iter()
+        .map(|e| e.name.as_str().chars().count())
+        .max()
+        .unwrap_or(0)
+        .max(25);
+    let mut out = format!(
+        "{:<width$} state     rate     nominal      age    gaps  corrupt\n",
+        "publisher"
     );
-    for e in &report.entries[..report.count as usize] {
+    for e in entries {
         let age = if e.last_seen_age_ns == u64::MAX {
             "-".to_string()
         } else {
             duration(e.last_seen_age_ns)
         };
         out.push_str(&format!(
-            "{:<25} {:<7} {:>6.1} Hz {:>6.0} Hz {:>8} {:>7} {:>8}\n",
+            "{:<width$} {:<7} {:>6.1} Hz {:>6.0} Hz {:>8} {:>7} {:>8}\n",
             e.name.as_str(),
             state_name(e.state),
             e.rate_hz,
@@ -409,6 +418,26 @@ mod tests {
         assert_eq!(r.entries[0].previous_state, HealthState::Flood as u32);
         assert_eq!(r.entries[0].changed_ns, 1_405 * MS);
         assert!(table(&r).contains("/imu/imu"));
+    }
+
+    #[test]
+    fn a_long_name_widens_the_table_instead_of_shifting_its_row() {
+        let mut m = Monitor::new(
+            &[
+                channel("imu", 200.0),
+                channel("magnetometer_of_the_arm", 50.0),
+            ],
+            3.0,
+            0,
+        );
+        let text = table(&m.report(MS, ReportTrigger::Periodic));
+        let lines: Vec<&str> = text.lines().filter(|l| !l.is_empty()).collect();
+        assert_eq!(lines.len(), 3, "{text}");
+        let column = lines[0].find("state").unwrap();
+        assert!(column > "/imu/magnetometer_of_the_arm".len(), "{text}");
+        for row in &lines[1..] {
+            assert_eq!(row.find("WAITING"), Some(column), "{text}");
+        }
     }
 
     #[test]
