@@ -66,11 +66,11 @@ fn a_websocket_client_sees_the_live_pipeline() {
     assert!(seen["server"].as_str().unwrap().starts_with("shmfusion"));
     assert_eq!(seen["errors"], serde_json::json!([]), "{seen}");
     let advertised = &seen["advertised"];
-    // Every record and well-known topic of the default pipeline: 12 channels, 10 well-known
-    // topics (a fix, four transforms and poses, the truth's transform) and the log.
+    // Every record and well-known topic of the default pipeline: 13 channels, 12 well-known
+    // topics (a fix, five transforms and poses, the truth's transform) and the log.
     assert_eq!(
         advertised.as_object().unwrap().len(),
-        12 + 10 + 1,
+        13 + 12 + 1,
         "{advertised}"
     );
     assert_eq!(advertised["/imu/imu"]["schema"], "shmfusion.ImuSample");
@@ -117,6 +117,7 @@ fn a_websocket_client_sees_the_live_pipeline() {
     let entries = received["/health/health"]["first"]["entries"]
         .as_array()
         .unwrap();
-    assert_eq!(entries.len(), 11);
+    // Exactly the watched publishers: every channel but the health report itself.
+    assert_eq!(entries.len(), 12);
     assert!(entries.iter().all(|e| e["state"].is_string()));
 }

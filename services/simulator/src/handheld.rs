@@ -14,7 +14,7 @@
 use std::f64::consts::TAU;
 
 use nalgebra::Vector3;
-use rand::Rng;
+use rand::RngExt;
 
 use crate::rng::stream;
 

@@ -8,7 +8,7 @@
 //! * Markov, variance q², correlation time τ_C: x ← φx + q√(1 − φ²)·w with φ = e^(−dt/τ_C);
 //! * random walk K (unit/√s): x ← x + K√dt·w (Allan: K√(τ/3)).
 
-use rand::Rng;
+use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
 
 /// Allan deviation at the peak of a first-order Markov process of standard deviation q is

@@ -7,7 +7,7 @@
 //! `distance_m` is 0 and `valid` is false. A target nearer than the minimum range gives its
 //! count but `distance_m` = 0 and `valid` = false too.
 
-use rand::Rng;
+use rand::RngExt;
 use rand_chacha::ChaCha20Rng;
 use shm_types::RangeSample;
 

@@ -48,7 +48,7 @@ impl Clocked {
         self.next_ns = match &mut self.jitter {
             None => self.next_tick * self.period_ns,
             Some(((low, high), rng)) => {
-                use rand::Rng;
+                use rand::RngExt;
                 self.next_ns + rng.random_range(*low..=*high)
             }
         };

@@ -11,7 +11,7 @@
 #![allow(dead_code)]
 
 use nalgebra::{UnitQuaternion, Vector2, Vector3};
-use rand::{Rng, SeedableRng};
+use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
