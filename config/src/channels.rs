@@ -131,14 +131,16 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_default_pipeline_publishes_thirteen_channels() {
+    fn the_default_pipeline_publishes_fourteen_channels() {
         let config = Config::load(None).unwrap();
         let channels = published_channels(&config);
         let topics: Vec<_> = channels.iter().map(|c| c.topic()).collect();
-        // Five sensors, the IMU's truth, five estimators, controller and health.
-        assert_eq!(topics.len(), 13, "{topics:?}");
+        // Six sensors, the IMU's truth, five estimators, controller and health (the logger
+        // and the live view publish nothing).
+        assert_eq!(topics.len(), 14, "{topics:?}");
         assert!(topics.contains(&"/truth/imu".to_string()));
         assert!(topics.contains(&"/imu/imu".to_string()));
+        assert!(topics.contains(&"/odometry/odometry".to_string()));
         assert!(topics.contains(&"/fused/complementary".to_string()));
         let fused: Vec<_> = channels
             .iter()

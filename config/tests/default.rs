@@ -11,19 +11,20 @@ fn default() -> Config {
 }
 
 #[test]
-fn default_has_ten_processes_with_documented_rates() {
+fn default_has_eleven_processes_with_documented_rates() {
     let config = default();
     assert_eq!(config.origin, EMBEDDED_ORIGIN);
     assert_eq!(config.prefix, "shmfusion");
     assert_eq!(config.log_dir, std::path::PathBuf::from("shmfusion-logs"));
-    // Five sensor drivers, fusion, controller, health, logger and the live view.
-    assert_eq!(config.processes.len(), 10);
+    // Six sensor drivers, fusion, controller, health, logger and the live view.
+    assert_eq!(config.processes.len(), 11);
     let rate = |name: &str| config.process(name).unwrap().role.rate_hz();
     assert_eq!(rate("imu"), Some(200.0));
     assert_eq!(rate("magnetometer"), Some(50.0));
     assert_eq!(rate("climate"), Some(10.0));
     assert_eq!(rate("ultrasonic"), Some(10.0));
     assert_eq!(rate("gnss"), Some(5.0));
+    assert_eq!(rate("odometry"), Some(50.0));
     assert_eq!(rate("fusion"), Some(200.0));
     assert_eq!(rate("controller"), Some(100.0));
     assert_eq!(rate("health"), Some(1.0));
@@ -36,7 +37,7 @@ fn default_has_ten_processes_with_documented_rates() {
 fn default_lists_every_sensor_kind_once_simulated() {
     let config = default();
     let kinds: Vec<SensorKind> = config.sensors().map(|(_, s)| s.kind).collect();
-    assert_eq!(kinds, SensorKind::all());
+    assert_eq!(kinds, SensorKind::ALL);
     for (process, sensor) in config.sensors() {
         assert_eq!(process.name, sensor.kind.name());
         assert_eq!(process.role.kind_name(), sensor.kind.name());
@@ -59,6 +60,7 @@ fn default_settings_of_the_other_kinds() {
         "climate",
         "ultrasonic",
         "gnss",
+        "odometry",
         "fusion",
         "controller",
         "health",

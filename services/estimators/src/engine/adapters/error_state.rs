@@ -4,18 +4,25 @@
 //! a gravity update (at rest, or in moderate motion with wide noise) and, for a ground robot, the
 //! non-holonomic constraint; each
 //! magnetometer sample updates the heading and each GNSS fix position and velocity, in ENU
-//! metres from the first fix.
+//! metres from the first fix; each wheel-odometry sample the body velocity (forward speed,
+//! none across or up) and the gyro's vertical bias (`error_state/odometry.rs`).
 
 use nalgebra::Vector3;
 
 use super::imu_steps::ImuSteps;
 use crate::engine::estimate::Estimate;
 use crate::engine::estimator::{Estimator, Handled};
-use crate::engine::sample::{GnssSample, MagSample, Sample};
+use crate::engine::sample::{GnssSample, MagSample, OdometrySample, Sample};
 use crate::error_state::{ErrorStateEkf, ErrorStateSettings};
 
 /// A magnetometer field older than this is not used to align the heading, s.
 const MAG_MAX_AGE_S: f64 = 0.1;
+
+/// Wheel odometry older than this says nothing about whether the body moves now, s.
+const ODOMETRY_MAX_AGE_S: f64 = 0.1;
+/// Wheels turning faster than this (rim speed, m/s) move the body: a few encoder counts per
+/// sample of a small robot.
+const WHEELS_MOVING_M_S: f64 = 0.01;
 
 /// WGS-84 semi-major axis, m, and first eccentricity squared.
 const WGS84_A: f64 = 6_378_137.0;
@@ -25,11 +32,14 @@ pub struct ErrorStateAdapter {
     filter: ErrorStateEkf,
     steps: ImuSteps,
     newest_mag: Option<MagSample>,
+    /// The newest wheel odometry: turning wheels overrule the IMU's stationarity detector,
+    /// which cannot tell a straight drive at constant speed from rest.
+    newest_odometry: Option<OdometrySample>,
     /// The first fix: the origin of the ENU frame.
     reference: Option<GnssSample>,
     resets_seen: u32,
-    /// The ground robot's LNS: the same filter on the IMU alone (the dissertation's autonomous
-    /// mode), reported as kind `lns`.
+    /// The ground robot's LNS: the same filter on the robot's own sensors, the IMU and the
+    /// wheels (the dissertation's autonomous mode), reported as kind `lns`.
     imu_only: bool,
 }
 
@@ -39,6 +49,7 @@ impl ErrorStateAdapter {
             filter: ErrorStateEkf::new(*settings),
             steps: ImuSteps::default(),
             newest_mag: None,
+            newest_odometry: None,
             reference: None,
             resets_seen: 0,
             imu_only: false,
@@ -82,7 +93,11 @@ impl ErrorStateAdapter {
         }
         // A gated or refused update is the filter's decision; the prediction stands. The gravity
         // update runs in motion too (with wide noise, while the specific force is about g).
-        if self.filter.is_stationary() {
+        let wheels_turn = self.newest_odometry.is_some_and(|o| {
+            imu.t_s - o.t_s <= ODOMETRY_MAX_AGE_S
+                && o.left_speed_m_s.abs().max(o.right_speed_m_s.abs()) > WHEELS_MOVING_M_S
+        });
+        if self.filter.is_stationary() && !wheels_turn {
             let _ = self.filter.update_zero_velocity();
             let _ = self.filter.update_zero_rate();
         }
@@ -137,7 +152,7 @@ impl Estimator for ErrorStateAdapter {
     }
 
     fn handle(&mut self, sample: &Sample) -> Handled {
-        if self.imu_only && !matches!(sample, Sample::Imu(_)) {
+        if self.imu_only && !matches!(sample, Sample::Imu(_) | Sample::Odometry(_)) {
             return Handled::Ignored;
         }
         match sample {
@@ -153,7 +168,17 @@ impl Estimator for ErrorStateAdapter {
                 }
             }
             Sample::Gnss(fix) => self.gnss(fix),
-            Sample::Climate(_) | Sample::Range(_) => Handled::Ignored,
+            Sample::Odometry(odometry) => {
+                if self.steps.newest().is_none() {
+                    return Handled::Ignored;
+                }
+                self.newest_odometry = Some(*odometry);
+                let update = self
+                    .filter
+                    .update_odometry(odometry.forward_speed_m_s, Some(odometry.yaw_rate_rad_s));
+                Handled::after_update(update.is_ok(), true)
+            }
+            Sample::Climate(_) | Sample::Ultrasonic(_) => Handled::Ignored,
         }
     }
 
