@@ -214,8 +214,10 @@ mod tests {
 
     #[test]
     fn states_an_estimator_does_not_estimate_are_absent_or_null() {
-        let mut state = FusedState::default();
-        state.covariance_diagonal = [-1.0; COVARIANCE_STATES];
+        let mut state = FusedState {
+            covariance_diagonal: [-1.0; COVARIANCE_STATES],
+            ..FusedState::default()
+        };
         state.covariance_diagonal[..3].copy_from_slice(&[0.1, 0.1, 0.2]);
         let json = serde_json::to_value(FusedRecord::new(
             &state,

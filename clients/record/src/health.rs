@@ -112,7 +112,7 @@ impl EntryRecord {
             nominal_rate_hz: Reading(e.nominal_rate_hz),
             rate_hz: Reading(e.rate_hz),
             last_seen_age_ms: (e.last_seen_age_ns != u64::MAX)
-                .then(|| Reading(e.last_seen_age_ns as f64 * 1e-6)),
+                .then_some(Reading(e.last_seen_age_ns as f64 * 1e-6)),
             received: e.received,
             sequence_gaps: e.sequence_gaps,
             corrupt: CorruptRecord::from(&e.corrupt),

@@ -404,6 +404,21 @@ impl Drop for LogBus {
     }
 }
 
+/// `HH:MM:SS.mmm` of the current UTC time, as the children's JSON lines stamp theirs.
+fn utc_time_of_day() -> String {
+    let ms = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_millis())
+        % 86_400_000;
+    format!(
+        "{:02}:{:02}:{:02}.{:03}",
+        ms / 3_600_000,
+        ms / 60_000 % 60,
+        ms / 1000 % 60,
+        ms % 1000
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -428,19 +443,4 @@ mod tests {
         );
         assert_eq!(LogLevel::from_code(line.level), Some(LogLevel::Warn));
     }
-}
-
-/// `HH:MM:SS.mmm` of the current UTC time, as the children's JSON lines stamp theirs.
-fn utc_time_of_day() -> String {
-    let ms = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_millis())
-        % 86_400_000;
-    format!(
-        "{:02}:{:02}:{:02}.{:03}",
-        ms / 3_600_000,
-        ms / 60_000 % 60,
-        ms / 1000 % 60,
-        ms % 1000
-    )
 }
