@@ -59,7 +59,7 @@ struct Scenario {
 }
 
 /// Runs the filter over the scenario: align from the first sample, then predict every IMU step,
-/// ZUPT and gravity updates whenever stationary, magnetometer and GNSS at their rates. Errors
+/// ZUPT, zero-rate and gravity updates whenever stationary, magnetometer and GNSS at their rates. Errors
 /// are taken after the initial rest (the alignment phase).
 fn run(scenario: &Scenario) -> Errors {
     let trajectory = Trajectory::new(scenario.initial_rest_s, &scenario.stops);
@@ -90,6 +90,13 @@ fn run(scenario: &Scenario) -> Errors {
                 Ok(_) => {}
                 Err(Rejected::Gated { .. }) => errors.gated_rest_updates += 1,
                 Err(e) => panic!("rest update refused: {e}"),
+            }
+            // As the engine does: the attitude is held at rest, so the gyro bias is learnt
+            // from the zero-rate update, not from the drift it would otherwise cause.
+            match filter.update_zero_rate() {
+                Ok(_) => {}
+                Err(Rejected::Gated { .. }) => errors.gated_rest_updates += 1,
+                Err(e) => panic!("zero-rate update refused: {e}"),
             }
         }
         match filter.update_gravity() {

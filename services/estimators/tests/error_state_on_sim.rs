@@ -46,10 +46,13 @@ fn run(seed: u64) -> (f64, f64, f64) {
                     count += 1;
                 }
                 filter.predict(0.01, &gyro, &accel).unwrap();
-                // Zero velocity at rest; gravity on every sample (in motion it may be refused).
+                // Zero velocity and zero rate at rest (as the engine: the attitude is held
+                // there, so the zero-rate update is what learns the gyro bias); gravity on every
+                // sample (in motion it may be refused).
                 let stationary = filter.is_stationary();
                 let updates = [
                     stationary.then(|| filter.update_zero_velocity()),
+                    stationary.then(|| filter.update_zero_rate()),
                     Some(filter.update_gravity()),
                 ];
                 for update in updates.into_iter().flatten() {

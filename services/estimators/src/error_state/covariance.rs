@@ -57,20 +57,25 @@ pub struct Transition {
     velocity_attitude: Matrix3<f64>,
     /// ∂δv⁺/∂δb_a = −R·dt.
     velocity_accel_bias: Matrix3<f64>,
-    /// ∂δθ⁺/∂δb_g = ∂δp⁺/∂δv = ±dt (as scalars times identity).
+    /// ∂δp⁺/∂δv = dt (a scalar times identity).
     dt_s: f64,
+    /// ∂δθ⁺/∂δb_g = −this (times identity): dt while the gyro turns the attitude, 0 while it is
+    /// held at rest (then a bias error turns nothing).
+    gyro_bias_dt_s: f64,
     /// ∂δb_p⁺/∂δb_p = exp(−dt/τ).
     gnss_decay: f64,
 }
 
 impl Transition {
     /// F for a step of `dt_s` from attitude `attitude` with the corrected sample `imu`.
-    /// `gnss_correlation_s` is τ of the GNSS position error.
+    /// `gnss_correlation_s` is τ of the GNSS position error; `gyro_turns` is false while the
+    /// attitude is held (not integrated from the gyro), which cuts the gyro bias out of it.
     pub fn new(
         dt_s: f64,
         attitude: &UnitQuaternion<f64>,
         imu: &CorrectedImu,
         gnss_correlation_s: f64,
+        gyro_turns: bool,
     ) -> Self {
         let r = attitude.to_rotation_matrix().into_inner();
         Self {
@@ -78,6 +83,7 @@ impl Transition {
             velocity_attitude: -(r * skew(&imu.specific_force)) * dt_s,
             velocity_accel_bias: -r * dt_s,
             dt_s,
+            gyro_bias_dt_s: if gyro_turns { dt_s } else { 0.0 },
             gnss_decay: markov_decay(dt_s, gnss_correlation_s),
         }
     }
@@ -87,7 +93,7 @@ impl Transition {
         let row = |i: usize| m.fixed_rows::<3>(i);
         let mut out = *m; // the bias rows are unchanged
         out.fixed_rows_mut::<3>(ATTITUDE)
-            .copy_from(&(self.attitude * row(ATTITUDE) - row(GYRO_BIAS) * self.dt_s));
+            .copy_from(&(self.attitude * row(ATTITUDE) - row(GYRO_BIAS) * self.gyro_bias_dt_s));
         out.fixed_rows_mut::<3>(VELOCITY).copy_from(
             &(row(VELOCITY)
                 + self.velocity_attitude * row(ATTITUDE)
@@ -223,7 +229,7 @@ mod tests {
             angular_rate: Vector3::new(0.5, -0.4, 0.9),
             specific_force: Vector3::new(1.0, -2.0, 9.5),
         };
-        Transition::new(0.01, &attitude, &imu, 100.0)
+        Transition::new(0.01, &attitude, &imu, 100.0, true)
     }
 
     fn sample_covariance() -> ErrorCovariance {

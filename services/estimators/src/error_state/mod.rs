@@ -180,21 +180,42 @@ impl ErrorStateEkf {
         let previous = self.nominal;
         let imu = self.nominal.correct(gyro, accel);
         let aiding = self.settings.aiding_noise;
+        // At rest the body does not turn: the attitude is held rather than turned by the gyro's
+        // bias residual and noise (which the zero-rate update reads as bias instead), so its
+        // error neither grows nor couples to the gyro bias over the step.
+        let hold = self.settings.hold_attitude_at_rest && self.status.stationary;
+        let turning = if hold {
+            nominal::CorrectedImu {
+                angular_rate: Vector3::zeros(),
+                ..imu
+            }
+        } else {
+            imu
+        };
         let transition = Transition::new(
             dt_s,
             &self.nominal.attitude,
-            &imu,
+            &turning,
             aiding.gnss_position_correlation_s,
+            !hold,
         );
         self.nominal
-            .propagate(dt_s, &imu, self.settings.gravity_m_s2);
+            .propagate(dt_s, &turning, self.settings.gravity_m_s2);
         // The receiver's error decays toward zero mean between fixes.
         self.nominal.gnss_bias *=
             covariance::markov_decay(dt_s, aiding.gnss_position_correlation_s);
         self.covariance = transition.propagate(&self.covariance);
+        let imu_noise = ImuNoise {
+            gyro_noise_density: if hold {
+                0.0
+            } else {
+                self.settings.imu_noise.gyro_noise_density
+            },
+            ..self.settings.imu_noise
+        };
         covariance::add_process_noise(
             &mut self.covariance,
-            &self.settings.imu_noise,
+            &imu_noise,
             dt_s,
             (aiding.gnss_position_m, aiding.gnss_position_correlation_s),
         );

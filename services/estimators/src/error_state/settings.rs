@@ -226,6 +226,14 @@ pub struct ErrorStateSettings {
     /// The non-holonomic constraint of a ground robot, applied with every IMU sample; `None`
     /// (the default) for a body that may move in any direction.
     pub ground: Option<GroundConstraints>,
+    /// While the stationarity detector says the body is at rest, hold the attitude instead of
+    /// integrating the gyro: at rest the body does not turn, so what the gyro reads is its bias
+    /// and noise (which the zero-rate update learns from), and integrating it would walk the
+    /// heading that nothing else observes (0.5° over five minutes standing on the simulator's
+    /// MPU-6050, more while the bias is still being learnt). The price: a rotation slower than
+    /// the detector's rate limit at otherwise perfect rest is missed (the zero-rate update
+    /// already assumes there is none).
+    pub hold_attitude_at_rest: bool,
     /// How long a magnetometer heading or a GNSS velocity in motion keeps the heading
     /// observed, s. Past it, the heading is unobservable: zero-velocity, gravity and ground
     /// updates may then not change it (see `Gain::level_only`).
@@ -254,6 +262,7 @@ impl Default for ErrorStateSettings {
             divergence: DivergenceLimits::default(),
             gravity_in_motion: None,
             ground: None,
+            hold_attitude_at_rest: true,
             heading_aid_memory_s: 30.0,
             imu_limits: ImuLimits::default(),
             max_step_s: 0.1,

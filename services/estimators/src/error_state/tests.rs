@@ -167,10 +167,15 @@ fn gravity_updates_level_a_misaligned_filter() {
 }
 
 #[test]
-fn gyro_bias_is_learnt_at_rest_from_gravity_and_the_magnetometer() {
+fn gyro_bias_is_learnt_from_gravity_and_the_magnetometer_when_the_gyro_turns_the_attitude() {
+    // What a bias does while the gyro turns the attitude (in motion): here at rest with the hold
+    // off, so that the attitude drifts with the bias and gravity and the field see the drift.
     let bias = Vector3::new(0.4, -0.3, 0.35).map(f64::to_radians);
     let truth = quaternion_from_euler(0.0, 0.0, 1.0);
-    let mut f = filter();
+    let mut f = ErrorStateEkf::new(ErrorStateSettings {
+        hold_attitude_at_rest: false,
+        ..Default::default()
+    });
     f.align(&at_rest(&truth), Some(&field(&truth))).unwrap();
     for k in 0..6000 {
         f.predict(0.01, &bias, &at_rest(&truth)).unwrap();
@@ -292,6 +297,9 @@ fn accelerometer_bias_is_learnt_from_rests_at_two_headings() {
     let step = |f: &mut ErrorStateEkf, attitude: &UnitQuaternion<f64>, w: &Vector3<f64>| {
         f.predict(0.01, w, &(at_rest(attitude) + bias)).unwrap();
         f.update_zero_velocity().ok();
+        // As the engine does: at rest the zero-rate update learns the gyro bias (the attitude is
+        // held, so nothing else sees it), which the turn's tilt then depends on.
+        f.update_zero_rate().ok();
         f.update_gravity().ok();
         f.update_magnetometer(&field(attitude)).ok();
     };
@@ -320,4 +328,47 @@ fn accelerometer_bias_is_learnt_from_rests_at_two_headings() {
         (e.roll - roll).abs().to_degrees() < 0.05 && (e.pitch - pitch).abs().to_degrees() < 0.05,
         "{e:?} against roll {roll} pitch {pitch}"
     );
+}
+
+#[test]
+fn at_rest_the_attitude_is_held_and_the_zero_rate_update_learns_the_gyro_bias() {
+    // No magnetometer: nothing observes the heading, which a gyro integrating its bias and
+    // noise would walk (0.35 °/s for a minute: 21°).
+    let bias = Vector3::new(0.4, -0.3, 0.35).map(f64::to_radians);
+    let truth = quaternion_from_euler(0.02, -0.01, 1.0);
+    let mut f = filter();
+    f.align(&at_rest(&truth), None).unwrap();
+    let yaw = f.euler().yaw;
+    for _ in 0..6000 {
+        f.predict(0.01, &bias, &at_rest(&truth)).unwrap();
+        f.update_zero_velocity().ok();
+        f.update_zero_rate().ok();
+        f.update_gravity().ok();
+    }
+    assert!(f.is_stationary());
+    let error = (f.gyro_bias() - bias).map(f64::to_degrees);
+    assert!(error.amax() < 0.01, "bias error {error} °/s");
+    // Held from the detector's first stationary sample on (0.25 s of the bias: 0.09°).
+    assert!(
+        (f.euler().yaw - yaw).abs().to_degrees() < 0.1,
+        "{:?}",
+        f.euler()
+    );
+    // The hold does not grow the attitude's variance.
+    let p = f.covariance();
+    assert!(p[(2, 2)].sqrt().to_degrees() < 10.0 + 1e-9);
+    // With the hold off, the same minute walks the heading by the bias the filter is still
+    // learning: what the hold removes.
+    let mut g = ErrorStateEkf::new(ErrorStateSettings {
+        hold_attitude_at_rest: false,
+        ..Default::default()
+    });
+    g.align(&at_rest(&truth), None).unwrap();
+    for _ in 0..6000 {
+        g.predict(0.01, &bias, &at_rest(&truth)).unwrap();
+        g.update_zero_velocity().ok();
+        g.update_zero_rate().ok();
+        g.update_gravity().ok();
+    }
+    assert!((g.euler().yaw - yaw).abs() > (f.euler().yaw - yaw).abs());
 }

@@ -1,14 +1,19 @@
 //! Zero-angular-rate update (ZARU): while the stationarity detector says the body is at rest,
 //! the gyro reads its bias alone, `ω_m = b_g + n`, which observes the bias on every axis,
 //! the vertical one included, which nothing else sees without a magnetometer. The attitude is
-//! not touched (the gain is the optimal one, but the measurement has no attitude column).
+//! not touched: the measurement has no attitude column, but the covariance correlates the
+//! attitude with the gyro bias the drive before was integrated with, and the optimal gain would
+//! turn the heading by that correlation times the bias residual. The residual is mostly the
+//! bias's own wander and the gyro's noise, not an error the drive carried, so the correction is a
+//! jump (0.8° within a second of stopping on the simulator's manoeuvre), not information: the
+//! attitude rows of the gain are zero.
 //!
 //! The noise is the gyro's white noise over the step, `N²/dt`, plus the settings'
 //! `zero_rate_rad_s` for the slow rotation the detector lets through.
 
 use nalgebra::Matrix3;
 
-use super::covariance::GYRO_BIAS;
+use super::covariance::{ATTITUDE, GYRO_BIAS};
 use super::kalman::{Gain, Measurement};
 use super::{Aid, ErrorStateEkf, Rejected, Update};
 
@@ -25,7 +30,10 @@ impl ErrorStateEkf {
             jacobian: Self::select(&[GYRO_BIAS]),
             residual: gyro - self.nominal.gyro_bias,
             noise: Matrix3::identity() * variance,
-            gain: Gain::OPTIMAL,
+            gain: Gain {
+                frozen: &[ATTITUDE],
+                ..Gain::OPTIMAL
+            },
         };
         self.correct(Aid::ZeroRate, &measurement, None::<fn(&mut Self)>)
     }
