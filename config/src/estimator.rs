@@ -15,7 +15,13 @@ pub(crate) const ESTIMATOR_KINDS: [&str; 5] =
     ["complementary", "gravity_kf", "lns", "error_state", "mekf"];
 
 const COMMON_KEYS: [&str; 3] = ["name", "kind", "rate_hz"];
-const COMPLEMENTARY_KEYS: [&str; 3] = ["tau_s", "accel_vrw", "gyro_arw"];
+const COMPLEMENTARY_KEYS: [&str; 5] = [
+    "tau_s",
+    "accel_vrw",
+    "gyro_arw",
+    "accel_gate_deg",
+    "learn_gyro_bias",
+];
 const NOISE_KEYS: [&str; 2] = ["gyro_noise", "accel_noise"];
 const LNS_KEYS: [&str; 3] = ["gyro_noise", "accel_noise", "model"];
 const ERROR_STATE_KEYS: [&str; 3] = ["gyro_noise", "accel_noise", "magnetic_declination_rad"];
@@ -206,9 +212,21 @@ fn complementary_settings(table: &Section<'_>) -> Result<ComplementarySettings> 
             return Err(table.missing(absent, COMPLEMENTARY_RULE));
         }
     }
+    let accel_gate_deg = match table.number("accel_gate_deg")? {
+        Some((field, deg)) if !(is_positive(deg) && deg <= 180.0) => {
+            return Err(field.error(
+                &table.doc,
+                "acceleration gate must be a number of degrees above 0 and at most 180",
+            ))
+        }
+        found => found.map(|(_, deg)| deg),
+    };
+    let learn_gyro_bias = table.boolean("learn_gyro_bias")?.map(|(_, b)| b);
     Ok(ComplementarySettings {
         tau_s,
         accel_vrw,
         gyro_arw,
+        accel_gate_deg,
+        learn_gyro_bias,
     })
 }

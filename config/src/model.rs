@@ -456,6 +456,14 @@ pub struct ComplementarySettings {
     /// Gyro angle random walk, rad/sqrt(s).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gyro_arw: Option<f64>,
+    /// Acceleration gate, degrees: a gravity direction this far from the gyro-propagated one
+    /// is the body accelerating, and neither tilt nor heading is blended in (absent: the
+    /// filter's default, 2°; imufusion's default rejection is 90°).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub accel_gate_deg: Option<f64>,
+    /// Whether the integral branch learns the gyro bias (absent: yes).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub learn_gyro_bias: Option<bool>,
 }
 
 impl ComplementarySettings {
@@ -480,6 +488,8 @@ impl Default for ComplementarySettings {
             tau_s: Some(DEFAULT_TAU_S),
             accel_vrw: None,
             gyro_arw: None,
+            accel_gate_deg: None,
+            learn_gyro_bias: None,
         }
     }
 }
@@ -651,18 +661,19 @@ mod tests {
             tau_s: Some(0.25),
             accel_vrw: Some(1.0),
             gyro_arw: Some(1.0),
+            ..Default::default()
         };
         assert_eq!(both.tau_s(9.80665), 0.25);
         let noise = ComplementarySettings {
             tau_s: None,
             accel_vrw: Some(2.0),
             gyro_arw: Some(0.5),
+            ..Default::default()
         };
         assert_eq!(noise.tau_s(2.0), 2.0);
         let neither = ComplementarySettings {
             tau_s: None,
-            accel_vrw: None,
-            gyro_arw: None,
+            ..Default::default()
         };
         assert_eq!(neither.tau_s(9.80665), DEFAULT_TAU_S);
     }

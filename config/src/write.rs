@@ -153,8 +153,15 @@ impl<'a> ProcessTable<'a> {
                             // empty it would not parse back.
                             let empty =
                                 c.tau_s.is_none() && c.accel_vrw.is_none() && c.gyro_arw.is_none();
-                            table.complementary =
-                                Some(if empty { Default::default() } else { c.clone() });
+                            table.complementary = Some(if empty {
+                                ComplementarySettings {
+                                    accel_gate_deg: c.accel_gate_deg,
+                                    learn_gyro_bias: c.learn_gyro_bias,
+                                    ..Default::default()
+                                }
+                            } else {
+                                c.clone()
+                            });
                         }
                         EstimatorMethod::GravityKf(n) | EstimatorMethod::Mekf(n) => {
                             table.noise = Some(n)

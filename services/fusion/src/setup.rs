@@ -193,6 +193,8 @@ fn estimator_spec(configured: &shmfusion_config::EstimatorSettings, g: f64) -> E
                     _ => None,
                 },
                 gravity_m_s2: g,
+                accel_gate_rad: c.accel_gate_deg.map(f64::to_radians),
+                learn_gyro_bias: c.learn_gyro_bias.unwrap_or(true),
             })
         }
     };

@@ -61,6 +61,10 @@ pub struct ComplementaryConfig {
     pub attitude_variance: Option<f64>,
     /// Local gravity, m/s² (removed from the reported acceleration).
     pub gravity_m_s2: f64,
+    /// The acceleration gate, rad (`None`: the filter's default).
+    pub accel_gate_rad: Option<f64>,
+    /// Whether the filter learns the gyro bias.
+    pub learn_gyro_bias: bool,
 }
 
 /// Which method an estimator runs, with its settings.

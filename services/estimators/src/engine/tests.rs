@@ -13,6 +13,8 @@ fn complementary(name: &str, rate_hz: f64) -> EstimatorSpec {
             tau_s: 0.5,
             attitude_variance: None,
             gravity_m_s2: crate::STANDARD_GRAVITY,
+            accel_gate_rad: None,
+            learn_gyro_bias: true,
         }),
     }
 }

@@ -25,9 +25,19 @@ pub struct Complementary {
 impl Complementary {
     pub fn new(config: &ComplementaryConfig) -> Self {
         Self {
-            filter: ComplementaryFilter::new(ComplementarySettings {
-                tau_s: config.tau_s,
-                ..Default::default()
+            filter: ComplementaryFilter::new({
+                let defaults = ComplementarySettings::default();
+                ComplementarySettings {
+                    tau_s: config.tau_s,
+                    accel_gate_rad: config.accel_gate_rad.unwrap_or(defaults.accel_gate_rad),
+                    // No bias may be learnt: the integral branch is off.
+                    max_bias_rad_s: if config.learn_gyro_bias {
+                        defaults.max_bias_rad_s
+                    } else {
+                        0.0
+                    },
+                    ..defaults
+                }
             }),
             attitude_variance: config.attitude_variance,
             gravity_m_s2: config.gravity_m_s2,
