@@ -12,12 +12,15 @@
 //!
 //! This crate does no I/O beyond reading the file it is given.
 
+pub mod bridge;
 mod calibration;
+pub mod channels;
 pub mod device_source;
 mod document;
 mod error;
 mod estimator;
 mod fields;
+pub mod limits;
 mod load;
 mod model;
 mod polling;
@@ -29,7 +32,9 @@ mod site;
 mod validate;
 mod write;
 
+pub use bridge::{BridgeSettings, ImportedChannel, WireEncoding, ZenohMode};
 pub use calibration::{CalibrationSettings, LinearCalibration, SensorCalibration};
+pub use channels::publishes_truth;
 pub use device_source::{
     DeviceSource, I2cDevice, I2cSettings, ReplayFormat, ReplaySettings, ReplayTiming, SerialFormat,
     SerialSettings,
@@ -38,11 +43,11 @@ pub use error::{ConfigError, MISSING};
 pub use model::sensor_channel;
 pub use model::{
     ComplementarySettings, Compression, Config, ControllerSettings, ErrorStateSettings,
-    EstimatorMethod, EstimatorSettings, FusionSettings, HealthSettings, LnsModel, LnsSettings,
-    LoggerSettings, NoiseSettings, Polled, PollingSettings, Process, Role, SensorKind,
+    EstimatorMethod, EstimatorSettings, FoxgloveSettings, FusionSettings, HealthSettings, LnsModel,
+    LnsSettings, LoggerSettings, NoiseSettings, Polled, PollingSettings, Process, Role, SensorKind,
     SensorSettings, SimScenario, SimSettings, Source, Trigger, DEFAULT_CHUNK_SIZE_BYTES,
-    DEFAULT_SIM_SCENARIO, DEFAULT_SIM_SEED, DEFAULT_STALE_AFTER_PERIODS, DEFAULT_TAU_S,
-    MIN_CHUNK_SIZE_BYTES,
+    DEFAULT_FOXGLOVE_ADDRESS, DEFAULT_SIM_SCENARIO, DEFAULT_SIM_SEED, DEFAULT_STALE_AFTER_PERIODS,
+    DEFAULT_TAU_S, MIN_CHUNK_SIZE_BYTES,
 };
 pub use prefilter::{ChannelFilter, Extrapolation, PrefilterConfig, PREFILTER_CHANNELS};
 pub use script::{load_script, parse_script};

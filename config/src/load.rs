@@ -13,7 +13,8 @@ use crate::fields::{with_article, Result, Section};
 use crate::model::Config;
 use crate::process::{self, Decoded};
 use crate::validate::{
-    check_estimators, check_unique_estimators, check_unique_names, is_valid_name, NAME_RULE,
+    check_estimators, check_publisher_count, check_unique_estimators, check_unique_names,
+    is_valid_name, NAME_RULE,
 };
 use crate::{DEFAULT_TOML, EMBEDDED_ORIGIN};
 
@@ -29,7 +30,7 @@ impl Config {
             return Config::parse(DEFAULT_TOML, EMBEDDED_ORIGIN);
         };
         let origin = path.display().to_string();
-        match std::fs::read_to_string(path) {
+        match crate::limits::read_text(path) {
             Ok(text) => Config::parse(&text, &origin),
             Err(err) => Err(ConfigError {
                 origin: origin.clone(),
@@ -92,6 +93,8 @@ fn decode_root(root: &Section<'_>) -> Result<Config> {
             sensor.sim.gravity_m_s2 = site.gravity_m_s2();
         }
     }
+    crate::bridge::check_bridges(&root.doc, &mut decoded, prefix, log_dir.as_ref())?;
+    check_publisher_count(&root.doc, &decoded)?;
     Ok(Config {
         polling,
         site,

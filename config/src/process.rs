@@ -12,14 +12,19 @@ use crate::document::Document;
 use crate::estimator::{decode_estimators, optional_positive, DecodedEstimator};
 use crate::fields::{with_article, Field, Result, Section};
 use crate::model::{
-    Compression, ControllerSettings, FusionSettings, HealthSettings, LoggerSettings, Process, Role,
-    SensorKind, SensorSettings, Source, Trigger, DEFAULT_STALE_AFTER_PERIODS, MIN_CHUNK_SIZE_BYTES,
+    Compression, ControllerSettings, FoxgloveSettings, FusionSettings, HealthSettings,
+    LoggerSettings, Process, Role, SensorKind, SensorSettings, Source, Trigger,
+    DEFAULT_STALE_AFTER_PERIODS, MIN_CHUNK_SIZE_BYTES,
 };
 use crate::sim_source::{sim_settings, GNSS_RATE_HZ};
-use crate::validate::{is_positive, is_valid_chunk_size, is_valid_name, NAME_RULE, RATE_RULE};
+use crate::validate::{is_valid_chunk_size, is_valid_name, NAME_RULE};
+
+/// Most periods a publisher may be silent before it is stale: with the slowest rate that is
+/// 1e15 s, and its nanoseconds still fit the clock's integers.
+const MAX_STALE_AFTER_PERIODS: f64 = 1e6;
 
 /// Every accepted `kind`, in the order error messages list them.
-pub(crate) const KINDS: [&str; 9] = [
+pub(crate) const KINDS: [&str; 11] = [
     "imu",
     "magnetometer",
     "climate",
@@ -29,6 +34,8 @@ pub(crate) const KINDS: [&str; 9] = [
     "controller",
     "health",
     "logger",
+    "bridge",
+    "foxglove",
 ];
 
 const SENSOR_KEYS: &[&str] = &[
@@ -45,6 +52,8 @@ const FUSION_KEYS: &[&str] = &[
 const CONTROLLER_KEYS: &[&str] = &["name", "kind", "rate_hz", "estimator", "trigger"];
 const HEALTH_KEYS: &[&str] = &["name", "kind", "rate_hz", "stale_after_periods"];
 const LOGGER_KEYS: &[&str] = &["name", "kind", "compression", "chunk_size_bytes"];
+const BRIDGE_KEYS: &[&str] = &["name", "kind", "bridge"];
+const FOXGLOVE_KEYS: &[&str] = &["name", "kind", "address"];
 
 /// A process as read, with the located fields the cross-process checks report on.
 pub(crate) struct Decoded<'a> {
@@ -57,6 +66,8 @@ pub(crate) struct Decoded<'a> {
     pub estimators: Vec<DecodedEstimator<'a>>,
     /// A sensor's `rate_hz` key, which the polling program must meet.
     pub rate_hz: Option<Field<'a>>,
+    /// Where a bridge's table is, for the checks that need every process.
+    pub bridge: Option<crate::bridge::Located>,
 }
 
 /// Reads `process[index]`.
@@ -91,6 +102,7 @@ pub(crate) fn decode<'a>(
     let (kind_field, kind) = section.required_string("kind", "for every process")?;
     let mut estimator = None;
     let mut estimators = Vec::new();
+    let mut bridge = None;
     let role = if let Some(sensor) = SensorKind::from_name(kind) {
         Role::Sensor(sensor_settings(&section, sensor)?)
     } else {
@@ -107,6 +119,13 @@ pub(crate) fn decode<'a>(
             }
             "health" => Role::Health(health_settings(&section)?),
             "logger" => Role::Logger(logger_settings(&section)?),
+            "bridge" => {
+                section.deny_unknown(BRIDGE_KEYS, &what("bridge"))?;
+                let (settings, located) = crate::bridge::decode(&section)?;
+                bridge = located;
+                Role::Bridge(settings)
+            }
+            "foxglove" => Role::Foxglove(foxglove_settings(&section)?),
             _ => {
                 return Err(kind_field.error(
                     &doc,
@@ -124,6 +143,7 @@ pub(crate) fn decode<'a>(
         _ => None,
     };
     Ok(Decoded {
+        bridge,
         rate_hz,
         process: Process {
             name: name.to_string(),
@@ -143,8 +163,8 @@ fn what(kind: &str) -> String {
 /// The required `rate_hz`.
 fn rate(section: &Section<'_>, kind: &str) -> Result<f64> {
     let (field, rate) = section.required_number("rate_hz", &format!("for {}", what(kind)))?;
-    if !is_positive(rate) {
-        return Err(field.error(&section.doc, RATE_RULE));
+    if !crate::limits::is_rate(rate) {
+        return Err(field.error(&section.doc, crate::limits::rate_rule()));
     }
     Ok(rate)
 }
@@ -237,10 +257,32 @@ fn health_settings(section: &Section<'_>) -> Result<HealthSettings> {
         "must be a positive number of periods",
     )?
     .unwrap_or(DEFAULT_STALE_AFTER_PERIODS);
+    if stale_after_periods > MAX_STALE_AFTER_PERIODS {
+        let field = section.get("stale_after_periods").expect("it was read");
+        return Err(field.error(
+            &section.doc,
+            format!("at most {MAX_STALE_AFTER_PERIODS:e} periods"),
+        ));
+    }
     Ok(HealthSettings {
         rate_hz,
         stale_after_periods,
     })
+}
+
+fn foxglove_settings(section: &Section<'_>) -> Result<FoxgloveSettings> {
+    section.deny_unknown(FOXGLOVE_KEYS, &what("foxglove"))?;
+    let mut settings = FoxgloveSettings::default();
+    if let Some((field, address)) = section.string("address")? {
+        settings.address = address.parse().map_err(|_| {
+            field.error(
+                &section.doc,
+                "expected an IP address and port, such as \"127.0.0.1:8765\" (this machine only) \
+                 or \"0.0.0.0:8765\" (every network)",
+            )
+        })?;
+    }
+    Ok(settings)
 }
 
 fn logger_settings(section: &Section<'_>) -> Result<LoggerSettings> {
@@ -259,7 +301,11 @@ fn logger_settings(section: &Section<'_>) -> Result<LoggerSettings> {
         if !is_valid_chunk_size(bytes) {
             return Err(field.error(
                 &section.doc,
-                format!("chunk size must be at least {MIN_CHUNK_SIZE_BYTES} bytes"),
+                format!(
+                    "chunk size must be from {MIN_CHUNK_SIZE_BYTES} bytes to {} (what a log \
+                     reader takes)",
+                    shmfusion_formats::mcap_log::MAX_CHUNK_BYTES
+                ),
             ));
         }
         // is_valid_chunk_size guarantees a positive value.

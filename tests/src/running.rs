@@ -27,6 +27,8 @@ pub const DEFAULT_PROCESSES: [&str; 9] = [
 
 pub struct Pipeline {
     pub prefix: String,
+    /// The health monitor's process name (its reports are `health/{health}`).
+    pub health: String,
     /// The log directory's parent (taken by [`Pipeline::finish`]).
     dir: Option<tempfile::TempDir>,
     up: Started,
@@ -53,6 +55,37 @@ impl Pipeline {
     /// [`Pipeline::start`] of the configuration at `config` (the default when `None`), whose
     /// processes are `processes` (it must have a health monitor).
     pub fn start_config(tag: &str, config: Option<&Path>, processes: &[&str]) -> Self {
+        Self::start_full(tag, config, processes, "health", &[])
+    }
+
+    /// [`Pipeline::start_config`] with `extra` arguments for `up`.
+    pub fn start_with(
+        tag: &str,
+        config: Option<&Path>,
+        processes: &[&str],
+        extra: &[&str],
+    ) -> Self {
+        Self::start_full(tag, config, processes, "health", extra)
+    }
+
+    /// [`Pipeline::start_config`] with a health monitor of another name than `health`.
+    pub fn start_watched(
+        tag: &str,
+        config: Option<&Path>,
+        processes: &[&str],
+        health: &str,
+    ) -> Self {
+        Self::start_full(tag, config, processes, health, &[])
+    }
+
+    /// The general form: the health monitor's name and `extra` arguments for `up`.
+    pub fn start_full(
+        tag: &str,
+        config: Option<&Path>,
+        processes: &[&str],
+        health: &str,
+        extra: &[&str],
+    ) -> Self {
         let duration_s = 60.0;
         let prefix = unique_prefix(tag);
         let dir = tempfile::tempdir().unwrap();
@@ -70,9 +103,16 @@ impl Pipeline {
         if let Some(config) = config {
             args.extend(["--config", config.to_str().unwrap()]);
         }
+        // Without the live view unless asked for: its port is one per machine, and the other
+        // tests do not look.
+        if !extra.contains(&"--foxglove") {
+            args.extend(["--foxglove", "off"]);
+        }
+        args.extend_from_slice(extra);
         let up = Started::spawn("shmfusion", &args);
         let pipeline = Self {
             prefix,
+            health: health.to_string(),
             dir: Some(dir),
             up,
         };
@@ -85,7 +125,7 @@ impl Pipeline {
     /// joined the bus but is publishing (the fusion daemon has subscribed to every sensor).
     pub fn wait_until_healthy(&self, timeout: Duration) {
         let bus = Bus::open(&self.prefix, "test-probe").unwrap();
-        let reports = Subscriber::<HealthReport>::create(&bus, "health").unwrap();
+        let reports = Subscriber::<HealthReport>::create(&bus, &self.health).unwrap();
         let deadline = Instant::now() + timeout;
         let mut last = None;
         loop {
@@ -159,13 +199,25 @@ impl Pipeline {
 
     /// The pid of process `name`: the child of this pipeline's `up` running its program.
     pub fn pid_of(&self, name: &str) -> u32 {
+        self.find_pid_of(name)
+            .unwrap_or_else(|| panic!("no `{name}` child of up"))
+    }
+
+    /// [`Pipeline::pid_of`], `None` while `up` has no such child (between a kill and the
+    /// restart).
+    pub fn find_pid_of(&self, name: &str) -> Option<u32> {
         let up = self.up.0.as_ref().unwrap().id();
         // /proc keeps 15 characters of a command name.
         let mut comm = format!("shmfusion-{name}");
         comm.truncate(15);
-        *crate::children_named(up, &comm)
-            .first()
-            .unwrap_or_else(|| panic!("no `{name}` child of up"))
+        crate::children_named(up, &comm).first().copied()
+    }
+
+    /// Waits for `up` to end by itself (it gave up, or its --duration is over), and returns
+    /// its output and the log directory.
+    pub fn wait_exit(mut self) -> (Output, tempfile::TempDir) {
+        let output = Started(self.up.0.take()).wait();
+        (output, self.dir.take().expect("finished once"))
     }
 
     /// Lets the pipeline run for `settle` more, stops it as Ctrl-C would (SIGTERM to `up`),
@@ -279,16 +331,25 @@ pub struct HealthSeen {
 
 /// Every report's entry for `publisher` (a topic like `/imu/imu`), in order.
 pub fn health_of(log: &Log, publisher: &str) -> Vec<HealthSeen> {
-    log.topics["/health/health"]
+    health_by(log, "/health/health", publisher)
+}
+
+/// [`health_of`] as the health monitor of topic `monitor` judged it.
+pub fn health_by(log: &Log, monitor: &str, publisher: &str) -> Vec<HealthSeen> {
+    log.topics[monitor]
         .iter()
         .filter_map(|m| {
             let entries = m.json["entries"].as_array()?;
-            let entry = entries.iter().find(|e| e["name"] == publisher)?;
+            let entry = entries.iter().find(|e| e["publisher"] == publisher)?;
+            let state = HealthState::ALL
+                .into_iter()
+                .find(|s| entry["state"] == s.name())?;
             Some(HealthSeen {
                 published_ns: m.publish_time,
-                transition_report: m.json["trigger"] == 1,
-                state: entry["state"].as_u64()? as u32,
-                changed_ns: entry["changed_ns"].as_u64()?,
+                transition_report: m.json["trigger"] == "transition",
+                state: state as u32,
+                // null: never changed.
+                changed_ns: entry["changed_ns"].as_u64().unwrap_or(0),
                 entry: entry.clone(),
             })
         })
@@ -317,13 +378,24 @@ pub fn longest_gap(messages: &[Logged]) -> (u64, u64) {
         .unwrap_or((0, 0))
 }
 
+/// Fields of a record whose `null` means "none" (not estimated, not yet), not a NaN.
+const NULL_MEANS_NONE: [&str; 4] = [
+    "covariance_diagonal",
+    "imu_sample_ns",
+    "changed_ns",
+    "last_seen_age_ms",
+];
+
 /// Whether every number in `value` is a finite JSON number (NaN and infinities are logged as
-/// null).
+/// null), leaving out the fields where null means none.
 pub fn all_finite(value: &serde_json::Value) -> bool {
     match value {
         serde_json::Value::Null => false,
         serde_json::Value::Array(a) => a.iter().all(all_finite),
-        serde_json::Value::Object(o) => o.values().all(all_finite),
+        serde_json::Value::Object(o) => o
+            .iter()
+            .filter(|(k, _)| !NULL_MEANS_NONE.contains(&k.as_str()))
+            .all(|(_, v)| all_finite(v)),
         _ => true,
     }
 }
@@ -345,15 +417,24 @@ pub fn read_until_damage(
     };
     for message in stream {
         match message {
-            Ok(m) => topics
-                .entry(m.channel.topic.clone())
-                .or_default()
-                .push(Logged {
-                    sequence: m.sequence,
-                    log_time: m.log_time,
-                    publish_time: m.publish_time,
-                    json: serde_json::from_slice(&m.data).unwrap_or(serde_json::Value::Null),
-                }),
+            Ok(m) => {
+                let json: serde_json::Value = if m.channel.message_encoding == "json" {
+                    serde_json::from_slice(&m.data).unwrap_or(serde_json::Value::Null)
+                } else {
+                    serde_json::Value::Null
+                };
+                let header = |key: &str| json["header"][key].as_u64();
+                topics
+                    .entry(m.channel.topic.clone())
+                    .or_default()
+                    .push(Logged {
+                        sequence: m.sequence,
+                        log_time: header("sample_ns").unwrap_or(m.log_time),
+                        publish_time: header("publish_ns").unwrap_or(m.publish_time),
+                        unix_log_time: m.log_time,
+                        json,
+                    })
+            }
             Err(e) => return (topics, Some(e.to_string())),
         }
     }
@@ -389,9 +470,17 @@ pub fn python_salvage(path: &Path) -> Option<serde_json::Value> {
 pub fn salvage(path: &Path) -> (usize, u64) {
     let (topics, stopped_by) = read_until_damage(path);
     let count: usize = topics.values().map(Vec::len).sum();
-    let newest = topics
+    let newest_of = |time: fn(&Logged) -> u64| {
+        topics
+            .values()
+            .flat_map(|m| m.iter().filter(|m| !m.json.is_null()).map(time))
+            .max()
+            .unwrap_or(0)
+    };
+    let newest = newest_of(|m| m.log_time);
+    let newest_unix = topics
         .values()
-        .flat_map(|m| m.iter().map(|m| m.log_time))
+        .flat_map(|m| m.iter().map(|m| m.unix_log_time))
         .max()
         .unwrap_or(0);
     eprintln!(
@@ -406,7 +495,11 @@ pub fn salvage(path: &Path) -> (usize, u64) {
                 "{topic}: {python}"
             );
         }
-        assert_eq!(python["newest_log_time"].as_u64(), Some(newest), "{python}");
+        assert_eq!(
+            python["newest_log_time"].as_u64(),
+            Some(newest_unix),
+            "{python}"
+        );
     }
     (count, newest)
 }

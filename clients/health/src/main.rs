@@ -23,9 +23,9 @@ use shmfusion_runtime::{Inbox, ProcessContext, Publisher};
 
 use monitor::Monitor;
 
-/// How often publishers are classified and iceoryx2's node list is read. The bound for
-/// a kill is max(3 periods, 50 ms); 10 ms keeps the detection well inside it for every channel
-/// at a cost of one node listing (a directory read and a lock probe per node) per period.
+/// How often publishers are classified. The bound for a kill is max(3 periods, 50 ms); 10 ms
+/// keeps the detection well inside it for every channel. iceoryx2's node list is read far less
+/// often ([`LISTING_REFRESH_NS`]).
 pub const DETECTION_PERIOD_NS: u64 = 10_000_000;
 
 /// Longest time the monitor goes on judging liveness from one node listing while every
@@ -34,7 +34,8 @@ pub const DETECTION_PERIOD_NS: u64 = 10_000_000;
 /// listing every 200 ms, 1 % of the 1 kHz pipeline's states were 5 ms old (`shmfusion bench
 /// --imu-fusion-rate 1000`: sample-to-estimate p99 5.1 ms, against 0.8 ms at one every 5 s).
 /// A publisher that falls behind, or whose node was not alive, gets a fresh listing at the
-/// next detection instead, so a kill is still seen within a detection period or two.
+/// next detection instead, so a kill is still seen within a detection period or two; and one
+/// whose sequence starts over was replaced, whatever the listing says (a restart can beat it).
 pub const LISTING_REFRESH_NS: u64 = 5_000_000_000;
 
 fn main() -> ExitCode {
@@ -59,6 +60,7 @@ fn run(context: ProcessContext) -> anyhow::Result<()> {
     // Sample order per publisher, for the screening (kept apart from the monitor so that a
     // drain can borrow both).
     let mut orders = vec![OrderCheck::default(); subscribers.len()];
+    let mut restarts_seen = vec![0u64; subscribers.len()];
     // The monitor drains at its detection rate instead of on every sample's wake-up: one queue
     // (512 samples) holds 10 ms of even a 50 kHz flood, and a flood then costs it no more
     // wake-ups than a quiet pipeline.
@@ -72,10 +74,21 @@ fn run(context: ProcessContext) -> anyhow::Result<()> {
         let deadline = context.bounded(next_report).min(next_detection);
         inbox.wait_until(deadline)?;
         for (index, s) in subscribers.iter().enumerate() {
+            // An imported channel's header holds another host's clock: its age and rate are
+            // judged by when it arrived here (README, "Two machines").
+            let imported = s.published().imported_from.is_some();
             s.drain_screened(&mut orders[index], &mut |header, fault| {
-                monitor.saw(index, header, fault)
+                if imported {
+                    monitor.saw_at(index, header, fault, monotonic_ns())
+                } else {
+                    monitor.saw(index, header, fault)
+                }
             })?;
             monitor.set_gaps(index, s.gaps());
+            if orders[index].restarts() > restarts_seen[index] {
+                restarts_seen[index] = orders[index].restarts();
+                monitor.restarted(index);
+            }
         }
         if monotonic_ns() >= next_detection {
             // A killed publisher falls silent first, so a fresh listing whenever one is behind

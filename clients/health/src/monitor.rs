@@ -50,6 +50,8 @@ struct Track {
     changed_ns: u64,
     rate_hz: f64,
     node_alive: bool,
+    /// Its publisher was replaced (its sequence started over) since the last evaluation.
+    restarted: bool,
 }
 
 impl Track {
@@ -104,6 +106,7 @@ impl Monitor {
                 changed_ns: 0,
                 rate_hz: 0.0,
                 node_alive: false,
+                restarted: false,
             })
             .collect();
         Self {
@@ -114,13 +117,17 @@ impl Monitor {
 
     /// Records one sample of publisher `index` and its screening verdict.
     pub fn saw(&mut self, index: usize, header: &Header, fault: Option<Fault>) {
+        self.saw_at(index, header, fault, header.publish_ns);
+    }
+
+    /// [`Monitor::saw`] of a sample that counts as published at `at_ns` on this host's clock:
+    /// an imported sample's header holds another host's times, so the monitor takes the time
+    /// it received it instead.
+    pub fn saw_at(&mut self, index: usize, header: &Header, fault: Option<Fault>, at_ns: u64) {
         let t = &mut self.tracks[index];
         t.received += 1;
-        t.window.saw(header.publish_ns);
-        t.newest_publish_ns = Some(
-            t.newest_publish_ns
-                .map_or(header.publish_ns, |p| p.max(header.publish_ns)),
-        );
+        t.window.saw(at_ns);
+        t.newest_publish_ns = Some(t.newest_publish_ns.map_or(at_ns, |p| p.max(at_ns)));
         if let Some(fault) = fault {
             if t.corrupt.total() == 0 {
                 tracing::warn!(publisher = %t.label, ?fault, seq = header.seq, "corrupt sample");
@@ -141,6 +148,13 @@ impl Monitor {
         })
     }
 
+    /// The publisher of `index` was replaced: its sequence started over. A restart faster than
+    /// the node listing notices the death is still one: the next evaluation reports it DEAD,
+    /// the one after that OK again.
+    pub fn restarted(&mut self, index: usize) {
+        self.tracks[index].restarted = true;
+    }
+
     pub fn set_gaps(&mut self, index: usize, gaps: u64) {
         self.tracks[index].gaps = gaps;
     }
@@ -159,18 +173,23 @@ impl Monitor {
             let age_ns = t.newest_publish_ns.map(|p| now_ns.saturating_sub(p));
             let node = nodes.map(|n| n.get(&t.process).copied());
             t.node_alive = matches!(node, Some(Some(NodeLiveness::Alive)));
-            let state = classify(node, age_ns, t.stale_after_ns, t.flooding);
+            let state = if std::mem::take(&mut t.restarted) {
+                HealthState::Dead
+            } else {
+                classify(node, age_ns, t.stale_after_ns, t.flooding)
+            };
             if state != t.state {
-                let since_start_ms = now_ns.saturating_sub(self.started_ns) as f64 * 1e-6;
-                tracing::warn!(
-                    publisher = %t.label,
-                    from = ?t.state,
-                    to = ?state,
-                    age_ms = age_ns.map(|a| a as f64 * 1e-6),
-                    rate_hz = t.rate_hz,
-                    since_start_ms,
-                    "health changed"
-                );
+                let since_start = now_ns.saturating_sub(self.started_ns);
+                let age = age_ns.map_or("-".to_string(), duration);
+                let rate = format!("{:.1} Hz", t.rate_hz);
+                let since_start = duration(since_start);
+                // Coming to OK (a start, a recovery) is what should happen; anything else is
+                // a fault worth a warning.
+                if state == HealthState::Ok {
+                    tracing::info!(publisher = %t.label, from = %t.state, to = %state, %age, %rate, %since_start, "health changed");
+                } else {
+                    tracing::warn!(publisher = %t.label, from = %t.state, to = %state, %age, %rate, %since_start, "health changed");
+                }
                 transitions.push(Transition {
                     publisher: t.label.clone(),
                     from: t.state,
@@ -248,27 +267,37 @@ fn classify(
 
 /// The name of a [`HealthState`] number, for people.
 pub fn state_name(state: u32) -> &'static str {
-    match state {
-        1 => "OK",
-        2 => "STALE",
-        3 => "DEAD",
-        4 => "FLOOD",
-        _ => "WAITING",
+    HealthState::from_code(state).map_or("?", HealthState::name)
+}
+
+/// A duration for people: `0.4 ms`, `12 ms`, `1.5 s`, `3 min`.
+pub fn duration(ns: u64) -> String {
+    let ms = ns as f64 * 1e-6;
+    if ms < 10.0 {
+        format!("{ms:.1} ms")
+    } else if ms < 1000.0 {
+        format!("{ms:.0} ms")
+    } else if ms < 60_000.0 {
+        format!("{:.1} s", ms / 1000.0)
+    } else {
+        format!("{:.0} min", ms / 60_000.0)
     }
 }
 
-/// The compact table printed once per report.
+/// The compact table printed once per report, ended by an empty line (which is how `up`
+/// tells one table from the next).
 pub fn table(report: &HealthReport) -> String {
-    let mut out =
-        String::from("publisher                state    rate/nominal Hz   age ms   gaps corrupt\n");
+    let mut out = String::from(
+        "publisher                 state     rate     nominal      age    gaps  corrupt\n",
+    );
     for e in &report.entries[..report.count as usize] {
         let age = if e.last_seen_age_ns == u64::MAX {
             "-".to_string()
         } else {
-            format!("{:.1}", e.last_seen_age_ns as f64 * 1e-6)
+            duration(e.last_seen_age_ns)
         };
         out.push_str(&format!(
-            "{:<24} {:<8} {:>7.1}/{:<7.1} {:>8} {:>6} {:>7}\n",
+            "{:<25} {:<7} {:>6.1} Hz {:>6.0} Hz {:>8} {:>7} {:>8}\n",
             e.name.as_str(),
             state_name(e.state),
             e.rate_hz,
@@ -278,6 +307,7 @@ pub fn table(report: &HealthReport) -> String {
             e.corrupt.total()
         ));
     }
+    out.push('\n');
     out
 }
 
@@ -291,6 +321,7 @@ mod tests {
             owner: owner.to_string(),
             process: owner.to_string(),
             rate_hz: rate,
+            imported_from: None,
         }
     }
 
@@ -378,6 +409,21 @@ mod tests {
         assert_eq!(r.entries[0].previous_state, HealthState::Flood as u32);
         assert_eq!(r.entries[0].changed_ns, 1_405 * MS);
         assert!(table(&r).contains("/imu/imu"));
+    }
+
+    #[test]
+    fn a_publisher_restarted_faster_than_the_listing_is_dead_then_ok() {
+        let mut m = Monitor::new(&[channel("gnss", 5.0)], 3.0, 0);
+        let alive = HashMap::from([("gnss".to_string(), NodeLiveness::Alive)]);
+        m.saw(0, &header(0, 0), None);
+        assert_eq!(m.evaluate(MS, Some(&alive))[0].to, HealthState::Ok);
+        // Killed and back within 220 ms: the listing saw it alive throughout.
+        m.saw(0, &header(0, 220 * MS), None);
+        m.restarted(0);
+        let t = m.evaluate(221 * MS, Some(&alive));
+        assert_eq!((t[0].from, t[0].to), (HealthState::Ok, HealthState::Dead));
+        let t = m.evaluate(231 * MS, Some(&alive));
+        assert_eq!((t[0].from, t[0].to), (HealthState::Dead, HealthState::Ok));
     }
 
     #[test]

@@ -2,8 +2,12 @@
 //!
 //! Every channel is a publish-subscribe service for the samples plus an event service of the same
 //! name that wakes subscribers up, so that no process has to poll. All of them live under one
-//! iceoryx2 configuration whose file prefix is derived from the pipeline prefix: two pipelines
-//! with different prefixes share no file and cannot see each other's nodes or services.
+//! iceoryx2 configuration whose file prefix is derived from the pipeline prefix and the user:
+//! two pipelines with different prefixes, or of different users, share no file and cannot see
+//! each other's nodes or services. The static files (service and node details) are in a
+//! directory of the user's own ([`iceoryx_root`], 0700), not in iceoryx2's shared
+//! `/tmp/iceoryx2`, so one user's pipeline never locks another user out of theirs; and a file of
+//! the domain that belongs to someone else is refused at once, naming it and its owner.
 
 use iceoryx2::config::Config as IoxConfig;
 use iceoryx2::node::NodeView;
@@ -11,7 +15,9 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::prelude::*;
 use iceoryx2::service::builder::event::EventOpenOrCreateError;
-use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError;
+use iceoryx2::service::builder::publish_subscribe::{
+    PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,
+};
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
 use shm_types::{service_name, Channel, Payload, LAYOUT_VERSION};
 
@@ -61,20 +67,130 @@ pub enum BusError {
     Port { service: String, reason: String },
     #[error("`{service}`: {reason}")]
     Io { service: String, reason: String },
+    #[error(
+        "{path}: this pipeline's {what} belongs to user {owner}, not to this one; it was made by \
+         someone else (remove it, or choose another --prefix)"
+    )]
+    Foreign {
+        path: String,
+        owner: u32,
+        what: String,
+    },
 }
 
-/// The iceoryx2 file prefix of a pipeline prefix. Every shared-memory and static file of the
-/// pipeline starts with it, which is what lets tests check that nothing was left behind.
+/// The iceoryx2 file prefix of a pipeline prefix, for this user. Every shared-memory and static
+/// file of the pipeline starts with it, which is what lets tests check that nothing was left
+/// behind.
 pub fn file_prefix(prefix: &str) -> String {
-    format!("iox2_{prefix}_")
+    file_prefix_of(prefix, current_uid())
 }
 
-/// The iceoryx2 configuration of pipeline `prefix`.
+/// [`file_prefix`] of user `uid`: the user is part of every name, so two users' pipelines of
+/// one prefix never meet in `/dev/shm`.
+pub fn file_prefix_of(prefix: &str, uid: u32) -> String {
+    format!("iox2_{prefix}_u{uid}_")
+}
+
+fn current_uid() -> u32 {
+    // SAFETY: getuid cannot fail.
+    unsafe { libc::getuid() }
+}
+
+/// The directory of this user's iceoryx2 static files: `{state_dir}/iceoryx2/`
+/// ([`crate::process::state_dir`]).
+pub fn iceoryx_root() -> std::path::PathBuf {
+    crate::process::state_dir().join("iceoryx2")
+}
+
+/// The iceoryx2 configuration of pipeline `prefix`, for this user. Its root directory is
+/// created here, 0700, before iceoryx2 can create it with its own (group-readable) mode: every
+/// use of the bus, a node listing included, comes through here.
 pub fn iceoryx_config(prefix: &str) -> Result<IoxConfig, BusError> {
+    iceoryx_config_of(prefix, current_uid(), &private_root()?)
+}
+
+/// [`iceoryx_root`], created 0700 (with its parent) if missing.
+fn private_root() -> Result<std::path::PathBuf, BusError> {
+    use std::os::unix::fs::DirBuilderExt;
+    let root = iceoryx_root();
+    std::fs::DirBuilder::new()
+        .recursive(true)
+        .mode(0o700)
+        .create(&root)
+        .map_err(|e| BusError::Io {
+            service: "(all)".to_string(),
+            reason: format!("{}: cannot create: {e}", root.display()),
+        })?;
+    Ok(root)
+}
+
+/// The iceoryx2 configuration of pipeline `prefix` of user `uid`, whose static files are under
+/// `root` (for a test that plays another user trying this user's pipeline).
+pub fn iceoryx_config_of(
+    prefix: &str,
+    uid: u32,
+    root: &std::path::Path,
+) -> Result<IoxConfig, BusError> {
     let mut config = IoxConfig::default();
-    config.global.prefix = FileName::new(file_prefix(prefix).as_bytes())
+    config.global.prefix = FileName::new(file_prefix_of(prefix, uid).as_bytes())
         .map_err(|_| BusError::BadPrefix(prefix.to_string()))?;
+    // iceoryx2 joins its directories onto the root: it must end with a separator.
+    let root = format!("{}/", root.display());
+    let root = iceoryx2::prelude::Path::new(root.as_bytes()).map_err(|_| BusError::Io {
+        service: "(all)".to_string(),
+        reason: format!("{root}: not a path iceoryx2 takes"),
+    })?;
+    config.global.set_root_path(&root);
     Ok(config)
+}
+
+/// Makes sure the domain of pipeline `prefix` is this user's alone before a node joins it: its
+/// root directory exists, is ours and private (created 0700 if missing), and no shared-memory
+/// file of its name belongs to anybody else (another user who created one first would own the
+/// domain's node counter, or its samples).
+pub fn check_domain_is_ours(prefix: &str) -> Result<(), BusError> {
+    use std::os::unix::fs::MetadataExt;
+    let uid = current_uid();
+    let foreign = |path: &std::path::Path, owner: u32, what: &str| BusError::Foreign {
+        path: path.display().to_string(),
+        owner,
+        what: what.to_string(),
+    };
+    let root = private_root()?;
+    // The directory and the one it is in (`/tmp/shmfusion-{uid}` may be anybody's to create).
+    for dir in [root.parent(), Some(root.as_path())].into_iter().flatten() {
+        let meta = std::fs::metadata(dir).map_err(|e| BusError::Io {
+            service: "(all)".to_string(),
+            reason: format!("{}: {e}", dir.display()),
+        })?;
+        if meta.uid() != uid {
+            return Err(foreign(dir, meta.uid(), "directory"));
+        }
+        if meta.mode() & 0o077 != 0 {
+            return Err(BusError::Io {
+                service: "(all)".to_string(),
+                reason: format!(
+                    "{}: mode {:o} lets other users in; make it 0700 (chmod 700)",
+                    dir.display(),
+                    meta.mode() & 0o777
+                ),
+            });
+        }
+    }
+    let start = file_prefix(prefix);
+    if let Ok(entries) = std::fs::read_dir("/dev/shm") {
+        for entry in entries.flatten() {
+            if !entry.file_name().to_string_lossy().starts_with(&start) {
+                continue;
+            }
+            if let Ok(meta) = entry.metadata() {
+                if meta.uid() != uid {
+                    return Err(foreign(&entry.path(), meta.uid(), "shared-memory file"));
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// A stable 32-bit id of a process name (FNV-1a), for [`shm_types::Header::source_id`].
@@ -106,6 +222,12 @@ pub fn alive_nodes(config: &IoxConfig) -> Result<Vec<String>, BusError> {
 /// domain) when no node of the pipeline is alive. The pipeline prefix makes the pipeline its
 /// own iceoryx2 domain, so nothing outside it uses the segment; a process that starts at this
 /// very moment creates a fresh one.
+///
+/// Why a function of `iceoryx2::testing`: iceoryx2 0.10 creates the segment without ownership
+/// (it outlives every node on purpose, as a domain-wide counter) and offers no other way to
+/// remove it; `GlobalManagementSegment::remove` is crate-private and exposed only there. Its
+/// one condition, that no process uses the domain, is what the listing below checks. Without
+/// it every pipeline would leave a file in `/dev/shm`.
 pub fn remove_unused_domain_segment(config: &IoxConfig) {
     match alive_nodes(config) {
         Ok(nodes) if nodes.is_empty() => {
@@ -180,7 +302,13 @@ impl Bus {
     /// Creates the node of `process` in pipeline `prefix`. The node carries the process name,
     /// which is how the health monitor finds out whether a publisher is alive.
     pub fn open(prefix: &str, process: &str) -> Result<Self, BusError> {
-        let config = iceoryx_config(prefix)?;
+        check_domain_is_ours(prefix)?;
+        Self::open_in(iceoryx_config(prefix)?, prefix, process)
+    }
+
+    /// [`Bus::open`] in the iceoryx2 domain `config`, without the checks that it is this
+    /// user's: for a test that plays another user trying to join.
+    pub fn open_in(config: IoxConfig, prefix: &str, process: &str) -> Result<Self, BusError> {
         let node_error = |reason: String| BusError::Node {
             name: process.to_string(),
             reason,
@@ -272,23 +400,19 @@ impl Bus {
             .max_nodes(MAX_NODES)
             .open_or_create()
             .map_err(|e| match e {
-                PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(open)
-                    if format!("{open:?}") == "IncompatibleTypes" =>
-                {
-                    BusError::IncompatibleType {
-                        service: name.clone(),
-                        // SAFETY: type_name returns the name given by the derive attribute.
-                        type_name: unsafe { <T as ZeroCopySend>::type_name() },
-                        reason: format!("{open:?}"),
-                    }
-                }
-                PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(open)
-                    if format!("{open:?}") == "IncompatibleOverflowBehavior" =>
-                {
-                    BusError::Overwriting {
-                        service: name.clone(),
-                    }
-                }
+                PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(
+                    open @ PublishSubscribeOpenError::IncompatibleTypes,
+                ) => BusError::IncompatibleType {
+                    service: name.clone(),
+                    // SAFETY: type_name returns the name given by the derive attribute.
+                    type_name: unsafe { <T as ZeroCopySend>::type_name() },
+                    reason: format!("{open:?}"),
+                },
+                PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(
+                    PublishSubscribeOpenError::IncompatibleOverflowBehavior,
+                ) => BusError::Overwriting {
+                    service: name.clone(),
+                },
                 other => service_error(format!("{other:?}")),
             })?;
         let events = self
@@ -393,7 +517,8 @@ mod tests {
 
     #[test]
     fn the_file_prefix_is_derived_from_the_pipeline_prefix() {
-        assert_eq!(file_prefix("sf-test_1"), "iox2_sf-test_1_");
+        assert_eq!(file_prefix_of("sf-test_1", 1000), "iox2_sf-test_1_u1000_");
+        assert!(file_prefix("sf-test_1").starts_with("iox2_sf-test_1_u"));
         assert!(iceoryx_config("sf-test_1").is_ok());
         assert!(matches!(iceoryx_config("a/b"), Err(BusError::BadPrefix(_))));
     }

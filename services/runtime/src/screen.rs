@@ -11,7 +11,8 @@ use std::collections::HashMap;
 use nalgebra::Vector3;
 use shm_types::{
     ClimateSample, ControllerCommand, CorruptCounts, FixKind, FusedState, GnssFix, Header,
-    HealthReport, ImuSample, MagSample, RangeSample, TruthSample, MAX_HEALTH_ENTRIES,
+    HealthReport, ImuSample, LogLevel, LogLine, MagSample, RangeSample, TruthSample,
+    MAX_HEALTH_ENTRIES,
 };
 use shmfusion_estimators::plausibility::{within, ImuLimits, MAX_MAGNETIC_FIELD_UT};
 
@@ -58,15 +59,18 @@ fn judge<'a>(values: impl IntoIterator<Item = &'a f64>, in_range: bool) -> Optio
 
 impl Plausible for ImuSample {
     fn value_fault(&self) -> Option<Fault> {
+        // A NaN temperature is "not measured" (an IMU without a thermometer: x-io recordings,
+        // device lines), an absent optional value, not a corrupt one; an infinite one is.
+        let measured = !self.temperature_c.is_nan();
         let values = self
             .specific_force_m_s2
             .iter()
             .chain(&self.angular_rate_rad_s)
-            .chain([&self.temperature_c]);
+            .chain(measured.then_some(&self.temperature_c));
         let in_range = ImuLimits::default().accepts(
             &Vector3::from(self.specific_force_m_s2),
             &Vector3::from(self.angular_rate_rad_s),
-        ) && (-60.0..=150.0).contains(&self.temperature_c);
+        ) && (!measured || (-60.0..=150.0).contains(&self.temperature_c));
         judge(values, in_range)
     }
 }
@@ -177,11 +181,20 @@ impl Plausible for HealthReport {
     }
 }
 
+impl Plausible for LogLine {
+    fn value_fault(&self) -> Option<Fault> {
+        judge(&[], LogLevel::from_code(self.level).is_some())
+    }
+}
+
 /// The order of each publisher's samples on one channel (a channel may have several: a restarted
 /// driver, a fault injector), by source id.
 #[derive(Debug, Default, Clone)]
 pub struct OrderCheck {
     last: HashMap<u32, (u64, u64)>,
+    /// Times a source's sequence started over (a lower number than its last): the publisher
+    /// was restarted.
+    restarts: u64,
 }
 
 impl OrderCheck {
@@ -191,6 +204,10 @@ impl OrderCheck {
     pub fn check(&mut self, header: &Header) -> Option<Fault> {
         let fault = match self.last.get(&header.source_id) {
             Some(&(seq, _)) if header.seq == seq => Some(Fault::DuplicateSeq),
+            Some(&(seq, _)) if header.seq < seq => {
+                self.restarts += 1;
+                None
+            }
             Some(&(_, sample_ns)) if header.sample_ns < sample_ns => Some(Fault::TimeBackwards),
             _ => None,
         };
@@ -199,6 +216,13 @@ impl OrderCheck {
                 .insert(header.source_id, (header.seq, header.sample_ns));
         }
         fault
+    }
+}
+
+impl OrderCheck {
+    /// How often a publisher's sequence started over so far.
+    pub fn restarts(&self) -> u64 {
+        self.restarts
     }
 }
 
@@ -232,6 +256,21 @@ mod tests {
         s.header_mut().seq = seq;
         s.header_mut().sample_ns = sample_ns;
         s
+    }
+
+    #[test]
+    fn a_temperature_not_measured_is_absent_not_corrupt() {
+        // x-io recordings and device lines have no thermometer: NaN (issue 13, every IMU
+        // sample of the x-io example was refused).
+        let mut order = OrderCheck::default();
+        let mut none = imu(0, 100);
+        none.temperature_c = f64::NAN;
+        assert_eq!(screen(&none, &mut order, 1_000_000_000), None);
+        let mut hot = imu(1, 200);
+        hot.temperature_c = f64::INFINITY;
+        assert_eq!(hot.value_fault(), Some(Fault::NonFinite));
+        hot.temperature_c = 500.0;
+        assert_eq!(hot.value_fault(), Some(Fault::OutOfRange));
     }
 
     #[test]

@@ -4,12 +4,14 @@
 mod allan;
 mod analysis_input;
 mod bench;
+mod bridge;
 mod calibrate;
 mod chaos;
 mod eval;
 mod plan_rates;
 mod replay;
 mod sim;
+mod topic;
 mod up;
 
 use std::path::PathBuf;
@@ -21,11 +23,12 @@ use clap::{Parser, Subcommand};
 #[command(
     name = "shmfusion",
     version,
-    about = "Sensor fusion over iceoryx2 shared memory"
+    about = "Sensor fusion over iceoryx2 shared memory",
+    arg_required_else_help = true
 )]
 struct Cli {
     #[command(subcommand)]
-    command: Option<Command>,
+    command: Command,
 }
 
 #[derive(Debug, Subcommand)]
@@ -53,9 +56,17 @@ enum Command {
     /// Measure hop latency, fusion timing, CPU and memory of the pipeline against a raw
     /// iceoryx2 baseline in the same run; print a table, write JSON and a latency CDF plot.
     Bench(bench::BenchArgs),
+    /// Print one channel's samples as they come (as `ros2 topic echo`): CHANNEL is
+    /// `{channel}/{process}`, e.g. `fused/complementary`.
+    Echo(topic::echo::EchoArgs),
+    /// Bridge channels to and from other hosts over Zenoh: export this pipeline's, import
+    /// another's (also a process kind, `kind = "bridge"`).
+    Bridge(bridge::BridgeArgs),
+    /// Print one channel's rate once a second (as `ros2 topic hz`).
+    Hz(topic::hz::HzArgs),
 }
 
-#[derive(Debug, Default, clap::Args)]
+#[derive(Debug, clap::Args)]
 pub struct UpArgs {
     /// Configuration file (default: the embedded config/default.toml).
     #[arg(long)]
@@ -69,16 +80,81 @@ pub struct UpArgs {
     /// Service prefix (default: the configuration's prefix).
     #[arg(long)]
     pub prefix: Option<String>,
+    /// A child that exits more often than this within --restart-window is not restarted
+    /// again: `up` stops the pipeline with an error naming it and quoting its last lines.
+    #[arg(long, default_value_t = 5)]
+    pub restart_limit: u32,
+    /// The window of --restart-limit, seconds.
+    #[arg(long, default_value_t = 30.0, value_parser = positive_seconds)]
+    pub restart_window: f64,
+    /// How long a child may take from its start to reporting that it is subscribed and in its
+    /// loop, seconds; longer is an error at start-up (and a crash later).
+    #[arg(long, default_value_t = 10.0, value_parser = positive_seconds)]
+    pub ready_timeout: f64,
+    /// Where the live view (Foxglove WebSocket server) listens, overriding the configuration's
+    /// (127.0.0.1:8765 by default: this machine only; 0.0.0.0:8765 for every network), or `off`.
+    #[arg(long, value_name = "ADDR|off", value_parser = up::parse_live_view)]
+    pub foxglove: Option<up::LiveView>,
+}
+
+impl Default for UpArgs {
+    fn default() -> Self {
+        let supervision = up::Supervision::default();
+        let limit = supervision.restart;
+        Self {
+            config: None,
+            duration: None,
+            log_dir: None,
+            prefix: None,
+            restart_limit: limit.burst,
+            restart_window: limit.window.as_secs_f64(),
+            ready_timeout: supervision.ready_timeout.as_secs_f64(),
+            foxglove: None,
+        }
+    }
+}
+
+/// A finite, positive number of seconds no longer than a year (so that every time computed
+/// from it fits).
+fn positive_seconds(text: &str) -> Result<f64, String> {
+    let value: f64 = text.parse().map_err(|e| format!("{e}"))?;
+    if value.is_finite() && value > 0.0 && value <= 365.0 * 86_400.0 {
+        Ok(value)
+    } else {
+        Err(format!(
+            "{value}: must be a positive number of seconds, at most a year"
+        ))
+    }
+}
+
+/// Prints a command-line or configuration error as clap prints its own: `error: …` and a
+/// pointer to `--help`, with nothing else on the line.
+pub fn usage_error(message: &str) {
+    let label = if shmfusion_runtime::process::colour_stderr() {
+        "\x1b[1;31merror:\x1b[0m"
+    } else {
+        "error:"
+    };
+    up::console::global().print(&format!(
+        "{label} {message}\n\nFor more information, try '--help'.\n"
+    ));
 }
 
 fn main() -> ExitCode {
-    shmfusion_runtime::process::init_logging();
+    shmfusion_bridge::quiet_zenoh_logs();
+    // Human lines are printed by OwnEvents in the children's form; JSON lines by tracing's own
+    // formatter. Both go through the console, which keeps the health table in place.
+    let json = shmfusion_runtime::process::json_logs();
+    shmfusion_runtime::process::init_logging_with(
+        json.then(up::console::make_writer),
+        Some(Box::new(up::relay::OwnEvents { print: !json })),
+    );
     shmfusion_runtime::process::private_files();
     let cli = match shmfusion_runtime::process::parse_args::<Cli>() {
         Ok(cli) => cli,
         Err(code) => return code,
     };
-    match cli.command.unwrap_or(Command::Up(UpArgs::default())) {
+    match cli.command {
         Command::Up(args) => up::run(args),
         Command::Chaos(args) => chaos::run(args),
         Command::Replay(args) => replay::run(args),
@@ -88,5 +164,8 @@ fn main() -> ExitCode {
         Command::Allan(args) => allan::run(args),
         Command::PlanRates(args) => plan_rates::run(args),
         Command::Bench(args) => bench::run(args),
+        Command::Echo(args) => topic::echo::run(args),
+        Command::Bridge(args) => bridge::run(args),
+        Command::Hz(args) => topic::hz::run(args),
     }
 }

@@ -7,6 +7,7 @@
 //! table on stdout, a JSON file and a latency CDF plot; progress goes to stderr.
 
 mod baseline;
+mod bridge_hop;
 mod figures;
 mod helpers;
 mod pipeline_phase;
@@ -73,6 +74,13 @@ pub struct BenchArgs {
     /// Exits with status 1 when a target is missed (the report is written either way).
     #[arg(long)]
     pub check: bool,
+    /// Also measures the hop through the network bridge (export → Zenoh over loopback TCP →
+    /// import) for --bridge-secs, beside the raw iceoryx2 hop.
+    #[arg(long)]
+    pub bridge: bool,
+    /// Seconds of publishing through the bridge (with --bridge).
+    #[arg(long, default_value_t = 5.0)]
+    pub bridge_secs: f64,
 }
 
 pub fn run(args: BenchArgs) -> ExitCode {
@@ -103,25 +111,40 @@ impl Env {
     }
 }
 
-fn positive(flag: &str, value: f64) -> Result<(), Failure> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(Failure::Usage(anyhow::anyhow!(
-            "{flag} {value}: must be a positive number"
-        )))
+/// A duration flag within `shmfusion_config::limits`.
+fn seconds(flag: &str, value: f64) -> Result<(), Failure> {
+    if shmfusion_config::limits::is_duration(value) {
+        return Ok(());
     }
+    Err(Failure::Usage(anyhow::anyhow!(
+        "{flag} {}: {}",
+        shmfusion_config::limits::show(value),
+        shmfusion_config::limits::duration_rule()
+    )))
+}
+
+/// A rate flag within `shmfusion_config::limits`.
+fn hertz(flag: &str, value: f64) -> Result<(), Failure> {
+    if shmfusion_config::limits::is_rate(value) {
+        return Ok(());
+    }
+    Err(Failure::Usage(anyhow::anyhow!(
+        "{flag} {}: {}",
+        shmfusion_config::limits::show(value),
+        shmfusion_config::limits::rate_rule()
+    )))
 }
 
 fn bench(args: BenchArgs) -> Result<ExitCode, Failure> {
     check_duration(Some(args.duration))?;
-    positive("--baseline-secs", args.baseline_secs)?;
-    positive("--scale-secs", args.scale_secs)?;
+    seconds("--baseline-secs", args.baseline_secs)?;
+    seconds("--scale-secs", args.scale_secs)?;
+    seconds("--bridge-secs", args.bridge_secs)?;
     if let Some(rate) = args.imu_fusion_rate {
-        positive("--imu-fusion-rate", rate)?;
+        hertz("--imu-fusion-rate", rate)?;
     }
     if let Some(rate) = args.scale_rate {
-        positive("--scale-rate", rate)?;
+        hertz("--scale-rate", rate)?;
     }
     if let Some(path) = &args.plot {
         plot::format_of(path).map_err(Failure::Usage)?;
@@ -143,6 +166,8 @@ fn bench(args: BenchArgs) -> Result<ExitCode, Failure> {
         args.log_dir.clone(),
     )?;
     setup.capture_stdout = true;
+    // The pipeline is measured without a viewer (and without the live view's port).
+    setup.live_view(Some(crate::up::LiveView::Off));
     let work_dir = setup.log_dir.join(format!("{}.bench", setup.stem));
     std::fs::create_dir_all(&work_dir)
         .map_err(|e| anyhow::anyhow!("{}: cannot create: {e}", work_dir.display()))?;
@@ -161,7 +186,8 @@ fn bench(args: BenchArgs) -> Result<ExitCode, Failure> {
     }
     let shutdown =
         Shutdown::install().map_err(|e| anyhow::anyhow!("cannot install signal handlers: {e}"))?;
-    let phases = baseline::PHASES * 2 + 1 + scale::cells(&args.scale_sizes).len();
+    let phases =
+        baseline::PHASES * 2 + 1 + scale::cells(&args.scale_sizes).len() + usize::from(args.bridge);
     let progress = ProgressBar::new(phases as u64);
     progress.set_style(
         ProgressStyle::with_template("{prefix:.bold} [{bar:30}] {pos}/{len} {msg} ({elapsed})")
@@ -187,6 +213,11 @@ fn bench(args: BenchArgs) -> Result<ExitCode, Failure> {
         args.scale_secs,
         args.scale_rate.unwrap_or(imu_rate_hz),
     )?;
+    let bridge = if args.bridge {
+        Some(bridge_hop::run(&env, args.bridge_secs)?)
+    } else {
+        None
+    };
     let after = baseline::run_all(&env, "after", args.baseline_secs)?;
     env.progress.finish_and_clear();
     if env.shutdown.requested() {
@@ -202,6 +233,7 @@ fn bench(args: BenchArgs) -> Result<ExitCode, Failure> {
         baseline_after: &after,
         pipeline: &pipeline,
         scale: &scale,
+        bridge: bridge.as_ref(),
     };
     let json = report.json();
     let json_path = args.json.clone().unwrap_or_else(|| {

@@ -36,6 +36,19 @@ pub enum Action {
     Corrupt,
 }
 
+impl Action {
+    /// As written on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Action::Kill => "kill",
+            Action::Stop => "stop",
+            Action::Stall => "stall",
+            Action::Flood => "flood",
+            Action::Corrupt => "corrupt",
+        }
+    }
+}
+
 #[derive(Debug, clap::Args)]
 pub struct ChaosArgs {
     /// What to do to the target.
@@ -61,7 +74,11 @@ pub fn run(args: ChaosArgs) -> ExitCode {
             ExitCode::SUCCESS
         }
         Err(e) => {
-            tracing::error!("chaos {:?} {}: {e:#}", args.action, args.target);
+            crate::usage_error(&format!(
+                "chaos {} {}: {e:#}",
+                args.action.name(),
+                args.target
+            ));
             ExitCode::from(EXIT_CONFIG)
         }
     }
@@ -76,14 +93,15 @@ pub struct Target<'a> {
 }
 
 fn chaos(args: &ChaosArgs) -> anyhow::Result<serde_json::Value> {
-    let positive = |what: &str, v: Option<f64>| match v {
-        Some(x) if !(x.is_finite() && x > 0.0) => {
-            anyhow::bail!("--{what} {x}: must be a positive number")
-        }
-        _ => Ok(()),
-    };
-    positive("rate", args.rate)?;
-    positive("duration", args.duration)?;
+    // In range, so that no period or end time overflows (issue 13: `--duration 1e300`
+    // overflowed the end time and returned at once, having published nothing).
+    use shmfusion_config::limits::{duration_rule, is_duration, is_rate, rate_rule, show};
+    if let Some(rate) = args.rate.filter(|r| !is_rate(*r)) {
+        anyhow::bail!("--rate {}: {}", show(rate), rate_rule());
+    }
+    if let Some(duration) = args.duration.filter(|d| !is_duration(*d)) {
+        anyhow::bail!("--duration {}: {}", show(duration), duration_rule());
+    }
     let prefix = match &args.prefix {
         Some(p) => p.clone(),
         None => Config::load(None)?.prefix,
@@ -130,7 +148,7 @@ fn chaos(args: &ChaosArgs) -> anyhow::Result<serde_json::Value> {
             inject::run(&target, inject::Kind::Corrupt, rate, duration_s)?
         }
     };
-    report["action"] = format!("{:?}", args.action).to_lowercase().into();
+    report["action"] = args.action.name().into();
     report["target"] = args.target.clone().into();
     report["pid"] = pid.into();
     Ok(report)

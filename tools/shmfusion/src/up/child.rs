@@ -1,9 +1,12 @@
 //! One supervised child process.
 
+use std::collections::VecDeque;
 use std::fs::File;
+use std::io::{BufRead, Write};
 use std::os::fd::AsRawFd;
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use shmfusion_runtime::clock::monotonic_ns;
@@ -11,8 +14,46 @@ use shmfusion_runtime::readiness::{self, Pipe};
 
 use super::plan::ChildSpec;
 
-/// How long a child may take from its start to reporting ready ([`readiness`]).
+/// How long a child may take from its start to reporting ready ([`readiness`]), by default.
 pub const READY_TIMEOUT: Duration = Duration::from_secs(10);
+/// Lines of a child's standard error kept for the error that gives up on it.
+const KEPT_STDERR_LINES: usize = 20;
+
+/// How often a child may crash before `up` gives up on it (systemd's `StartLimitBurst` within
+/// `StartLimitIntervalSec`): a child that cannot run is an error to report, not a loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RestartLimit {
+    /// Crashes allowed within `window`; one more stops the pipeline.
+    pub burst: u32,
+    pub window: Duration,
+}
+
+impl Default for RestartLimit {
+    fn default() -> Self {
+        Self {
+            burst: 5,
+            window: Duration::from_secs(30),
+        }
+    }
+}
+
+/// How `up` looks after its children.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Supervision {
+    pub restart: RestartLimit,
+    /// How long a child may take from its start to reporting ready; one that takes longer is
+    /// an error at start-up, and later killed and restarted like a crash.
+    pub ready_timeout: Duration,
+}
+
+impl Default for Supervision {
+    fn default() -> Self {
+        Self {
+            restart: RestartLimit::default(),
+            ready_timeout: READY_TIMEOUT,
+        }
+    }
+}
 
 /// First restart delay; it doubles with every crash in a row, up to [`MAX_BACKOFF`].
 const FIRST_BACKOFF: Duration = Duration::from_millis(200);
@@ -43,6 +84,10 @@ enum Readiness {
 pub struct Supervised {
     pub spec: ChildSpec,
     child: Option<Child>,
+    /// The newest lines of its standard error, over all its runs.
+    stderr_tail: StderrTail,
+    /// When it crashed, within the restart limit's window.
+    crashes: VecDeque<Instant>,
     readiness: Option<Readiness>,
     /// Every run so far, the current one last.
     pub runs: Vec<RunRecord>,
@@ -59,6 +104,8 @@ impl Supervised {
         let mut s = Self {
             spec,
             child: None,
+            stderr_tail: Arc::new(Mutex::new(VecDeque::new())),
+            crashes: VecDeque::new(),
             readiness: None,
             runs: Vec::new(),
             started_at: Instant::now(),
@@ -79,7 +126,19 @@ impl Supervised {
 
     fn spawn(&mut self) -> anyhow::Result<()> {
         let mut command = Command::new(&self.spec.program);
-        command.args(&self.spec.args).stdin(Stdio::null());
+        // Standard error is always read (its last lines are quoted when the child fails): by
+        // the relay when there is one, else forwarded with the child's name.
+        command
+            .args(&self.spec.args)
+            .stdin(Stdio::null())
+            .stderr(Stdio::piped());
+        if self.spec.relay.is_some() {
+            // JSON lines, which the relay reads level, file and line from.
+            command.env(shmfusion_runtime::process::LOG_FORMAT_ENV, "json");
+            if self.spec.stdout.is_none() {
+                command.stdout(Stdio::piped());
+            }
+        }
         if let Some(path) = &self.spec.stdout {
             let file = File::options()
                 .create(true)
@@ -103,9 +162,18 @@ impl Supervised {
                 Pipe::inherit_in_child(ready_fd)
             });
         }
-        let child = command
+        let mut child = command
             .spawn()
             .map_err(|e| anyhow::anyhow!("cannot start {}: {e}", self.spec.program.display()))?;
+        let tail = Arc::clone(&self.stderr_tail);
+        match (&self.spec.relay, child.stderr.take()) {
+            (Some(relay), Some(stderr)) => relay.stderr(&self.spec.name, stderr, tail),
+            (None, Some(stderr)) => forward_stderr(&self.spec.name, stderr, tail),
+            (_, None) => {}
+        }
+        if let (Some(relay), Some(stdout)) = (&self.spec.relay, child.stdout.take()) {
+            relay.tables(stdout);
+        }
         // Only the child holds the write end now: its exit closes the pipe.
         drop(pipe.child_end);
         tracing::debug!(process = %self.spec.name, pid = child.id(), "started");
@@ -163,15 +231,18 @@ impl Supervised {
     }
 
     /// Looks after the child: notices an exit and restarts it when its backoff has passed.
-    /// Returns whether anything changed (an exit or a restart).
-    pub fn supervise(&mut self) -> anyhow::Result<bool> {
+    /// Returns whether anything changed (an exit or a restart); an error when it crashed more
+    /// often than `limit` allows, naming it and quoting its last lines.
+    pub fn supervise(&mut self, supervision: &Supervision) -> anyhow::Result<bool> {
+        let limit = &supervision.restart;
+        let timeout = supervision.ready_timeout;
         let mut changed = false;
-        if self.child.is_some() && !self.poll_ready() && self.started_at.elapsed() > READY_TIMEOUT {
+        if self.child.is_some() && !self.poll_ready() && self.started_at.elapsed() > timeout {
             // Hung before its loop (a restart that cannot subscribe, say): a crash like any
             // other, restarted with the same backoff.
             tracing::error!(
                 process = %self.spec.name,
-                "did not report ready within {READY_TIMEOUT:?} of its start; killing it"
+                "did not report ready within {timeout:?} of its start; killing it"
             );
             if let Some(child) = &mut self.child {
                 let _ = child.kill();
@@ -180,6 +251,26 @@ impl Supervised {
         if let Some(child) = &mut self.child {
             if let Some(status) = child.try_wait()? {
                 self.ended(status);
+                let now = Instant::now();
+                self.crashes.push_back(now);
+                while self
+                    .crashes
+                    .front()
+                    .is_some_and(|&t| now.duration_since(t) > limit.window)
+                {
+                    self.crashes.pop_front();
+                }
+                if self.crashes.len() > limit.burst as usize {
+                    anyhow::bail!(
+                        "`{}` exited {} times within {:?} (last: {}); giving up on it. Its last \
+                         lines:\n{}",
+                        self.spec.name,
+                        self.crashes.len(),
+                        limit.window,
+                        describe(status),
+                        self.last_lines()
+                    );
+                }
                 if self.started_at.elapsed() >= STABLE_AFTER {
                     self.backoff = FIRST_BACKOFF;
                 }
@@ -202,6 +293,18 @@ impl Supervised {
             changed = true;
         }
         Ok(changed)
+    }
+
+    /// The newest lines of its standard error, one per line, prefixed with its name.
+    pub fn last_lines(&self) -> String {
+        let tail = self.stderr_tail.lock().unwrap_or_else(|p| p.into_inner());
+        if tail.is_empty() {
+            return "  (nothing on its standard error)".to_string();
+        }
+        tail.iter()
+            .map(|l| format!("  [{}] {l}", self.spec.name))
+            .collect::<Vec<_>>()
+            .join("\n")
     }
 
     /// Asks the child to stop (SIGTERM).
@@ -236,6 +339,47 @@ impl Supervised {
     }
 }
 
+/// Copies the child's standard error to this process's, each line marked with the child's name
+/// (`[imu] …`, as `ros2 launch` does; in JSON log mode a `"process"` field is added to each line
+/// instead, so the lines stay JSON), and keeps the newest lines in `tail`.
+fn forward_stderr(name: &str, stderr: std::process::ChildStderr, tail: StderrTail) {
+    let json = std::env::var("SHMFUSION_LOG_FORMAT").is_ok_and(|v| v == "json");
+    let thread_name = format!("stderr-{name}");
+    let name = name.to_string();
+    let spawned = std::thread::Builder::new()
+        .name(thread_name)
+        .spawn(move || {
+            for line in std::io::BufReader::new(stderr).lines() {
+                let Ok(line) = line else { break };
+                let marked = match serde_json::from_str::<serde_json::Value>(&line) {
+                    Ok(serde_json::Value::Object(mut fields)) if json => {
+                        fields.insert("process".into(), name.clone().into());
+                        serde_json::Value::Object(fields).to_string()
+                    }
+                    _ => format!("[{name}] {line}"),
+                };
+                // One write per line: lines of different children never interleave.
+                let _ = writeln!(std::io::stderr().lock(), "{marked}");
+                keep_line(&tail, line);
+            }
+        });
+    if let Err(e) = spawned {
+        tracing::warn!("cannot forward a child's standard error: {e}");
+    }
+}
+
+/// The newest lines of a child's standard error, over all its runs.
+pub type StderrTail = Arc<Mutex<VecDeque<String>>>;
+
+/// Keeps `line` among the newest [`KEPT_STDERR_LINES`] of `tail`.
+pub fn keep_line(tail: &StderrTail, line: String) {
+    let mut kept = tail.lock().unwrap_or_else(|p| p.into_inner());
+    if kept.len() == KEPT_STDERR_LINES {
+        kept.pop_front();
+    }
+    kept.push_back(line);
+}
+
 /// "exit 0", "exit 3", "signal 9".
 pub fn describe(status: ExitStatus) -> String {
     match (status.code(), status.signal()) {
@@ -251,10 +395,13 @@ impl Supervised {
         if let Some(child) = &mut self.child {
             if let Some(status) = child.try_wait()? {
                 self.ended(status);
+                // Its last lines say why; the forwarding thread may still be reading them.
+                std::thread::sleep(Duration::from_millis(50));
                 anyhow::bail!(
-                    "`{}` exited during start-up ({})",
+                    "`{}` exited during start-up ({}). Its last lines:\n{}",
                     self.spec.name,
-                    describe(status)
+                    describe(status),
+                    self.last_lines()
                 );
             }
         }

@@ -4,21 +4,25 @@
 //! holds everything that was published. Prints the MCAP path and writes a run summary beside it.
 
 pub mod child;
+pub mod console;
+pub mod lock;
 mod nodes;
 pub mod plan;
+pub mod relay;
 pub mod state;
 
+use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
-use shmfusion_config::Config;
+use shmfusion_config::{Config, Role};
 use shmfusion_runtime::clock::monotonic_ns;
 use shmfusion_runtime::process::EXIT_CONFIG;
 use shmfusion_runtime::Shutdown;
 
 use crate::UpArgs;
-pub use child::{describe, Supervised, READY_TIMEOUT};
+pub use child::{describe, RestartLimit, Supervised, Supervision};
 
 /// How long a child may take to stop after SIGTERM before it is killed.
 const STOP_TIMEOUT: Duration = Duration::from_secs(5);
@@ -33,7 +37,7 @@ pub fn exit_code(result: Result<ExitCode, Failure>) -> ExitCode {
     match result {
         Ok(code) => code,
         Err(Failure::Usage(e)) => {
-            tracing::error!("{e:#}");
+            crate::usage_error(&format!("{e:#}"));
             ExitCode::from(EXIT_CONFIG)
         }
         Err(Failure::Run(e)) => {
@@ -58,9 +62,13 @@ impl From<anyhow::Error> for Failure {
 /// Checks `--duration`: absent, or a positive number of seconds.
 pub fn check_duration(duration: Option<f64>) -> Result<(), Failure> {
     match duration {
-        Some(d) if !(d.is_finite() && d > 0.0) => Err(Failure::Usage(anyhow::anyhow!(
-            "--duration {d}: must be a positive number of seconds"
-        ))),
+        Some(d) if !shmfusion_config::limits::is_duration(d) => {
+            Err(Failure::Usage(anyhow::anyhow!(
+                "--duration {}: {}",
+                shmfusion_config::limits::show(d),
+                shmfusion_config::limits::duration_rule()
+            )))
+        }
         _ => Ok(()),
     }
 }
@@ -77,7 +85,34 @@ pub struct Setup {
     pub mcap_path: PathBuf,
     /// Whether every child's standard output goes to a file (see [`plan::Run::capture_stdout`]).
     pub capture_stdout: bool,
+    /// How the children are looked after.
+    pub supervision: Supervision,
+    /// The live view's address from `--foxglove ADDR`.
+    pub listen: Option<SocketAddr>,
+    /// Where the children's output goes (`None`: inherited).
+    pub relay: Option<relay::Relay>,
     bin_dir: PathBuf,
+    /// Held while this run lives: no other `up` of the prefix can start.
+    _lock: lock::PrefixLock,
+}
+
+/// `up --foxglove`: where the live view listens, or `off`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LiveView {
+    Off,
+    At(SocketAddr),
+}
+
+/// Parses `--foxglove`: `off` or an IP address with its port.
+pub fn parse_live_view(text: &str) -> Result<LiveView, String> {
+    if text == "off" {
+        return Ok(LiveView::Off);
+    }
+    text.parse().map(LiveView::At).map_err(|_| {
+        "expected `off` or an IP address and port, such as 127.0.0.1:8765 (this machine only) \
+         or 0.0.0.0:8765 (every network)"
+            .to_string()
+    })
 }
 
 impl Setup {
@@ -106,6 +141,7 @@ impl Setup {
                 log_dir.display()
             )
         })?;
+        let lock = lock::PrefixLock::acquire(&prefix).map_err(Failure::Usage)?;
         let iox_config = shmfusion_runtime::bus::iceoryx_config(&prefix)
             .map_err(|e| Failure::Usage(e.into()))?;
         let running = nodes::alive(&iox_config)?;
@@ -129,8 +165,38 @@ impl Setup {
             stem,
             mcap_path,
             capture_stdout: false,
+            supervision: Supervision::default(),
+            listen: None,
+            relay: None,
             bin_dir: bin_dir()?,
+            _lock: lock,
         })
+    }
+
+    /// Applies `--foxglove`: `off` leaves the live view out, an address moves it there.
+    pub fn live_view(&mut self, choice: Option<LiveView>) {
+        let has = |c: &Config| {
+            c.processes
+                .iter()
+                .any(|p| matches!(p.role, Role::Foxglove(_)))
+        };
+        match choice {
+            None => {}
+            Some(LiveView::Off) => self
+                .config
+                .processes
+                .retain(|p| !matches!(p.role, Role::Foxglove(_))),
+            Some(LiveView::At(address)) => {
+                if !has(&self.config) {
+                    tracing::warn!(
+                        "--foxglove {address}: {} has no live view (a [[process]] of kind \
+                         \"foxglove\"), so there is none to move",
+                        self.config.origin
+                    );
+                }
+                self.listen = Some(address);
+            }
+        }
     }
 
     /// Path of the program `name` built beside this one.
@@ -151,6 +217,9 @@ fn bin_dir() -> anyhow::Result<PathBuf> {
 /// A started pipeline: its children, supervised until [`Pipeline::stop`].
 pub struct Pipeline {
     pub children: Vec<Supervised>,
+    /// How long children may take to get ready, and when `up` gives up on one that keeps
+    /// crashing.
+    pub supervision: Supervision,
     iox_config: iceoryx2::config::Config,
     /// The state file `shmfusion chaos` finds the children by.
     record: StateRecord,
@@ -168,6 +237,7 @@ impl Pipeline {
         let epoch_ns = monotonic_ns();
         let mut pipeline = Self {
             children: Vec::new(),
+            supervision: setup.supervision,
             iox_config: setup.iox_config.clone(),
             record: StateRecord {
                 state: state::UpState {
@@ -192,10 +262,13 @@ impl Pipeline {
             bin_dir: &setup.bin_dir,
             extra_args,
             capture_stdout: setup.capture_stdout,
+            listen: setup.listen,
+            relay: setup.relay.clone(),
         });
         let result = match specs {
             Ok(specs) => start_all(
                 specs,
+                setup.supervision.ready_timeout,
                 shutdown,
                 &mut pipeline.children,
                 &mut pipeline.record,
@@ -208,7 +281,13 @@ impl Pipeline {
 
     /// Supervises until shutdown or the end of `duration`.
     pub fn supervise(&mut self, shutdown: &Shutdown, duration: Option<f64>) -> anyhow::Result<()> {
-        supervise(&mut self.children, shutdown, duration, &mut self.record)
+        supervise(
+            &mut self.children,
+            &self.supervision,
+            shutdown,
+            duration,
+            &mut self.record,
+        )
     }
 
     /// Stops every child in order and removes what killed ones left in shared memory.
@@ -228,14 +307,29 @@ impl Pipeline {
 }
 
 fn up(args: UpArgs) -> Result<ExitCode, Failure> {
+    relay::name_own_lines("up");
     check_duration(args.duration)?;
-    let setup = Setup::new(
+    let mut setup = Setup::new(
         args.config.clone(),
         args.prefix.clone(),
         args.log_dir.clone(),
     )?;
+    setup.supervision = Supervision {
+        restart: RestartLimit {
+            burst: args.restart_limit,
+            window: Duration::from_secs_f64(args.restart_window),
+        },
+        ready_timeout: Duration::from_secs_f64(args.ready_timeout),
+    };
+    setup.live_view(args.foxglove);
     let shutdown =
         Shutdown::install().map_err(|e| anyhow::anyhow!("cannot install signal handlers: {e}"))?;
+    // Every child's log lines, and up's own, go to the console and onto the log channel.
+    let log_bus = relay::LogBus::start(&setup.prefix)?;
+    setup.relay = Some(relay::Relay::new(
+        console::global().clone(),
+        log_bus.sender(),
+    ));
     let (mut pipeline, started) = Pipeline::start(&setup, &shutdown, &[]);
     let outcome = match started {
         Ok(()) => pipeline
@@ -244,6 +338,10 @@ fn up(args: UpArgs) -> Result<ExitCode, Failure> {
         Err(e) => Err(e),
     };
     pipeline.stop();
+    // The last table stays where it is; what follows prints below it.
+    console::global().release();
+    log_bus.stop();
+    shmfusion_runtime::bus::remove_unused_domain_segment(&setup.iox_config);
 
     let summary = summary(
         &pipeline.children,
@@ -274,6 +372,7 @@ fn up(args: UpArgs) -> Result<ExitCode, Failure> {
 /// before its publishers start.
 fn start_all(
     specs: Vec<plan::ChildSpec>,
+    ready_timeout: Duration,
     shutdown: &Shutdown,
     children: &mut Vec<Supervised>,
     record: &mut StateRecord,
@@ -283,7 +382,7 @@ fn start_all(
         children.push(Supervised::start(spec)?);
         record.update(children);
         let child = children.last_mut().expect("just pushed");
-        let deadline = Instant::now() + READY_TIMEOUT;
+        let deadline = Instant::now() + ready_timeout;
         while !child.poll_ready() {
             if shutdown.requested() {
                 return Ok(());
@@ -291,8 +390,9 @@ fn start_all(
             child.supervise_once_for_start()?;
             if Instant::now() >= deadline {
                 anyhow::bail!(
-                    "`{name}` did not report ready within {READY_TIMEOUT:?} of its start (it \
-                     never subscribed and entered its loop; its log says why)"
+                    "`{name}` did not report ready within {ready_timeout:?} of its start (it \
+                     never subscribed and entered its loop). Its last lines:\n{}",
+                    child.last_lines()
                 );
             }
             std::thread::sleep(Duration::from_millis(1));
@@ -305,6 +405,7 @@ fn start_all(
 /// Supervises until shutdown or the end of `duration`.
 fn supervise(
     children: &mut [Supervised],
+    supervision: &Supervision,
     shutdown: &Shutdown,
     duration: Option<f64>,
     record: &mut StateRecord,
@@ -313,7 +414,7 @@ fn supervise(
     while !shutdown.requested() && end.is_none_or(|end| Instant::now() < end) {
         let mut changed = false;
         for child in children.iter_mut() {
-            changed |= child.supervise()?;
+            changed |= child.supervise(supervision)?;
         }
         if changed {
             record.update(children);
@@ -423,6 +524,51 @@ impl StateRecord {
 #[cfg(test)]
 mod tests {
     use super::log_files;
+
+    #[test]
+    fn a_child_that_never_reports_ready_is_an_error_naming_it() {
+        // `sleep` never writes READY=1.
+        let spec = super::plan::ChildSpec {
+            name: "sleeper".to_string(),
+            kind: "imu",
+            program: "/bin/sleep".into(),
+            args: vec!["5".to_string()],
+            stop_rank: 0,
+            stdout: None,
+            relay: None,
+        };
+        let shutdown = shmfusion_runtime::Shutdown::install().unwrap();
+        let prefix = format!("readytest{}", std::process::id());
+        let mut record = super::StateRecord {
+            state: super::state::UpState {
+                prefix: prefix.clone(),
+                up_pid: std::process::id(),
+                config: None,
+                log_dir: "logs".into(),
+                mcap: "logs/x.mcap".into(),
+                epoch_ns: 0,
+                children: Vec::new(),
+            },
+        };
+        let mut children = Vec::new();
+        let started = std::time::Instant::now();
+        let error = super::start_all(
+            vec![spec],
+            std::time::Duration::from_millis(300),
+            &shutdown,
+            &mut children,
+            &mut record,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            error.contains("`sleeper` did not report ready within 300ms"),
+            "{error}"
+        );
+        assert!(started.elapsed() < std::time::Duration::from_secs(3));
+        super::stop_all(&mut children);
+        super::state::UpState::remove(&prefix);
+    }
 
     #[test]
     fn a_restarted_loggers_files_are_all_listed_in_order() {
