@@ -97,7 +97,11 @@ impl ErrorStateAdapter {
             imu.t_s - o.t_s <= ODOMETRY_MAX_AGE_S
                 && o.left_speed_m_s.abs().max(o.right_speed_m_s.abs()) > WHEELS_MOVING_M_S
         });
-        if self.filter.is_stationary() && !wheels_turn {
+        if wheels_turn {
+            // Also for the next step's attitude hold (`hold_attitude_at_rest`).
+            self.filter.overrule_rest();
+        }
+        if self.filter.is_stationary() {
             let _ = self.filter.update_zero_velocity();
             let _ = self.filter.update_zero_rate();
         }
