@@ -170,15 +170,3 @@ fn imported_channels(
         })
         .collect()
 }
-
-/// Keeps Zenoh's own chatter (every link it opens, at info) out of the process's log unless
-/// `RUST_LOG` asks for it. Call before logging is set up.
-pub fn quiet_zenoh_logs() {
-    if std::env::var_os("RUST_LOG").is_none() {
-        // SAFETY: called at the start of main, before any thread exists.
-        std::env::set_var(
-            "RUST_LOG",
-            "info,zenoh=warn,zenoh_transport=warn,zenoh_link_tcp=warn,zenoh_link_tls=warn,zenoh_config=warn,zenoh_link_commons=warn",
-        );
-    }
-}

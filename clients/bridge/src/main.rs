@@ -8,7 +8,6 @@ use shmfusion_config::Role;
 use shmfusion_runtime::ProcessContext;
 
 fn main() -> ExitCode {
-    shmfusion_bridge::quiet_zenoh_logs();
     shmfusion_runtime::run("bridge", body)
 }
 

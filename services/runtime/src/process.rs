@@ -153,8 +153,14 @@ pub fn colour_stderr() -> bool {
 pub type ExtraLayer =
     Box<dyn tracing_subscriber::Layer<tracing_subscriber::Registry> + Send + Sync + 'static>;
 
+/// The log filter without `RUST_LOG`: our own lines from `info`, the libraries' (Zenoh's
+/// transport, the Foxglove server's start and stop lines) only from `warn`, so that a normal
+/// run prints what a user reads.
+pub const DEFAULT_LOG_FILTER: &str = "info,zenoh=warn,zenoh_transport=warn,zenoh_link_tcp=warn,\
+zenoh_link_tls=warn,zenoh_config=warn,zenoh_link_commons=warn,foxglove=warn";
+
 /// Sets up `tracing`: human-readable lines on stderr, or JSON lines (with source file and line)
-/// when `SHMFUSION_LOG_FORMAT=json`; `RUST_LOG` filters (default `info`).
+/// when `SHMFUSION_LOG_FORMAT=json`; `RUST_LOG` filters (default [`DEFAULT_LOG_FILTER`]).
 pub fn init_logging() {
     init_logging_with(
         Some(tracing_subscriber::fmt::writer::BoxMakeWriter::new(
@@ -173,7 +179,8 @@ pub fn init_logging_with(
     use tracing_subscriber::layer::SubscriberExt;
     use tracing_subscriber::util::SubscriberInitExt;
     use tracing_subscriber::{EnvFilter, Layer};
-    let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info"));
+    let filter =
+        EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new(DEFAULT_LOG_FILTER));
     let mut layers: Vec<ExtraLayer> = Vec::new();
     if let Some(writer) = writer {
         let fmt = tracing_subscriber::fmt::layer()

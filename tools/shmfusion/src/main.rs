@@ -142,7 +142,6 @@ pub fn usage_error(message: &str) {
 }
 
 fn main() -> ExitCode {
-    shmfusion_bridge::quiet_zenoh_logs();
     // Human lines are printed by OwnEvents in the children's form; JSON lines by tracing's own
     // formatter. Both go through the console, which keeps the health table in place.
     let json = shmfusion_runtime::process::json_logs();
