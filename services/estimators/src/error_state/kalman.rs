@@ -44,14 +44,15 @@ pub struct Gain {
     pub level_only: Option<Vector3<f64>>,
     /// When given (a unit body-frame axis, the vertical), for the measurements of the gyro bias
     /// (zero rate at rest, the wheels' yaw rate) while nothing observes the heading: the
-    /// correction may turn the body about the axis only by the heading error that the vertical
-    /// bias error integrated, `P_hb/P_bb` times the bias's correction (h the heading error,
-    /// b the vertical bias error); the tilt and the bias rows stay optimal. The optimal gain
-    /// would also turn the heading through its correlations with the tilt and the horizontal
-    /// biases (which a 10° heading variance and the gyro's noise build at rest): by tenths of a
-    /// degree per second of rest on the simulator's MPU-6050, and nothing takes that back.
-    /// Rows `K_θ` become `(I − u·uᵀ)·K_θ + u·(P_hb/P_bb)·uᵀ·K_bg`.
-    pub heading_fixed: Option<Vector3<f64>>,
+    /// attitude's only correction is the heading error that the vertical bias error
+    /// integrated, `P_hb/P_bb` times the bias's correction (h the heading error about `u`,
+    /// b the bias error along it); rows `K_θ` become `u·(P_hb/P_bb)·uᵀ·K_bg`. After the
+    /// first rest's estimate (5 s on the simulator's drives, σ ≈ 1e-4 rad/s) the bias is off
+    /// by as much, and the drive until the next rest carried that into the heading: that part
+    /// is information. The optimal gain would also turn the heading through its correlations
+    /// with the tilt and the horizontal biases (which a 10° heading variance and the gyro's
+    /// noise build at rest): by tenths of a degree per second of rest, which is not.
+    pub heading_by_bias: Option<Vector3<f64>>,
 }
 
 impl Gain {
@@ -60,7 +61,7 @@ impl Gain {
         attitude_about: None,
         frozen: &[],
         level_only: None,
-        heading_fixed: None,
+        heading_by_bias: None,
     };
 }
 
@@ -125,18 +126,13 @@ pub fn update<const M: usize>(
             gain.fixed_rows_mut::<3>(block).copy_from(&rows);
         }
     }
-    if let Some(axis) = measurement.gain.heading_fixed {
-        let across = nalgebra::Matrix3::identity() - axis * axis.transpose();
-        let mut rows = across * gain.fixed_rows::<3>(ATTITUDE);
-        // The heading error the vertical bias error integrated, regressed on it: corrected
-        // with the bias (h = uᵀ·δθ, b = uᵀ·δb_g; δh = P_hb/P_bb·δb).
+    if let Some(axis) = measurement.gain.heading_by_bias {
         let p_hb = (axis.transpose() * p.fixed_view::<3, 3>(ATTITUDE, GYRO_BIAS) * axis)[0];
         let p_bb = (axis.transpose() * p.fixed_view::<3, 3>(GYRO_BIAS, GYRO_BIAS) * axis)[0];
-        if p_bb > 0.0 {
-            let k_b = axis.transpose() * gain.fixed_rows::<3>(GYRO_BIAS);
-            rows += axis * k_b * (p_hb / p_bb);
-        }
-        gain.fixed_rows_mut::<3>(ATTITUDE).copy_from(&rows);
+        let k_b = axis.transpose() * gain.fixed_rows::<3>(GYRO_BIAS);
+        let ratio = if p_bb > 0.0 { p_hb / p_bb } else { 0.0 };
+        gain.fixed_rows_mut::<3>(ATTITUDE)
+            .copy_from(&(axis * k_b * ratio));
     }
     for &block in measurement.gain.frozen {
         gain.fixed_rows_mut::<3>(block).fill(0.0);

@@ -11,9 +11,9 @@
 //!
 //! The yaw rate from the wheels, `(right − left)/track`, measures the gyro's vertical bias:
 //! `ω_odo = (ω_gyro − b_g)·z + n`; like the zero-rate update it may turn an unobserved heading
-//! only by what the bias error integrated (`Gain::heading_fixed`). Its noise grows with the speed (unequal wheel radii read as
-//! a turn) and with the turn rate (the track's error scales it), so it teaches the filter the
-//! bias mostly while the robot drives straight or slowly.
+//! only by what the bias error integrated (`Gain::heading_by_bias`). Its noise grows with the
+//! speed (unequal wheel radii read as a turn) and with the turn rate (the track's error scales
+//! it), so it teaches the filter the bias mostly while the robot drives straight or slowly.
 
 use nalgebra::{Matrix1, Matrix3, RowSVector, SMatrix, Vector1, Vector3};
 
@@ -154,7 +154,7 @@ impl ErrorStateEkf {
             residual: Vector1::new(yaw_rate_rad_s - predicted),
             noise: Matrix1::new(sigma * sigma),
             gain: Gain {
-                heading_fixed: self.level_only(),
+                heading_by_bias: self.level_only(),
                 ..Gain::OPTIMAL
             },
         };
