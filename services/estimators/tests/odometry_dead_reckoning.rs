@@ -26,8 +26,10 @@ const ERROR_STATE_BOUND_M: f64 = 5.0;
 const LNS_BOUND_M: f64 = 10.0;
 
 fn engine() -> Engine {
-    let mut base = ErrorStateSettings::default();
-    base.gravity_m_s2 = GRAVITY_M_S2;
+    let base = ErrorStateSettings {
+        gravity_m_s2: GRAVITY_M_S2,
+        ..Default::default()
+    };
     let spec = |name: &str, method| EstimatorSpec {
         name: name.into(),
         rate_hz: 10.0,
