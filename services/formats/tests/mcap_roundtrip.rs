@@ -5,7 +5,9 @@ use std::collections::BTreeMap;
 
 use mcap::records::MessageHeader;
 use serde::Serialize;
-use shm_types::{ClimateSample, GnssFix, Header, ImuSample, MagSample, RangeSample};
+use shm_types::{
+    ClimateSample, GnssFix, Header, ImuSample, MagSample, OdometrySample, RangeSample,
+};
 use shmfusion_formats::{open, open_time_ordered, Format, FormatError, Record};
 
 fn header(seq: u64, sample_ns: u64) -> Header {
@@ -65,6 +67,17 @@ fn records() -> Vec<Record> {
                 satellites: 9,
             }));
         }
+        if i % 4 == 2 {
+            out.push(Record::Odometry(OdometrySample {
+                header: header(i / 4, t + 5),
+                left_ticks: -(i as i64) * 37,
+                right_ticks: i64::MAX - i as i64,
+                left_speed_m_s: -0.0,
+                right_speed_m_s: x,
+                forward_speed_m_s: x / 2.0,
+                yaw_rate_rad_s: f64::NAN,
+            }));
+        }
     }
     out
 }
@@ -79,6 +92,7 @@ fn json(record: &Record) -> Vec<u8> {
         Record::Climate(s) => to(s),
         Record::Ultrasonic(s) => to(s),
         Record::Gnss(s) => to(s),
+        Record::Odometry(s) => to(s),
     }
 }
 
@@ -89,6 +103,7 @@ fn schema(record: &Record) -> &'static str {
         Record::Climate(_) => "shmfusion.ClimateSample",
         Record::Ultrasonic(_) => "shmfusion.RangeSample",
         Record::Gnss(_) => "shmfusion.GnssFix",
+        Record::Odometry(_) => "shmfusion.OdometrySample",
     }
 }
 
@@ -181,6 +196,18 @@ fn bits(record: &Record) -> Vec<u64> {
                 &mut out,
             );
             out.extend([s.fix_kind as u64, s.satellites as u64]);
+        }
+        Record::Odometry(s) => {
+            out.extend([s.left_ticks as u64, s.right_ticks as u64]);
+            f(
+                &[
+                    s.left_speed_m_s,
+                    s.right_speed_m_s,
+                    s.forward_speed_m_s,
+                    s.yaw_rate_rad_s,
+                ],
+                &mut out,
+            );
         }
     }
     // NaN written as null reads back as the canonical NaN.
