@@ -30,7 +30,8 @@ fn drivers_start_after_every_reader_is_ready_and_their_first_samples_arrive() {
         .iter()
         .filter(|p| !READERS.contains(&p["kind"].as_str().unwrap()))
         .collect();
-    assert_eq!(drivers.len(), 5, "{}", done.summary);
+    // The six sensor drivers.
+    assert_eq!(drivers.len(), 6, "{}", done.summary);
     for driver in drivers {
         let started = first_run(driver, "started_ns").unwrap();
         assert!(

@@ -43,7 +43,8 @@ fn echo_prints_consecutive_samples_and_hz_the_rate() {
     );
     let text = String::from_utf8_lossy(&out.stdout);
     assert_eq!(text.matches("---\n").count(), 2, "{text}");
-    assert!(text.contains("header:\n  publish_ns: "), "{text}");
+    // Fields in their payload order.
+    assert!(text.contains("header:\n  seq: "), "{text}");
 
     let out = run(
         "shmfusion",

@@ -130,6 +130,7 @@ fn write_log(path: &std::path::Path, records: &[Record]) {
             "shmfusion.ClimateSample",
             "shmfusion.RangeSample",
             "shmfusion.GnssFix",
+            "shmfusion.OdometrySample",
         ] {
             for r in batch.iter().filter(|r| schema(r) == kind) {
                 let channel = *channels.entry(kind).or_insert_with(|| {

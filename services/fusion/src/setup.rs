@@ -207,7 +207,9 @@ mod tests {
         let settings = engine_settings(&config, fusion).unwrap();
         assert_eq!(settings.estimators.len(), fusion.estimators.len());
         assert_eq!(settings.stale_after_s[Sensor::Imu.index()], Some(0.05));
-        assert_eq!(settings.stale_after_s[Sensor::Gnss.index()], Some(0.6));
+        // Three periods of the 5 Hz GNSS.
+        let gnss = settings.stale_after_s[Sensor::Gnss.index()].unwrap();
+        assert!((gnss - 0.6).abs() < 1e-12, "{gnss}");
         assert!(shmfusion_estimators::engine::Engine::new(&settings).is_ok());
     }
 

@@ -655,7 +655,8 @@ mod tests {
     #[test]
     fn reading_gives_back_exactly_what_was_written() {
         let (records, bytes) = csv_of(5);
-        assert_eq!(records.len(), 600 + 150 + 30 + 30 + 15);
+        // 3 s of the IMU, magnetometer, climate, ultrasonic, GNSS and wheel encoders.
+        assert_eq!(records.len(), 600 + 150 + 30 + 30 + 15 + 150);
         let read: Vec<_> = SimCsvReader::new(bytes.as_slice(), "mem")
             .unwrap()
             .collect::<Result<_, _>>()
@@ -674,19 +675,19 @@ mod tests {
         let (_, bytes) = csv_of(5);
         let text = String::from_utf8(bytes).unwrap();
         let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
-        // Line 7: the second IMU row (the first five rows are every sensor at t = 0).
-        lines[6] = lines[6].replacen(",imu,", ",imx,", 1);
+        // Line 8: the second IMU row (the first six rows are every sensor at t = 0).
+        lines[7] = lines[7].replacen(",imu,", ",imx,", 1);
         let bad = lines.join("\n");
         let results: Vec<_> = SimCsvReader::new(bad.as_bytes(), "f.csv")
             .unwrap()
             .collect();
-        assert!(results[..5].iter().all(Result::is_ok));
-        let message = results[5].as_ref().unwrap_err().to_string();
+        assert!(results[..6].iter().all(Result::is_ok));
+        let message = results[6].as_ref().unwrap_err().to_string();
         assert!(
-            message.starts_with("f.csv:7: channel = \"imx\""),
+            message.starts_with("f.csv:8: channel = \"imx\""),
             "{message}"
         );
-        assert!(results[6].is_ok(), "a bad row does not stop the reader");
+        assert!(results[7].is_ok(), "a bad row does not stop the reader");
         let not_sim = SimCsvReader::new("a,b\n1,2\n".as_bytes(), "g.csv")
             .err()
             .unwrap()

@@ -101,17 +101,55 @@ mod tests {
         let settings = crate::presets::encoders();
         let mut sim = OdometrySim::new(settings, stream(1, "odometry"));
         let trajectory = Scenario::Manoeuvre.trajectory(1);
-        let (mut distance, mut heading) = (0.0, 0.0);
+        let (mut distance, mut heading, mut path) = (0.0, 0.0, 0.0);
+        // What the wheels' heading must be without slip: each wheel's rim speed scaled by the
+        // nominal over its true radius, their difference over the nominal track.
+        let nominal = settings.wheels;
+        let scale = (
+            nominal.wheel_radius_m / sim.radius_m.0,
+            nominal.wheel_radius_m / sim.radius_m.1,
+        );
+        let (mut expected_heading, mut slip_variance) = (0.0, 0.0);
         let dt = 0.02;
         for k in 0..(trajectory.cycle_s() / dt) as u64 {
-            let s = sim.sample(&trajectory.truth(k as f64 * dt), dt);
+            let truth = trajectory.truth(k as f64 * dt);
+            let (forward, yaw_rate) = (
+                (truth.attitude.inverse() * truth.velocity_m_s).x,
+                truth.angular_rate_rad_s.z,
+            );
+            let half = 0.5 * yaw_rate * sim.track_m;
+            if k > 0 {
+                let (left, right) = ((forward - half) * scale.0, (forward + half) * scale.1);
+                expected_heading += (right - left) / nominal.track_m * dt;
+                let per_wheel = settings.slip_sigma * dt / nominal.track_m;
+                slip_variance += per_wheel * per_wheel * (left * left + right * right);
+            }
+            let s = sim.sample(&truth, dt);
             distance += s.forward_speed_m_s * dt;
             heading += s.yaw_rate_rad_s * dt;
+            path += truth.velocity_m_s.norm() * dt;
         }
         let end = trajectory.truth(trajectory.cycle_s() - dt);
-        // The path is a little over 80 m; the radius errors are a few tenths of a per cent.
-        assert!(distance > 70.0, "{distance}");
+        // The radius error (0.1 %), slip (0.5 %) and whole ticks keep the wheels' distance
+        // within a per cent of the path.
+        assert!(path > 10.0, "{path}");
+        assert!(
+            (distance - path).abs() < 0.01 * path,
+            "{distance} m against {path} m"
+        );
+        // The heading drifts from the net turn by what the radius and track errors make it
+        // (odometry's systematic error); slip adds a random walk (bounded here at 4 sigma) and
+        // whole ticks at most one count per wheel.
         let net = end.euler_rad.z;
-        assert!((heading - net).abs() < 0.05, "{heading} against {net}");
+        let tick_m = std::f64::consts::TAU * nominal.wheel_radius_m / nominal.ticks_per_rev as f64;
+        let bound = 4.0 * slip_variance.sqrt() + 2.0 * tick_m / nominal.track_m;
+        assert!(
+            (heading - expected_heading).abs() < bound,
+            "{heading} against {expected_heading} ± {bound} (net turn {net})"
+        );
+        assert!(
+            (heading - net).abs() > 1e-4,
+            "the radius and track errors left no trace"
+        );
     }
 }

@@ -53,9 +53,9 @@ fn the_same_seed_writes_the_same_file() {
     );
     assert!(a_bytes == b_bytes, "same seed, different files");
     assert!(a_bytes != c_bytes, "another seed, the same file");
-    // The embedded default's five simulated sensors: 200 + 50 + 10 + 10 + 5 Hz for 5 s.
+    // The embedded default's six simulated sensors: 200 + 50 + 10 + 10 + 5 + 50 Hz for 5 s.
     let records = read_sim_csv(&a).unwrap();
-    assert_eq!(records.len(), 5 * 275);
+    assert_eq!(records.len(), 5 * 325);
     assert_eq!(
         records
             .iter()
