@@ -341,6 +341,9 @@ fn up(args: UpArgs) -> Result<ExitCode, Failure> {
     // The last table stays where it is; what follows prints below it.
     console::global().release();
     log_bus.stop();
+    // Once more after the last node (up's own) left: a child killed during the stop may have
+    // been listed as alive a moment ago.
+    nodes::remove_dead(&setup.iox_config);
     shmfusion_runtime::bus::remove_unused_domain_segment(&setup.iox_config);
 
     let summary = summary(

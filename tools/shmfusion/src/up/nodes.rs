@@ -8,15 +8,26 @@ pub fn alive(config: &Config) -> anyhow::Result<Vec<String>> {
     Ok(shmfusion_runtime::bus::alive_nodes(config)?)
 }
 
-/// Removes what dead nodes of the pipeline left behind (a child that was killed).
+/// Removes what dead nodes of the pipeline left behind (a child that was killed). A node whose
+/// process was killed a moment ago may still be listed half-gone: the listing is repeated
+/// (a few times, 50 ms apart) until it shows no dead node.
 pub fn remove_dead(config: &Config) {
-    let _ = Node::<ipc::Service>::list(config, |state| {
-        if let NodeState::Dead(view) = state {
-            if let Err(e) = view.blocking_remove_stale_resources(std::time::Duration::from_secs(1))
-            {
-                tracing::warn!("cannot remove a dead node's resources: {e:?}");
+    for _ in 0..5 {
+        let mut found = false;
+        let _ = Node::<ipc::Service>::list(config, |state| {
+            if let NodeState::Dead(view) = state {
+                found = true;
+                if let Err(e) =
+                    view.blocking_remove_stale_resources(std::time::Duration::from_secs(1))
+                {
+                    tracing::warn!("cannot remove a dead node's resources: {e:?}");
+                }
             }
+            CallbackProgression::Continue
+        });
+        if !found {
+            return;
         }
-        CallbackProgression::Continue
-    });
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
 }
