@@ -1,18 +1,12 @@
 //! The complementary filter (§5.3, eq. 5.18) behind the engine's interface: every IMU sample is
 //! one filter step, with the newest magnetometer field if it is recent enough.
 
-use nalgebra::UnitQuaternion;
-
 use crate::complementary::{ComplementaryFilter, ComplementarySettings, Euler};
 use crate::engine::estimate::Estimate;
 use crate::engine::estimator::{ComplementaryConfig, Estimator, Handled};
 use crate::engine::sample::{ImuSample, MagSample, Sample};
 
-/// The longest a state is carried forward past its newest IMU sample, s.
-const MAX_EXTRAPOLATION_S: f64 = 0.05;
-
-/// A magnetometer field older than this (relative to the IMU sample) is not used for yaw, s.
-const MAG_MAX_AGE_S: f64 = 0.1;
+use super::newest::{carried_to, field_for};
 
 pub struct Complementary {
     filter: ComplementaryFilter,
@@ -59,10 +53,7 @@ impl Estimator for Complementary {
     fn handle(&mut self, sample: &Sample) -> Handled {
         match sample {
             Sample::Imu(imu) => {
-                let mag = self
-                    .newest_mag
-                    .filter(|m| (imu.t_s - m.t_s).abs() <= MAG_MAX_AGE_S)
-                    .map(|m| m.field_ut);
+                let mag = field_for(self.newest_mag, imu);
                 if self.filter.update(
                     imu.t_s,
                     &imu.specific_force,
@@ -85,13 +76,12 @@ impl Estimator for Complementary {
     }
 
     /// The filter's attitude refers to the newest IMU sample; it is carried forward to the tick
-    /// with that sample's bias-corrected rate (at most `MAX_EXTRAPOLATION_S`), so every estimate refers to
+    /// with that sample's bias-corrected rate (at most `newest::MAX_EXTRAPOLATION_S`), so every estimate refers to
     /// its own tick time.
     fn estimate(&mut self, t_s: f64) -> Option<Estimate> {
         let imu = self.newest_imu?;
-        let ahead_s = (t_s - imu.t_s).clamp(0.0, MAX_EXTRAPOLATION_S);
         let rate = imu.angular_rate - self.filter.bias();
-        let q = self.filter.attitude() * UnitQuaternion::from_scaled_axis(rate * ahead_s);
+        let q = carried_to(self.filter.attitude(), &rate, &imu, t_s);
         let mut estimate = Estimate::attitude_only(t_s, Euler::of(&q), rate);
         estimate.set_acceleration_from(&imu.specific_force, self.gravity_m_s2);
         if let Some(variance) = self.attitude_variance {

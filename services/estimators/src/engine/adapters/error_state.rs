@@ -15,9 +15,6 @@ use crate::engine::estimator::{Estimator, Handled};
 use crate::engine::sample::{GnssSample, MagSample, OdometrySample, Sample};
 use crate::error_state::{ErrorStateEkf, ErrorStateSettings};
 
-/// A magnetometer field older than this is not used to align the heading, s.
-const MAG_MAX_AGE_S: f64 = 0.1;
-
 /// Wheel odometry older than this says nothing about whether the body moves now, s.
 const ODOMETRY_MAX_AGE_S: f64 = 0.1;
 /// Wheels turning faster than this (rim speed, m/s) move the body: a few encoder counts per
@@ -69,10 +66,7 @@ impl ErrorStateAdapter {
         let previous = self.steps.newest().copied();
         let dt = self.steps.step(imu);
         let Some(dt) = dt else {
-            let mag = self
-                .newest_mag
-                .filter(|m| (imu.t_s - m.t_s).abs() <= MAG_MAX_AGE_S)
-                .map(|m| m.field_ut);
+            let mag = super::newest::field_for(self.newest_mag, imu);
             return match self.filter.align(&imu.specific_force, mag.as_ref()) {
                 Ok(()) => Handled::Used,
                 Err(_) => {

@@ -7,3 +7,4 @@ pub mod gravity_kf;
 mod imu_steps;
 pub mod lns;
 pub mod mekf;
+mod newest;

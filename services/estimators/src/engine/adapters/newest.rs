@@ -1,0 +1,31 @@
+//! What the attitude adapters share about their newest samples: which magnetometer field goes
+//! with an IMU sample, and how far an attitude is carried forward past its IMU sample.
+
+use nalgebra::{UnitQuaternion, Vector3};
+
+use crate::engine::sample::{ImuSample, MagSample};
+
+/// The longest a state is carried forward past its newest IMU sample, s.
+pub const MAX_EXTRAPOLATION_S: f64 = 0.05;
+
+/// A magnetometer field older than this (relative to the IMU sample) is not used, s.
+pub const MAG_MAX_AGE_S: f64 = 0.1;
+
+/// The field of `newest` if it is recent enough to be used with `imu`.
+pub fn field_for(newest: Option<MagSample>, imu: &ImuSample) -> Option<Vector3<f64>> {
+    newest
+        .filter(|m| (imu.t_s - m.t_s).abs() <= MAG_MAX_AGE_S)
+        .map(|m| m.field_ut)
+}
+
+/// `attitude` (at `imu`'s time) carried forward to `t_s` at the bias-corrected `rate`, for at
+/// most [`MAX_EXTRAPOLATION_S`]: so every estimate refers to its own tick time.
+pub fn carried_to(
+    attitude: UnitQuaternion<f64>,
+    rate: &Vector3<f64>,
+    imu: &ImuSample,
+    t_s: f64,
+) -> UnitQuaternion<f64> {
+    let ahead_s = (t_s - imu.t_s).clamp(0.0, MAX_EXTRAPOLATION_S);
+    attitude * UnitQuaternion::from_scaled_axis(rate * ahead_s)
+}
