@@ -95,6 +95,9 @@ pub enum SerialFormat {
     Device(DeviceScale),
     /// NMEA 0183 from a GNSS receiver.
     Nmea,
+    /// A wheel-encoder board's `$ODO,<t_ms>,<left>,<right>` lines, read with the sensor's
+    /// wheel geometry.
+    Encoders,
 }
 
 impl SerialFormat {
@@ -102,6 +105,7 @@ impl SerialFormat {
         match self {
             SerialFormat::Device(_) => "device",
             SerialFormat::Nmea => "nmea",
+            SerialFormat::Encoders => "encoders",
         }
     }
 }
@@ -417,7 +421,7 @@ fn serial(table: &Section<'_>, kind: SensorKind) -> Result<SerialSettings> {
                 )
             })?,
     };
-    let (field, name) = table.required_string("format", "(device or nmea)")?;
+    let (field, name) = table.required_string("format", "(device, nmea or encoders)")?;
     let format = match name {
         "device" => {
             check_kind(
@@ -434,10 +438,21 @@ fn serial(table: &Section<'_>, kind: SensorKind) -> Result<SerialSettings> {
             scale(table, name)?;
             SerialFormat::Nmea
         }
+        "encoders" => {
+            check_kind(
+                &field,
+                table,
+                kind,
+                &[SensorKind::Odometry],
+                "an encoder line",
+            )?;
+            scale(table, name)?;
+            SerialFormat::Encoders
+        }
         _ => {
             return Err(field.error(
                 &table.doc,
-                format!("unknown format `{name}` (expected device or nmea)"),
+                format!("unknown format `{name}` (expected device, nmea or encoders)"),
             ))
         }
     };
@@ -573,7 +588,7 @@ impl SourceTable {
                 };
                 match &s.format {
                     SerialFormat::Device(scale) => table.with_scale(scale),
-                    SerialFormat::Nmea => table,
+                    SerialFormat::Nmea | SerialFormat::Encoders => table,
                 }
             }
             DeviceSource::I2c(i) => SourceTable {

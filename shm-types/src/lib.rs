@@ -57,6 +57,7 @@ mod fused;
 mod header;
 mod health;
 mod log_line;
+mod registry;
 pub mod rules;
 mod sensors;
 mod truth;
@@ -72,7 +73,8 @@ pub use health::{
     CorruptCounts, HealthEntry, HealthReport, HealthState, ReportTrigger, MAX_HEALTH_ENTRIES,
 };
 pub use log_line::{LogLevel, LogLine, LOG_FILE_BYTES, LOG_MESSAGE_BYTES};
+pub use registry::{SensorKind, SensorPayload, SensorSample};
 pub use sensors::{
-    ClimateSample, FixKind, GnssFix, ImuSample, MagSample, OdometrySample, RangeSample, SensorKind,
+    ClimateSample, FixKind, GnssFix, ImuSample, MagSample, OdometrySample, RangeSample,
 };
 pub use truth::TruthSample;

@@ -5,7 +5,7 @@ use std::time::Duration;
 
 use shm_types::Channel;
 use shm_types::{ImuSample, MagSample};
-use shmfusion_formats::{Format, Record};
+use shmfusion_formats::{Format, SensorSample};
 use shmfusion_runtime::{Bus, Subscriber};
 use shmfusion_tests::sources::{collect, wait_for_service, xio_file};
 use shmfusion_tests::{leftovers, unique_prefix, write_config, Started};
@@ -20,7 +20,11 @@ fn replay_process(name: &str, kind: &str, table: &str) -> String {
 }
 
 /// Every recorded sample with its payload as read from the file.
-fn recorded<T>(path: &std::path::Path, format: &Format, pick: fn(Record) -> Option<T>) -> Vec<T> {
+fn recorded<T>(
+    path: &std::path::Path,
+    format: &Format,
+    pick: fn(SensorSample) -> Option<T>,
+) -> Vec<T> {
     shmfusion_formats::open(path, format)
         .unwrap()
         .map(|r| r.unwrap())
@@ -115,11 +119,11 @@ fn xio_recording_is_published_completely_by_imu_and_magnetometer_drivers() {
     // Sample for sample the file's values, with the file's time steps to the nanosecond, and
     // both drivers on the same time base.
     let file_imu = recorded(&xio, &Format::Xio, |r| match r {
-        Record::Imu(s) => Some(s),
+        SensorSample::Imu(s) => Some(s),
         _ => None,
     });
     let file_mag = recorded(&xio, &Format::Xio, |r| match r {
-        Record::Magnetometer(s) => Some(s),
+        SensorSample::Magnetometer(s) => Some(s),
         _ => None,
     });
     let offset = imu_samples[0].header.sample_ns - file_imu[0].header.sample_ns;
@@ -197,7 +201,7 @@ fn an_mcap_log_is_republished_sample_for_sample_with_its_timing() {
         String::from_utf8_lossy(&out.stderr)
     );
     let logged = recorded(&log, &Format::Mcap, |r| match r {
-        Record::Imu(s) => Some(s),
+        SensorSample::Imu(s) => Some(s),
         _ => None,
     });
     assert!(logged.len() > 150, "{} samples logged", logged.len());

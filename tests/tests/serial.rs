@@ -238,3 +238,48 @@ fn nmea_sentences_with_bad_checksums_and_garbage() {
     bus.close();
     assert!(leftovers(&prefix).is_empty(), "{:?}", leftovers(&prefix));
 }
+
+#[test]
+fn encoder_lines_become_odometry_with_bad_lines_counted() {
+    let Attached {
+        prefix,
+        dir: _dir,
+        pty,
+        driver,
+        bus,
+        sub,
+        ..
+    } = attach::<shm_types::OdometrySample>("odo", "odometry", Channel::Odometry, "encoders");
+
+    // The default geometry: 50 mm wheels, 1024 counts per revolution. Every 20 ms on the
+    // board's clock the left wheel advances 16 counts and the right 32.
+    let good = |i: i64| format!("$ODO,{},{},{}\r\n", 1000 + 20 * i, 16 * i, 32 * i);
+    pty.write(good(0).as_bytes());
+    pty.write(b"$ODO,1010,5\r\n"); // field count
+    pty.write(b"$ODO,1010,5,x\r\n"); // value
+    pty.write(b"$GPGGA,1,2,3\r\n"); // another device's line
+    pty.write(good(1).as_bytes());
+    pty.write(good(2).as_bytes());
+    let samples = collect(&sub, 3, WAIT);
+    assert_eq!(samples.len(), 3, "{samples:?}");
+    let tick = std::f64::consts::TAU * 0.05 / 1024.0;
+    let (left, right) = (16.0 * tick / 0.02, 32.0 * tick / 0.02);
+    for s in &samples[1..] {
+        assert!((s.left_speed_m_s - left).abs() < 1e-9, "{s:?}");
+        assert!((s.right_speed_m_s - right).abs() < 1e-9, "{s:?}");
+        assert!(
+            (s.yaw_rate_rad_s - (right - left) / 0.30).abs() < 1e-9,
+            "{s:?}"
+        );
+    }
+    assert_eq!((samples[2].left_ticks, samples[2].right_ticks), (32, 64));
+    let (_, counts) = stop_and_count(driver);
+    assert_eq!(counts["published"], 3, "{counts}");
+    assert_eq!(
+        counts["bad_by_kind"], "field_count=1 value=1 format=1",
+        "{counts}"
+    );
+    drop(sub);
+    bus.close();
+    assert!(leftovers(&prefix).is_empty(), "{:?}", leftovers(&prefix));
+}

@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 
 use mcap::records::MessageHeader;
 use shm_types::{FixKind, GnssFix, Header, ImuSample, RangeSample};
-use shmfusion_formats::{open, Format, Record};
+use shmfusion_formats::{open, Format, SensorSample};
 use shmfusion_record::{outputs, Encoder, UnixClock};
 use shmfusion_runtime::any_subscriber::AnySample;
 use shmfusion_runtime::topology::PublishedChannel;
@@ -115,12 +115,12 @@ fn logged_sensor_samples_read_back_exactly() {
     writer.finish().unwrap();
     drop(writer);
 
-    let read: Vec<Record> = open(&path, &Format::Mcap)
+    let read: Vec<SensorSample> = open(&path, &Format::Mcap)
         .unwrap()
         .map(|r| r.unwrap())
         .collect();
     assert_eq!(read.len(), 3, "the well-known messages are not samples");
-    let (Record::Imu(imu), AnySample::Imu(logged)) = (&read[0], &samples[0].1) else {
+    let (SensorSample::Imu(imu), AnySample::Imu(logged)) = (&read[0], &samples[0].1) else {
         panic!("{:?}", read[0])
     };
     assert_eq!(imu.header, logged.header);
@@ -130,12 +130,13 @@ fn logged_sensor_samples_read_back_exactly() {
     );
     assert_eq!(imu.angular_rate_rad_s, logged.angular_rate_rad_s);
     assert!(imu.temperature_c.is_nan());
-    let (Record::Ultrasonic(range), AnySample::Ultrasonic(logged)) = (&read[1], &samples[1].1)
+    let (SensorSample::Ultrasonic(range), AnySample::Ultrasonic(logged)) =
+        (&read[1], &samples[1].1)
     else {
         panic!("{:?}", read[1])
     };
     assert_eq!(range, logged);
-    let (Record::Gnss(fix), AnySample::Gnss(logged)) = (&read[2], &samples[2].1) else {
+    let (SensorSample::Gnss(fix), AnySample::Gnss(logged)) = (&read[2], &samples[2].1) else {
         panic!("{:?}", read[2])
     };
     assert_eq!(fix.fix_kind, FixKind::Differential as u32);

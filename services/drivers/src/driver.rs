@@ -1,6 +1,6 @@
 //! The loop every driver runs.
 
-use shm_types::{Payload, TruthSample};
+use shm_types::{Payload, SensorPayload, TruthSample};
 use shmfusion_runtime::clock::monotonic_ns;
 use shmfusion_runtime::schedule::Due;
 use shmfusion_runtime::{ProcessContext, Publisher, Schedule};
@@ -137,7 +137,9 @@ pub fn main(kind: shmfusion_config::SensorKind) -> std::process::ExitCode {
         match settings.device.clone() {
             None => run_sim(context, kind, settings),
             Some(DeviceSource::Replay(replay)) => crate::replay::run(context, kind, &replay),
-            Some(DeviceSource::Serial(serial)) => crate::serial::run(context, kind, &serial),
+            Some(DeviceSource::Serial(serial)) => {
+                crate::serial::run(context, kind, &serial, settings.wheels)
+            }
             Some(DeviceSource::I2c(i2c)) => crate::i2c::run(context, &i2c),
         }
     })
@@ -149,7 +151,6 @@ fn run_sim(
     kind: shmfusion_config::SensorKind,
     settings: shmfusion_config::SensorSettings,
 ) -> anyhow::Result<()> {
-    use shm_types::{ClimateSample, GnssFix, ImuSample, MagSample, OdometrySample, RangeSample};
     use shmfusion_config::{sensor_channel, SensorKind};
 
     // The configuration pairs presets with their kinds; this guards hand-built settings, so
@@ -170,22 +171,18 @@ fn run_sim(
         settings.rate_hz,
         context.epoch_ns,
     );
-    match kind {
-        SensorKind::Imu => {
-            let truth = Publisher::<TruthSample>::create(&context.bus)?;
-            tracing::info!(service = truth.service(), "publishing the simulated truth");
-            run_source::<ImuSample>(context, source, Some(truth))
-        }
-        SensorKind::Magnetometer => run_source::<MagSample>(context, source, None),
-        SensorKind::Climate => run_source::<ClimateSample>(context, source, None),
-        SensorKind::Ultrasonic => run_source::<RangeSample>(context, source, None),
-        SensorKind::Gnss => run_source::<GnssFix>(context, source, None),
-        SensorKind::Odometry => run_source::<OdometrySample>(context, source, None),
-    }
+    let truth = if kind == SensorKind::Imu {
+        let truth = Publisher::<TruthSample>::create(&context.bus)?;
+        tracing::info!(service = truth.service(), "publishing the simulated truth");
+        Some(truth)
+    } else {
+        None
+    };
+    shm_types::with_sensor_type!(kind, T => run_source::<T>(context, source, truth))
 }
 
 /// Publishes the simulated samples of payload `T`, and the truth at each when `truth` is given.
-fn run_source<T: Payload + shmfusion_sim::FromMeasurement>(
+fn run_source<T: SensorPayload>(
     context: ProcessContext,
     mut source: SimSource,
     mut truth: Option<Publisher<TruthSample>>,
@@ -198,7 +195,7 @@ fn run_source<T: Payload + shmfusion_sim::FromMeasurement>(
                 tracing::error!("cannot publish the truth: {e}");
             }
         }
-        T::from_measurement(measurement).expect("the preset's channel was checked")
+        *T::from_sample(&measurement).expect("the preset's channel was checked")
     })
 }
 

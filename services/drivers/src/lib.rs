@@ -7,8 +7,8 @@
 pub mod bad_input;
 pub mod driver;
 pub mod i2c;
-pub mod record_publisher;
 pub mod replay;
+pub mod sensor_publisher;
 pub mod serial;
 pub mod sim;
 pub mod stall;

@@ -9,7 +9,7 @@
 
 use shm_types::TruthSample;
 use shmfusion_config::SimSettings;
-use shmfusion_sim::{Measurement, SimSensor, Trajectory, Truth};
+use shmfusion_sim::{SensorSample, SimSensor, Trajectory, Truth};
 
 /// Seconds from the motion epoch to `t_ns`.
 pub fn motion_time(epoch_ns: u64, t_ns: u64) -> f64 {
@@ -45,7 +45,7 @@ impl SimSource {
     }
 
     /// The sample acquired at `t_ns` (`CLOCK_MONOTONIC`) and the truth at that instant.
-    pub fn acquire(&mut self, t_ns: u64) -> (Measurement, Truth) {
+    pub fn acquire(&mut self, t_ns: u64) -> (SensorSample, Truth) {
         let dt = match self.last_ns {
             Some(last) if t_ns > last => (t_ns - last) as f64 * 1e-9,
             _ => self.nominal_period_s,
@@ -106,7 +106,7 @@ mod tests {
         let (_, a) = imu.acquire(t);
         let (m, b) = mag.acquire(t);
         assert_eq!(a, b);
-        let Measurement::Magnetometer(m) = m else {
+        let SensorSample::Magnetometer(m) = m else {
             panic!()
         };
         let expected = Scenario::Tilt.trajectory(1).truth(motion_time(epoch, t));

@@ -6,7 +6,7 @@
 use nalgebra::Vector3;
 use shmfusion_estimators::attitude::wrap_pi;
 use shmfusion_estimators::error_state::{ErrorStateEkf, ErrorStateSettings, Rejected};
-use shmfusion_sim::{Measurement, Preset, RigSensor, Scenario, Simulation};
+use shmfusion_sim::{Preset, RigSensor, Scenario, SensorSample, Simulation};
 
 /// Largest roll/pitch error, RMS roll/pitch error and largest yaw error (degrees) after the
 /// initial 5 s rest, for one seed.
@@ -28,7 +28,7 @@ fn run(seed: u64) -> (f64, f64, f64) {
     let (mut max_tilt, mut tilt_squares, mut max_yaw, mut count) = (0.0f64, 0.0, 0.0f64, 0u32);
     for record in simulation {
         match record.measurement {
-            Measurement::Imu(imu) => {
+            SensorSample::Imu(imu) => {
                 let accel = Vector3::from(imu.specific_force_m_s2);
                 let gyro = Vector3::from(imu.angular_rate_rad_s);
                 if record.t_ns == 0 {
@@ -63,7 +63,7 @@ fn run(seed: u64) -> (f64, f64, f64) {
                     }
                 }
             }
-            Measurement::Magnetometer(mag) => {
+            SensorSample::Magnetometer(mag) => {
                 match filter.update_magnetometer(&Vector3::from(mag.field_ut)) {
                     Ok(_) | Err(Rejected::Gated { .. }) => {}
                     Err(e) => panic!("magnetometer refused: {e}"),

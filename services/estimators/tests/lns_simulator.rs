@@ -9,7 +9,7 @@ use nalgebra::Vector3;
 use shmfusion_estimators::calibration::seed;
 use shmfusion_estimators::lns::model::Kinematics;
 use shmfusion_estimators::lns::{LnsFilter, LnsSettings};
-use shmfusion_sim::{Measurement, Preset, Scenario, SimSensor};
+use shmfusion_sim::{Preset, Scenario, SensorSample, SimSensor};
 
 const RATE_HZ: f64 = 100.0;
 const REST_S: f64 = 5.0;
@@ -32,7 +32,7 @@ fn run(scenario: Scenario, seed_number: u64, kinematics: Kinematics) -> (f64, f6
     for i in 0..=steps {
         let t = i as f64 * dt;
         let truth = trajectory.truth(t);
-        let Measurement::Imu(sample) = imu.sample(&truth, dt) else {
+        let SensorSample::Imu(sample) = imu.sample(&truth, dt) else {
             unreachable!("an IMU preset gives IMU samples")
         };
         let f = accel_model.correct(

@@ -16,7 +16,7 @@ use shmfusion_estimators::engine::{
 use shmfusion_estimators::error_state::ErrorStateSettings;
 use shmfusion_estimators::lns::ground::GroundLnsSettings;
 use shmfusion_estimators::lns::LnsModel;
-use shmfusion_sim::{Measurement, Preset, RigSensor, Scenario, Simulation};
+use shmfusion_sim::{Preset, RigSensor, Scenario, SensorSample, Simulation};
 
 const DURATION_S: f64 = 300.0;
 /// The configuration's default site (50.21° N, 180 m) has about this gravity; the simulator
@@ -50,15 +50,15 @@ fn engine() -> Engine {
     Engine::new(&settings).expect("valid engine settings")
 }
 
-fn sample(t_s: f64, measurement: &Measurement) -> Option<Sample> {
+fn sample(t_s: f64, measurement: &SensorSample) -> Option<Sample> {
     match measurement {
-        Measurement::Imu(imu) => Some(Sample::Imu(ImuSample {
+        SensorSample::Imu(imu) => Some(Sample::Imu(ImuSample {
             t_s,
             specific_force: Vector3::from(imu.specific_force_m_s2),
             angular_rate: Vector3::from(imu.angular_rate_rad_s),
             temperature_c: imu.temperature_c,
         })),
-        Measurement::Odometry(o) => Some(Sample::Odometry(OdometrySample {
+        SensorSample::Odometry(o) => Some(Sample::Odometry(OdometrySample {
             t_s,
             left_speed_m_s: o.left_speed_m_s,
             right_speed_m_s: o.right_speed_m_s,

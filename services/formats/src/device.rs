@@ -20,7 +20,7 @@ use shm_types::{ImuSample, MagSample};
 
 use crate::error::LineError;
 use crate::fields::Fields;
-use crate::record::{header_at, seconds_to_ns, Record};
+use crate::record::{header_at, seconds_to_ns, SensorSample};
 use crate::text_file::LineFormat;
 
 /// The fields of a device line.
@@ -112,14 +112,14 @@ pub struct DeviceFormat {
 }
 
 impl LineFormat for DeviceFormat {
-    fn parse(&mut self, line: &str, out: &mut VecDeque<Record>) -> Result<(), LineError> {
+    fn parse(&mut self, line: &str, out: &mut VecDeque<SensorSample>) -> Result<(), LineError> {
         // A recorded serial capture may start with the board's banner or the column names.
         if is_column_names(line) {
             return Ok(());
         }
         let reading = parse_line(line, &self.scale)?;
-        out.push_back(Record::Imu(reading.imu));
-        out.push_back(Record::Magnetometer(reading.mag));
+        out.push_back(SensorSample::Imu(reading.imu));
+        out.push_back(SensorSample::Magnetometer(reading.mag));
         Ok(())
     }
 }

@@ -2,10 +2,10 @@
 //! and the body frame (FLU), with their sample times. Pure: files in, payloads out, no IPC.
 //!
 //! ```no_run
-//! use shmfusion_formats::{open, Format, Record};
+//! use shmfusion_formats::{open, Format, SensorSample};
 //! for item in open("sensor_data.csv".as_ref(), &Format::Xio)? {
 //!     match item {
-//!         Ok(Record::Imu(imu)) => println!("{} {:?}", imu.header.sample_ns, imu.angular_rate_rad_s),
+//!         Ok(SensorSample::Imu(imu)) => println!("{} {:?}", imu.header.sample_ns, imu.angular_rate_rad_s),
 //!         Ok(_) => {}
 //!         Err(e) => eprintln!("{e}"), // one bad line; reading goes on
 //!     }
@@ -50,7 +50,7 @@ pub use error::{FormatError, LineError, Position, Problem};
 pub use nmea::NmeaSettings;
 pub use odometry::Wheels;
 pub use ordered::{TimeOrdered, DEFAULT_HORIZON_NS};
-pub use record::Record;
+pub use record::SensorSample;
 pub use sniff::{sniff, Content};
 pub use time_step::MAX_TIME_STEP_NS;
 
@@ -68,7 +68,7 @@ pub enum Format {
 }
 
 /// The records of a file, one `Result` per record or bad line.
-pub type Records = Box<dyn Iterator<Item = Result<Record, FormatError>> + Send>;
+pub type Records = Box<dyn Iterator<Item = Result<SensorSample, FormatError>> + Send>;
 
 /// Opens `path` as `format`. Fails only when the file cannot be opened; everything else is an
 /// `Err` item of the iteration.

@@ -38,7 +38,7 @@ use shm_types::{
 };
 
 use crate::error::{FormatError, LineError, Position, Problem};
-use crate::record::Record;
+use crate::record::SensorSample;
 use crate::time_step::{Step, TimeSteps};
 
 /// Bytes handed to the MCAP reader at once, whatever it asks for.
@@ -112,7 +112,7 @@ impl Declared {
     }
 
     /// One record (not a chunk): the sensor sample it is, if it is one.
-    fn handle(&mut self, opcode: u8, data: &[u8]) -> Result<Option<Record>, Problematic> {
+    fn handle(&mut self, opcode: u8, data: &[u8]) -> Result<Option<SensorSample>, Problematic> {
         match opcode {
             op::SCHEMA => {
                 let (id, name) =
@@ -367,7 +367,7 @@ impl McapLog {
     }
 
     /// The next sensor sample, `Ok(None)` at the end.
-    fn step(&mut self) -> Result<Option<Record>, Problematic> {
+    fn step(&mut self) -> Result<Option<SensorSample>, Problematic> {
         loop {
             // The current chunk's records first.
             while let Some(next) = self.chunk.next() {
@@ -413,7 +413,7 @@ impl McapLog {
 }
 
 impl Iterator for McapLog {
-    type Item = Result<Record, FormatError>;
+    type Item = Result<SensorSample, FormatError>;
 
     fn next(&mut self) -> Option<Self::Item> {
         if self.done {
@@ -530,7 +530,7 @@ fn float(value: &Value, path: &str) -> Result<f64, LineError> {
     }
 }
 
-fn decode(schema: SensorSchema, data: &[u8]) -> Result<Record, LineError> {
+fn decode(schema: SensorSchema, data: &[u8]) -> Result<SensorSample, LineError> {
     let value: Value = serde_json::from_slice(data)
         .map_err(|e| LineError::line(Problem::Format, format!("not JSON: {e}")))?;
     let o = Object {
@@ -539,23 +539,23 @@ fn decode(schema: SensorSchema, data: &[u8]) -> Result<Record, LineError> {
     };
     let header = o.header()?;
     Ok(match schema {
-        SensorSchema::Imu => Record::Imu(ImuSample {
+        SensorSchema::Imu => SensorSample::Imu(ImuSample {
             header,
             specific_force_m_s2: o.floats3("specific_force_m_s2")?,
             angular_rate_rad_s: o.floats3("angular_rate_rad_s")?,
             temperature_c: o.float("temperature_c")?,
         }),
-        SensorSchema::Magnetometer => Record::Magnetometer(MagSample {
+        SensorSchema::Magnetometer => SensorSample::Magnetometer(MagSample {
             header,
             field_ut: o.floats3("field_ut")?,
         }),
-        SensorSchema::Climate => Record::Climate(ClimateSample {
+        SensorSchema::Climate => SensorSample::Climate(ClimateSample {
             header,
             temperature_c: o.float("temperature_c")?,
             pressure_pa: o.float("pressure_pa")?,
             humidity_percent: o.float("humidity_percent")?,
         }),
-        SensorSchema::Ultrasonic => Record::Ultrasonic(RangeSample {
+        SensorSchema::Ultrasonic => SensorSample::Ultrasonic(RangeSample {
             header,
             echo_count: o.unsigned("echo_count")?,
             counter_period_s: o.float("counter_period_s")?,
@@ -564,7 +564,7 @@ fn decode(schema: SensorSchema, data: &[u8]) -> Result<Record, LineError> {
             valid: o.bool("valid")?,
             reserved: [0; 7],
         }),
-        SensorSchema::Gnss => Record::Gnss(GnssFix {
+        SensorSchema::Gnss => SensorSample::Gnss(GnssFix {
             header,
             latitude_rad: o.float("latitude_rad")?,
             longitude_rad: o.float("longitude_rad")?,
@@ -580,7 +580,7 @@ fn decode(schema: SensorSchema, data: &[u8]) -> Result<Record, LineError> {
             },
             satellites: o.u32("satellites")?,
         }),
-        SensorSchema::Odometry => Record::Odometry(OdometrySample {
+        SensorSchema::Odometry => SensorSample::Odometry(OdometrySample {
             header,
             left_ticks: o.signed("left_ticks")?,
             right_ticks: o.signed("right_ticks")?,

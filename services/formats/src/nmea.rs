@@ -25,7 +25,7 @@ use std::collections::VecDeque;
 use shm_types::{FixKind, GnssFix};
 
 use crate::error::{quote, LineError, Problem};
-use crate::record::{header_at, Record};
+use crate::record::{header_at, SensorSample};
 use crate::text_file::LineFormat;
 
 /// Longest sentence NMEA 0183 allows, `$` to `\n` included.
@@ -493,7 +493,7 @@ impl NmeaFormat {
 }
 
 impl LineFormat for NmeaFormat {
-    fn parse(&mut self, line: &str, out: &mut VecDeque<Record>) -> Result<(), LineError> {
+    fn parse(&mut self, line: &str, out: &mut VecDeque<SensorSample>) -> Result<(), LineError> {
         let sentence = parse_sentence(line)?;
         if let Some(mut fix) = self.assembler.push(&sentence) {
             let mut t = fix.header.sample_ns.saturating_add(self.day_offset_ns);
@@ -503,7 +503,7 @@ impl LineFormat for NmeaFormat {
             }
             self.last_ns = Some(t);
             fix.header.sample_ns = t;
-            out.push_back(Record::Gnss(fix));
+            out.push_back(SensorSample::Gnss(fix));
         }
         Ok(())
     }

@@ -11,7 +11,7 @@ use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
 use crate::error::FormatError;
-use crate::record::Record;
+use crate::record::SensorSample;
 
 /// Look-ahead that covers the logger's batching (it drains every channel at least every few
 /// hundred milliseconds).
@@ -20,7 +20,7 @@ pub const DEFAULT_HORIZON_NS: u64 = 2_000_000_000;
 /// A record in the heap, ordered by time, then by arrival (stable for equal times).
 struct Pending {
     key: (u64, u64),
-    record: Record,
+    record: SensorSample,
 }
 
 impl PartialEq for Pending {
@@ -52,7 +52,7 @@ pub struct TimeOrdered<I> {
     inner_done: bool,
 }
 
-impl<I: Iterator<Item = Result<Record, FormatError>>> TimeOrdered<I> {
+impl<I: Iterator<Item = Result<SensorSample, FormatError>>> TimeOrdered<I> {
     pub fn new(inner: I, horizon_ns: u64) -> Self {
         TimeOrdered {
             inner,
@@ -81,8 +81,8 @@ impl<I: Iterator<Item = Result<Record, FormatError>>> TimeOrdered<I> {
     }
 }
 
-impl<I: Iterator<Item = Result<Record, FormatError>>> Iterator for TimeOrdered<I> {
-    type Item = Result<Record, FormatError>;
+impl<I: Iterator<Item = Result<SensorSample, FormatError>>> Iterator for TimeOrdered<I> {
+    type Item = Result<SensorSample, FormatError>;
 
     fn next(&mut self) -> Option<Self::Item> {
         while !self.ready() && !self.inner_done {
@@ -115,16 +115,16 @@ mod tests {
     use super::*;
     use shm_types::{ImuSample, MagSample};
 
-    fn imu(t: u64) -> Result<Record, FormatError> {
+    fn imu(t: u64) -> Result<SensorSample, FormatError> {
         let mut s = ImuSample::default();
         s.header.sample_ns = t;
-        Ok(Record::Imu(s))
+        Ok(SensorSample::Imu(s))
     }
 
-    fn mag(t: u64) -> Result<Record, FormatError> {
+    fn mag(t: u64) -> Result<SensorSample, FormatError> {
         let mut s = MagSample::default();
         s.header.sample_ns = t;
-        Ok(Record::Magnetometer(s))
+        Ok(SensorSample::Magnetometer(s))
     }
 
     #[test]

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{FormatError, LineError, Position, Problem};
 use crate::lines::{Line, LineSplitter};
-use crate::record::Record;
+use crate::record::SensorSample;
 use crate::time_step::{Step, TimeSteps};
 
 /// Longest line a text format accepts. The longest legitimate one (an x-io row) is about 110
@@ -23,7 +23,7 @@ pub const MAX_LEADING_BAD_LINES: u64 = 16;
 
 /// One text format: turns a line into zero or more records.
 pub trait LineFormat {
-    fn parse(&mut self, line: &str, out: &mut VecDeque<Record>) -> Result<(), LineError>;
+    fn parse(&mut self, line: &str, out: &mut VecDeque<SensorSample>) -> Result<(), LineError>;
 
     /// After an error of [`LineFormat::parse`]: true when nothing more can be read (the file
     /// is not of this format at all, e.g. a wrong header).
@@ -39,8 +39,8 @@ pub struct TextFile<R, F> {
     reader: R,
     format: F,
     splitter: LineSplitter,
-    pending: VecDeque<Result<Record, FormatError>>,
-    records: VecDeque<Record>,
+    pending: VecDeque<Result<SensorSample, FormatError>>,
+    records: VecDeque<SensorSample>,
     buffer: Vec<u8>,
     steps: TimeSteps,
     /// Records accepted and non-empty lines that gave none, while no record came yet.
@@ -168,7 +168,7 @@ impl<R: Read, F: LineFormat> TextFile<R, F> {
 }
 
 impl<R: Read, F: LineFormat> Iterator for TextFile<R, F> {
-    type Item = Result<Record, FormatError>;
+    type Item = Result<SensorSample, FormatError>;
 
     fn next(&mut self) -> Option<Self::Item> {
         while self.pending.is_empty() && !self.done {

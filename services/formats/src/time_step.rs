@@ -14,7 +14,7 @@ use std::collections::HashMap;
 use shm_types::Channel;
 
 use crate::error::{LineError, Problem};
-use crate::record::Record;
+use crate::record::SensorSample;
 
 /// Longest step between consecutive samples of one stream: a minute. The slowest stream of a
 /// recording (a GNSS receiver at 1 Hz, a logged climate sensor at 10 Hz) is far inside it, and
@@ -49,7 +49,7 @@ fn seconds(ns: u64) -> f64 {
 }
 
 impl TimeSteps {
-    pub fn check(&mut self, record: &Record) -> Step {
+    pub fn check(&mut self, record: &SensorSample) -> Step {
         let t = record.sample_ns();
         let key = (record.channel(), record.header().source_id);
         let Some(stream) = self.streams.get_mut(&key) else {
@@ -106,10 +106,10 @@ mod tests {
     use super::*;
     use shm_types::{ImuSample, MagSample};
 
-    fn imu(t_s: f64) -> Record {
+    fn imu(t_s: f64) -> SensorSample {
         let mut s = ImuSample::default();
         s.header.sample_ns = (t_s * 1e9) as u64;
-        Record::Imu(s)
+        SensorSample::Imu(s)
     }
 
     #[test]
@@ -144,7 +144,7 @@ mod tests {
         steps.check(&imu(1.0));
         let mut mag = MagSample::default();
         mag.header.sample_ns = 500_000_000_000;
-        assert_eq!(steps.check(&Record::Magnetometer(mag)), Step::Accept);
+        assert_eq!(steps.check(&SensorSample::Magnetometer(mag)), Step::Accept);
         assert_eq!(steps.check(&imu(2.0)), Step::Accept);
     }
 }

@@ -19,7 +19,7 @@ use shm_types::{ImuSample, MagSample};
 
 use crate::error::{LineError, Problem};
 use crate::fields::Fields;
-use crate::record::{header_at, seconds_to_ns, Record};
+use crate::record::{header_at, seconds_to_ns, SensorSample};
 use crate::text_file::LineFormat;
 
 /// Standard gravity, the m/s² of one x-io "g".
@@ -48,7 +48,7 @@ pub struct XioFormat {
 }
 
 impl LineFormat for XioFormat {
-    fn parse(&mut self, line: &str, out: &mut VecDeque<Record>) -> Result<(), LineError> {
+    fn parse(&mut self, line: &str, out: &mut VecDeque<SensorSample>) -> Result<(), LineError> {
         if !self.header_seen {
             self.wrong_header = true;
             check_header(line)?;
@@ -57,8 +57,8 @@ impl LineFormat for XioFormat {
             return Ok(());
         }
         let (imu, mag) = parse_row(line)?;
-        out.push_back(Record::Imu(imu));
-        out.push_back(Record::Magnetometer(mag));
+        out.push_back(SensorSample::Imu(imu));
+        out.push_back(SensorSample::Magnetometer(mag));
         Ok(())
     }
 

@@ -8,7 +8,7 @@ use serde::Serialize;
 use shm_types::{
     ClimateSample, GnssFix, Header, ImuSample, MagSample, OdometrySample, RangeSample,
 };
-use shmfusion_formats::{open, open_time_ordered, Format, FormatError, Record};
+use shmfusion_formats::{open, open_time_ordered, Format, FormatError, SensorSample};
 
 fn header(seq: u64, sample_ns: u64) -> Header {
     Header {
@@ -21,31 +21,31 @@ fn header(seq: u64, sample_ns: u64) -> Header {
 }
 
 /// Awkward values: the shortest-round-trip edge cases, negative zero, NaN.
-fn records() -> Vec<Record> {
+fn records() -> Vec<SensorSample> {
     let mut out = Vec::new();
     for i in 0..300u64 {
         let t = 1_000_000_000_000 + i * 5_000_000;
         let x = (i as f64 * 0.1).sin() * 9.80665 + f64::EPSILON;
-        out.push(Record::Imu(ImuSample {
+        out.push(SensorSample::Imu(ImuSample {
             header: header(i, t),
             specific_force_m_s2: [x, -0.0, 1.0 / 3.0],
             angular_rate_rad_s: [1e-300, x / 7.0, std::f64::consts::PI],
             temperature_c: if i % 7 == 0 { f64::NAN } else { 25.0 + x },
         }));
         if i % 4 == 0 {
-            out.push(Record::Magnetometer(MagSample {
+            out.push(SensorSample::Magnetometer(MagSample {
                 header: header(i / 4, t + 1),
                 field_ut: [15.30666, -0.3084283, -41.06782 + x],
             }));
         }
         if i % 20 == 0 {
-            out.push(Record::Climate(ClimateSample {
+            out.push(SensorSample::Climate(ClimateSample {
                 header: header(i / 20, t + 2),
                 temperature_c: 21.5,
                 pressure_pa: 101_325.0 + x,
                 humidity_percent: 40.0,
             }));
-            out.push(Record::Ultrasonic(RangeSample {
+            out.push(SensorSample::Ultrasonic(RangeSample {
                 header: header(i / 20, t + 3),
                 echo_count: 5831 + i,
                 counter_period_s: 1e-6,
@@ -54,7 +54,7 @@ fn records() -> Vec<Record> {
                 valid: i % 40 == 0,
                 reserved: [0; 7],
             }));
-            out.push(Record::Gnss(GnssFix {
+            out.push(SensorSample::Gnss(GnssFix {
                 header: header(i / 20, t + 4),
                 latitude_rad: 0.8412 + x * 1e-9,
                 longitude_rad: 0.5306,
@@ -68,7 +68,7 @@ fn records() -> Vec<Record> {
             }));
         }
         if i % 4 == 2 {
-            out.push(Record::Odometry(OdometrySample {
+            out.push(SensorSample::Odometry(OdometrySample {
                 header: header(i / 4, t + 5),
                 left_ticks: -(i as i64) * 37,
                 right_ticks: i64::MAX - i as i64,
@@ -82,34 +82,34 @@ fn records() -> Vec<Record> {
     out
 }
 
-fn json(record: &Record) -> Vec<u8> {
+fn json(record: &SensorSample) -> Vec<u8> {
     fn to<T: Serialize>(x: &T) -> Vec<u8> {
         serde_json::to_vec(x).unwrap()
     }
     match record {
-        Record::Imu(s) => to(s),
-        Record::Magnetometer(s) => to(s),
-        Record::Climate(s) => to(s),
-        Record::Ultrasonic(s) => to(s),
-        Record::Gnss(s) => to(s),
-        Record::Odometry(s) => to(s),
+        SensorSample::Imu(s) => to(s),
+        SensorSample::Magnetometer(s) => to(s),
+        SensorSample::Climate(s) => to(s),
+        SensorSample::Ultrasonic(s) => to(s),
+        SensorSample::Gnss(s) => to(s),
+        SensorSample::Odometry(s) => to(s),
     }
 }
 
-fn schema(record: &Record) -> &'static str {
+fn schema(record: &SensorSample) -> &'static str {
     match record {
-        Record::Imu(_) => "shmfusion.ImuSample",
-        Record::Magnetometer(_) => "shmfusion.MagSample",
-        Record::Climate(_) => "shmfusion.ClimateSample",
-        Record::Ultrasonic(_) => "shmfusion.RangeSample",
-        Record::Gnss(_) => "shmfusion.GnssFix",
-        Record::Odometry(_) => "shmfusion.OdometrySample",
+        SensorSample::Imu(_) => "shmfusion.ImuSample",
+        SensorSample::Magnetometer(_) => "shmfusion.MagSample",
+        SensorSample::Climate(_) => "shmfusion.ClimateSample",
+        SensorSample::Ultrasonic(_) => "shmfusion.RangeSample",
+        SensorSample::Gnss(_) => "shmfusion.GnssFix",
+        SensorSample::Odometry(_) => "shmfusion.OdometrySample",
     }
 }
 
 /// Writes `records` like the logger: one channel per payload type plus a fused channel the
 /// reader must skip, written channel by channel in batches (the logger's drain order).
-fn write_log(path: &std::path::Path, records: &[Record]) {
+fn write_log(path: &std::path::Path, records: &[SensorSample]) {
     let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
     let mut writer = mcap::WriteOptions::new()
         .compression(Some(mcap::Compression::Zstd))
@@ -163,29 +163,29 @@ fn write_log(path: &std::path::Path, records: &[Record]) {
 }
 
 /// Every value's bits, for exact comparison (any NaN counts as the canonical NaN).
-fn bits(record: &Record) -> Vec<u64> {
+fn bits(record: &SensorSample) -> Vec<u64> {
     let h = record.header();
     let mut out = vec![h.seq, h.sample_ns, h.publish_ns, h.source_id as u64];
     let f = |xs: &[f64], out: &mut Vec<u64>| out.extend(xs.iter().map(|x| x.to_bits()));
     match record {
-        Record::Imu(s) => {
+        SensorSample::Imu(s) => {
             f(&s.specific_force_m_s2, &mut out);
             f(&s.angular_rate_rad_s, &mut out);
             f(&[s.temperature_c], &mut out);
         }
-        Record::Magnetometer(s) => f(&s.field_ut, &mut out),
-        Record::Climate(s) => f(
+        SensorSample::Magnetometer(s) => f(&s.field_ut, &mut out),
+        SensorSample::Climate(s) => f(
             &[s.temperature_c, s.pressure_pa, s.humidity_percent],
             &mut out,
         ),
-        Record::Ultrasonic(s) => {
+        SensorSample::Ultrasonic(s) => {
             out.extend([s.echo_count, s.valid as u64]);
             f(
                 &[s.counter_period_s, s.speed_of_sound_m_s, s.distance_m],
                 &mut out,
             );
         }
-        Record::Gnss(s) => {
+        SensorSample::Gnss(s) => {
             f(&[s.latitude_rad, s.longitude_rad, s.height_m], &mut out);
             f(&s.velocity_ned_m_s, &mut out);
             f(
@@ -198,7 +198,7 @@ fn bits(record: &Record) -> Vec<u64> {
             );
             out.extend([s.fix_kind as u64, s.satellites as u64]);
         }
-        Record::Odometry(s) => {
+        SensorSample::Odometry(s) => {
             out.extend([s.left_ticks as u64, s.right_ticks as u64]);
             f(
                 &[
@@ -230,7 +230,7 @@ fn every_sample_reads_back_exactly() {
     let path = dir.path().join("log.mcap");
     let written = records();
     write_log(&path, &written);
-    let read: Vec<Record> = open(&path, &Format::Mcap)
+    let read: Vec<SensorSample> = open(&path, &Format::Mcap)
         .unwrap()
         .collect::<Result<_, _>>()
         .unwrap();
@@ -258,7 +258,8 @@ fn a_truncated_log_gives_one_located_error() {
     write_log(&path, &records());
     let bytes = std::fs::read(&path).unwrap();
     std::fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();
-    let items: Vec<Result<Record, FormatError>> = open(&path, &Format::Mcap).unwrap().collect();
+    let items: Vec<Result<SensorSample, FormatError>> =
+        open(&path, &Format::Mcap).unwrap().collect();
     let errors: Vec<&FormatError> = items.iter().filter_map(|r| r.as_ref().err()).collect();
     assert_eq!(errors.len(), 1);
     assert!(items.last().unwrap().is_err());

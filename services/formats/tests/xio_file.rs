@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use shmfusion_formats::{open, Format, Record};
+use shmfusion_formats::{open, Format, SensorSample};
 
 /// The x-io recording: `$SHMFUSION_DATA/xio-fusion/sensor_data.csv`, or `shared/data/...` in the
 /// nearest ancestor of this crate that has it (the repository sits beside `shared/`).
@@ -31,14 +31,14 @@ fn every_row_becomes_an_imu_and_a_magnetometer_sample() {
         );
         last_ns = record.sample_ns();
         match record {
-            Record::Imu(s) => {
+            SensorSample::Imu(s) => {
                 imu += 1;
                 if imu == 1 {
                     let f = s.specific_force_m_s2;
                     gravity = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
                 }
             }
-            Record::Magnetometer(_) => mag += 1,
+            SensorSample::Magnetometer(_) => mag += 1,
             other => panic!("unexpected {other:?}"),
         }
     }

@@ -4,10 +4,7 @@
 use std::cell::{Cell, RefCell};
 
 use shm_types::rules::{stale_after_ns, STALE_AFTER_PERIODS};
-use shm_types::{
-    sensor_status, ClimateSample, GnssFix, ImuSample, MagSample, OdometrySample, Payload,
-    RangeSample, SensorKind,
-};
+use shm_types::{sensor_status, ImuSample, Payload, SensorKind, SensorPayload};
 use shmfusion_config::Config;
 use shmfusion_estimators::engine::Sample;
 use shmfusion_fusion::samples::EngineSample;
@@ -67,22 +64,16 @@ pub enum Admitted {
 }
 
 /// A payload the daemon subscribes to: its checks, its engine sample, where it goes.
-pub trait InputPayload: Payload + Plausible + EngineSample {
+pub trait InputPayload: SensorPayload + Plausible + EngineSample {
     fn admitted(&self) -> Admitted {
-        Admitted::Engine(self.engine_sample())
+        match ImuSample::from_sample(&self.into_sample()) {
+            Some(imu) => Admitted::Imu(*imu),
+            None => Admitted::Engine(self.engine_sample()),
+        }
     }
 }
 
-impl InputPayload for ImuSample {
-    fn admitted(&self) -> Admitted {
-        Admitted::Imu(*self)
-    }
-}
-impl InputPayload for MagSample {}
-impl InputPayload for ClimateSample {}
-impl InputPayload for RangeSample {}
-impl InputPayload for GnssFix {}
-impl InputPayload for OdometrySample {}
+impl<T: SensorPayload + Plausible + EngineSample> InputPayload for T {}
 
 /// One subscribed sensor.
 pub struct Input<T: Payload> {
@@ -184,14 +175,9 @@ impl Inputs {
         let mut all = Vec::new();
         for (process, sensor) in config.sensors() {
             let (name, rate, kind) = (process.name.as_str(), sensor.rate_hz, sensor.kind);
-            all.push(match kind {
-                SensorKind::Imu => Input::<ImuSample>::open(bus, name, kind, rate)?,
-                SensorKind::Magnetometer => Input::<MagSample>::open(bus, name, kind, rate)?,
-                SensorKind::Climate => Input::<ClimateSample>::open(bus, name, kind, rate)?,
-                SensorKind::Ultrasonic => Input::<RangeSample>::open(bus, name, kind, rate)?,
-                SensorKind::Gnss => Input::<GnssFix>::open(bus, name, kind, rate)?,
-                SensorKind::Odometry => Input::<OdometrySample>::open(bus, name, kind, rate)?,
-            });
+            all.push(
+                shm_types::with_sensor_type!(kind, T => Input::<T>::open(bus, name, kind, rate)?),
+            );
         }
         Ok(Inputs { all })
     }

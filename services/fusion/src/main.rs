@@ -22,7 +22,8 @@ use std::process::ExitCode;
 use shm_types::{FixedName, FusedState};
 use shmfusion_config::Role;
 use shmfusion_estimators::engine::{Engine, Output};
-use shmfusion_fusion::{fused, samples, setup};
+use shmfusion_fusion::samples::{self, EngineSample};
+use shmfusion_fusion::{fused, setup};
 use shmfusion_runtime::clock::monotonic_ns;
 use shmfusion_runtime::inbox::Wake;
 use shmfusion_runtime::{Inbox, ProcessContext, Publisher};
@@ -121,7 +122,7 @@ fn run(mut context: ProcessContext) -> anyhow::Result<()> {
                 take_samples(&mut engine, &mut pending, &mut cadence)?;
                 // The states of this tick are the estimates at its deadline: samples taken after
                 // it (the tick ran late) wait for the next tick.
-                pending.take_due(deadline_ns, |s| engine.push(samples::imu(s)));
+                pending.take_due(deadline_ns, |s| engine.push(s.engine_sample()));
                 // Estimator ticks of earlier loop ticks that did not run (the daemon was
                 // stopped or starved) are passed over: only this tick's states are published.
                 engine.skip_ticks_through(tick_time_s(deadline_ns - loop_period_ns));

@@ -4,10 +4,7 @@
 //! remote publisher's own sequence and times.
 
 use serde::de::DeserializeOwned;
-use shm_types::{
-    Channel, ClimateSample, ControllerCommand, FusedState, GnssFix, Header, HealthReport,
-    ImuSample, LogLine, MagSample, OdometrySample, Payload, RangeSample, TruthSample,
-};
+use shm_types::{Header, Payload};
 
 use crate::bus::{Bus, BusError};
 use crate::publisher::Publisher;
@@ -85,17 +82,5 @@ pub fn forwarder(
     bus: &Bus,
     published: &PublishedChannel,
 ) -> Result<Box<dyn AnyForwarder>, BusError> {
-    match published.channel {
-        Channel::Imu => typed::<ImuSample>(bus, published),
-        Channel::Magnetometer => typed::<MagSample>(bus, published),
-        Channel::Climate => typed::<ClimateSample>(bus, published),
-        Channel::Ultrasonic => typed::<RangeSample>(bus, published),
-        Channel::Gnss => typed::<GnssFix>(bus, published),
-        Channel::Odometry => typed::<OdometrySample>(bus, published),
-        Channel::Fused => typed::<FusedState>(bus, published),
-        Channel::Command => typed::<ControllerCommand>(bus, published),
-        Channel::Health => typed::<HealthReport>(bus, published),
-        Channel::Truth => typed::<TruthSample>(bus, published),
-        Channel::Log => typed::<LogLine>(bus, published),
-    }
+    shm_types::with_channel_type!(published.channel, T => typed::<T>(bus, published))
 }

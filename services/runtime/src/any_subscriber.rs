@@ -9,8 +9,8 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::ipc;
 use serde::Serialize;
 use shm_types::{
-    Channel, ClimateSample, ControllerCommand, FusedState, GnssFix, Header, HealthReport,
-    ImuSample, LogLine, MagSample, OdometrySample, Payload, RangeSample, TruthSample,
+    ClimateSample, ControllerCommand, FusedState, GnssFix, Header, HealthReport, ImuSample,
+    LogLine, MagSample, OdometrySample, Payload, RangeSample, TruthSample,
 };
 
 use crate::bus::{Bus, BusError};
@@ -215,18 +215,5 @@ fn open(
     published: &PublishedChannel,
     woken: bool,
 ) -> Result<Box<dyn AnySubscriber>, BusError> {
-    let p = published;
-    match published.channel {
-        Channel::Imu => typed::<ImuSample>(bus, p, woken),
-        Channel::Magnetometer => typed::<MagSample>(bus, p, woken),
-        Channel::Climate => typed::<ClimateSample>(bus, p, woken),
-        Channel::Ultrasonic => typed::<RangeSample>(bus, p, woken),
-        Channel::Gnss => typed::<GnssFix>(bus, p, woken),
-        Channel::Odometry => typed::<OdometrySample>(bus, p, woken),
-        Channel::Fused => typed::<FusedState>(bus, p, woken),
-        Channel::Command => typed::<ControllerCommand>(bus, p, woken),
-        Channel::Health => typed::<HealthReport>(bus, p, woken),
-        Channel::Truth => typed::<TruthSample>(bus, p, woken),
-        Channel::Log => typed::<LogLine>(bus, p, woken),
-    }
+    shm_types::with_channel_type!(published.channel, T => typed::<T>(bus, published, woken))
 }

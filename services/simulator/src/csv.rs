@@ -44,9 +44,9 @@ use shm_types::{
     Channel, ClimateSample, GnssFix, ImuSample, MagSample, OdometrySample, RangeSample,
 };
 
-use crate::sensor::Measurement;
 use crate::simulation::SimRecord;
 use crate::truth::Truth;
+use shm_types::SensorSample;
 
 /// The header row.
 pub const COLUMNS: [&str; 65] = [
@@ -184,17 +184,17 @@ impl<W: Write> SimCsvWriter<W> {
             }
         };
         let seq = match &record.measurement {
-            Measurement::Imu(s) => {
+            SensorSample::Imu(s) => {
                 put(&mut row, IMU, &s.specific_force_m_s2);
                 put(&mut row, IMU + 3, &s.angular_rate_rad_s);
                 put(&mut row, IMU + 6, &[s.temperature_c]);
                 s.header.seq
             }
-            Measurement::Magnetometer(s) => {
+            SensorSample::Magnetometer(s) => {
                 put(&mut row, MAG, &s.field_ut);
                 s.header.seq
             }
-            Measurement::Climate(s) => {
+            SensorSample::Climate(s) => {
                 put(
                     &mut row,
                     CLIMATE,
@@ -202,7 +202,7 @@ impl<W: Write> SimCsvWriter<W> {
                 );
                 s.header.seq
             }
-            Measurement::Ultrasonic(s) => {
+            SensorSample::Ultrasonic(s) => {
                 row[RANGE] = s.echo_count.to_string();
                 put(
                     &mut row,
@@ -212,7 +212,7 @@ impl<W: Write> SimCsvWriter<W> {
                 row[RANGE + 4] = u8::from(s.valid).to_string();
                 s.header.seq
             }
-            Measurement::Gnss(s) => {
+            SensorSample::Gnss(s) => {
                 put(
                     &mut row,
                     GNSS,
@@ -232,7 +232,7 @@ impl<W: Write> SimCsvWriter<W> {
                 row[GNSS + 10] = s.satellites.to_string();
                 s.header.seq
             }
-            Measurement::Odometry(s) => {
+            SensorSample::Odometry(s) => {
                 row[ODOMETRY] = s.left_ticks.to_string();
                 row[ODOMETRY + 1] = s.right_ticks.to_string();
                 put(
@@ -520,20 +520,20 @@ impl Row<'_> {
         let mut measurement = match channel {
             Channel::Imu => {
                 let [temperature_c] = self.numbers(IMU + 6)?;
-                Measurement::Imu(ImuSample {
+                SensorSample::Imu(ImuSample {
                     specific_force_m_s2: self.numbers(IMU)?,
                     angular_rate_rad_s: self.numbers(IMU + 3)?,
                     temperature_c,
                     ..Default::default()
                 })
             }
-            Channel::Magnetometer => Measurement::Magnetometer(MagSample {
+            Channel::Magnetometer => SensorSample::Magnetometer(MagSample {
                 field_ut: self.numbers(MAG)?,
                 ..Default::default()
             }),
             Channel::Climate => {
                 let [temperature_c, pressure_pa, humidity_percent] = self.numbers(CLIMATE)?;
-                Measurement::Climate(ClimateSample {
+                SensorSample::Climate(ClimateSample {
                     temperature_c,
                     pressure_pa,
                     humidity_percent,
@@ -547,7 +547,7 @@ impl Row<'_> {
                     "0" => false,
                     _ => return Err(self.error(RANGE + 4, "expected 1 or 0")),
                 };
-                Measurement::Ultrasonic(RangeSample {
+                SensorSample::Ultrasonic(RangeSample {
                     echo_count: self.parse(RANGE, "a whole echo count")?,
                     counter_period_s,
                     speed_of_sound_m_s,
@@ -560,7 +560,7 @@ impl Row<'_> {
                 let [latitude_rad, longitude_rad, height_m] = self.numbers(GNSS)?;
                 let [horizontal_accuracy_m, vertical_accuracy_m, speed_accuracy_m_s] =
                     self.numbers(GNSS + 6)?;
-                Measurement::Gnss(GnssFix {
+                SensorSample::Gnss(GnssFix {
                     latitude_rad,
                     longitude_rad,
                     height_m,
@@ -576,7 +576,7 @@ impl Row<'_> {
             Channel::Odometry => {
                 let [left_speed_m_s, right_speed_m_s, forward_speed_m_s, yaw_rate_rad_s] =
                     self.numbers(ODOMETRY + 2)?;
-                Measurement::Odometry(OdometrySample {
+                SensorSample::Odometry(OdometrySample {
                     left_ticks: self.parse(ODOMETRY, "a whole encoder count")?,
                     right_ticks: self.parse(ODOMETRY + 1, "a whole encoder count")?,
                     left_speed_m_s,

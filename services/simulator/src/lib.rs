@@ -35,7 +35,8 @@ pub mod truth;
 
 pub use presets::{Preset, SensorSettings};
 pub use scenario::Scenario;
-pub use sensor::{FromMeasurement, Measurement, SimSensor};
+pub use sensor::SimSensor;
+pub use shm_types::SensorSample;
 pub use simulation::{RigSensor, SimRecord, Simulation};
 pub use trajectory::{Segment, Trajectory, TrajectoryError, Vibration};
 pub use truth::Truth;

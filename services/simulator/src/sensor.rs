@@ -1,9 +1,7 @@
 //! Any simulated sensor, behind one type: what the offline simulation and the drivers build
 //! from a preset.
 
-use shm_types::{
-    Channel, ClimateSample, GnssFix, ImuSample, MagSample, OdometrySample, RangeSample,
-};
+use shm_types::{Channel, SensorPayload, SensorSample};
 
 use crate::climate::ClimateSim;
 use crate::gnss::GnssSim;
@@ -14,69 +12,6 @@ use crate::presets::SensorSettings;
 use crate::ranger::RangerSim;
 use crate::rng::stream;
 use crate::truth::Truth;
-
-/// One sample of any sensor.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Measurement {
-    Imu(ImuSample),
-    Magnetometer(MagSample),
-    Climate(ClimateSample),
-    Ultrasonic(RangeSample),
-    Gnss(GnssFix),
-    Odometry(OdometrySample),
-}
-
-impl Measurement {
-    pub fn channel(&self) -> Channel {
-        match self {
-            Measurement::Imu(_) => Channel::Imu,
-            Measurement::Magnetometer(_) => Channel::Magnetometer,
-            Measurement::Climate(_) => Channel::Climate,
-            Measurement::Ultrasonic(_) => Channel::Ultrasonic,
-            Measurement::Gnss(_) => Channel::Gnss,
-            Measurement::Odometry(_) => Channel::Odometry,
-        }
-    }
-
-    pub fn header_mut(&mut self) -> &mut shm_types::Header {
-        match self {
-            Measurement::Imu(s) => &mut s.header,
-            Measurement::Magnetometer(s) => &mut s.header,
-            Measurement::Climate(s) => &mut s.header,
-            Measurement::Ultrasonic(s) => &mut s.header,
-            Measurement::Gnss(s) => &mut s.header,
-            Measurement::Odometry(s) => &mut s.header,
-        }
-    }
-}
-
-/// A payload that a [`Measurement`] may hold.
-pub trait FromMeasurement: Sized {
-    /// The payload, when `m` is of this type.
-    fn from_measurement(m: Measurement) -> Option<Self>;
-}
-
-macro_rules! from_measurement {
-    ($($ty:ty => $variant:ident),* $(,)?) => {
-        $(impl FromMeasurement for $ty {
-            fn from_measurement(m: Measurement) -> Option<Self> {
-                match m {
-                    Measurement::$variant(sample) => Some(sample),
-                    _ => None,
-                }
-            }
-        })*
-    };
-}
-
-from_measurement! {
-    ImuSample => Imu,
-    MagSample => Magnetometer,
-    ClimateSample => Climate,
-    RangeSample => Ultrasonic,
-    GnssFix => Gnss,
-    OdometrySample => Odometry,
-}
 
 /// One running sensor of any kind.
 #[derive(Debug, Clone)]
@@ -120,14 +55,14 @@ impl SimSensor {
     }
 
     /// What the sensor reads at `truth`, `dt` seconds after its previous sample.
-    pub fn sample(&mut self, truth: &Truth, dt: f64) -> Measurement {
+    pub fn sample(&mut self, truth: &Truth, dt: f64) -> SensorSample {
         match self {
-            SimSensor::Imu(s) => Measurement::Imu(s.sample(truth, dt)),
-            SimSensor::Magnetometer(s) => Measurement::Magnetometer(s.sample(truth, dt)),
-            SimSensor::Climate(s) => Measurement::Climate(s.sample(truth, dt)),
-            SimSensor::Ultrasonic(s) => Measurement::Ultrasonic(s.sample(truth, dt)),
-            SimSensor::Gnss(s) => Measurement::Gnss(s.sample(truth, dt)),
-            SimSensor::Odometry(s) => Measurement::Odometry(s.sample(truth, dt)),
+            SimSensor::Imu(s) => s.sample(truth, dt).into_sample(),
+            SimSensor::Magnetometer(s) => s.sample(truth, dt).into_sample(),
+            SimSensor::Climate(s) => s.sample(truth, dt).into_sample(),
+            SimSensor::Ultrasonic(s) => s.sample(truth, dt).into_sample(),
+            SimSensor::Gnss(s) => s.sample(truth, dt).into_sample(),
+            SimSensor::Odometry(s) => s.sample(truth, dt).into_sample(),
         }
     }
 }

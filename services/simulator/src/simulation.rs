@@ -3,7 +3,9 @@
 //! the same seed gives the same records.
 
 use crate::presets::SensorSettings;
-use crate::sensor::{Measurement, SimSensor};
+use shm_types::SensorSample;
+
+use crate::sensor::SimSensor;
 use crate::trajectory::Trajectory;
 use crate::truth::Truth;
 
@@ -24,7 +26,7 @@ pub struct SimRecord {
     /// The sensor's name.
     pub source: String,
     /// The measurement, its header's `seq` counting this sensor's samples from 0.
-    pub measurement: Measurement,
+    pub measurement: SensorSample,
     pub truth: Truth,
 }
 

@@ -18,7 +18,7 @@ use shmfusion_analysis::allan::overlapping::DEFAULT_LEVEL_CAPACITY;
 use shmfusion_analysis::allan::{AllanPoint, Overlapping};
 use shmfusion_sim::noise::{NoiseFigures, FLICKER_FLOOR_RATIO, MARKOV_PEAK_RATIO};
 use shmfusion_sim::presets::mpu6050;
-use shmfusion_sim::{Measurement, Preset, RigSensor, Scenario, Simulation};
+use shmfusion_sim::{Preset, RigSensor, Scenario, SensorSample, Simulation};
 
 const RATE_HZ: f64 = 2.0;
 const DURATION_S: f64 = 200_000.0;
@@ -78,7 +78,7 @@ fn a_static_record_gives_back_the_configured_density_and_bias_instability() {
         .map(|_| Overlapping::new(1.0 / RATE_HZ, 10, DEFAULT_LEVEL_CAPACITY))
         .collect();
     for record in simulation {
-        let Measurement::Imu(sample) = record.measurement else {
+        let SensorSample::Imu(sample) = record.measurement else {
             unreachable!("an IMU-only rig")
         };
         let values = sample

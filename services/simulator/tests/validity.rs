@@ -8,7 +8,7 @@ use shmfusion_sim::environment::target_distance;
 use shmfusion_sim::gnss::{geodetic, GnssSettings};
 use shmfusion_sim::presets::{gnss_l1, ma40b8};
 use shmfusion_sim::ranger::RangerSettings;
-use shmfusion_sim::{Measurement, RigSensor, Scenario, SensorSettings, SimRecord, Simulation};
+use shmfusion_sim::{RigSensor, Scenario, SensorSample, SensorSettings, SimRecord, Simulation};
 
 fn run(gnss: GnssSettings, ranger: RangerSettings, duration_s: f64) -> Vec<SimRecord> {
     let rig = vec![
@@ -32,7 +32,7 @@ fn a_gnss_outage_is_flagged_and_zeroed() {
     let outage = gnss_l1().outages.unwrap();
     let mut in_outage = 0;
     for r in &records {
-        let Measurement::Gnss(fix) = r.measurement else {
+        let SensorSample::Gnss(fix) = r.measurement else {
             continue;
         };
         let t = r.t_ns as f64 * 1e-9;
@@ -78,7 +78,7 @@ fn the_gnss_errors_follow_the_budget() {
         Simulation::new(Scenario::Static.trajectory(5), rig, 5, false, 40_000.0).collect();
     let (mut north, mut speed) = (0.0, 0.0);
     for r in &records {
-        let Measurement::Gnss(fix) = r.measurement else {
+        let SensorSample::Gnss(fix) = r.measurement else {
             unreachable!()
         };
         let (lat, _, _) = geodetic(&Vector3::zeros());
@@ -106,7 +106,7 @@ fn ultrasonic_dropouts_and_range_limits_are_flagged() {
     let saturated = (1u64 << ranger.counter_bits) - 1;
     let (mut valid, mut lost, mut beyond) = (0, 0, 0);
     for r in &records {
-        let Measurement::Ultrasonic(range) = r.measurement else {
+        let SensorSample::Ultrasonic(range) = r.measurement else {
             continue;
         };
         let truth = target_distance(r.t_ns as f64 * 1e-9);

@@ -20,12 +20,12 @@ use shmfusion_config::Config;
 use shmfusion_estimators::attitude::wrap_pi;
 use shmfusion_estimators::engine::{Engine, Output, Sample};
 use shmfusion_formats::{
-    open, open_time_ordered, sniff, Content, DeviceScale, Format, FormatError, Record,
+    open, open_time_ordered, sniff, Content, DeviceScale, Format, FormatError, SensorSample,
 };
 use shmfusion_fusion::fused::status_bits;
-use shmfusion_fusion::{samples, setup};
+use shmfusion_fusion::samples::EngineSample;
+use shmfusion_fusion::setup;
 use shmfusion_sim::csv::SimCsvReader;
-use shmfusion_sim::Measurement;
 
 /// The file formats replay reads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -270,16 +270,9 @@ pub fn read(
     format: ReplayFormat,
 ) -> Result<Box<dyn Iterator<Item = anyhow::Result<Sample>>>, InputError> {
     let input = |e: FormatError| InputError(e.to_string());
-    let of_record = |item: Result<Record, shmfusion_formats::FormatError>| {
-        item.map(|record| match record {
-            Record::Imu(s) => samples::imu(&s),
-            Record::Magnetometer(s) => samples::magnetometer(&s),
-            Record::Climate(s) => samples::climate(&s),
-            Record::Ultrasonic(s) => samples::range(&s),
-            Record::Gnss(s) => samples::gnss(&s),
-            Record::Odometry(s) => samples::odometry(&s),
-        })
-        .map_err(anyhow::Error::from)
+    let of_record = |item: Result<SensorSample, shmfusion_formats::FormatError>| {
+        item.map(|record| record.engine_sample())
+            .map_err(anyhow::Error::from)
     };
     Ok(match format {
         ReplayFormat::Xio => Box::new(open(path, &Format::Xio).map_err(input)?.map(of_record)),
@@ -301,14 +294,7 @@ pub fn read(
                 .map_err(|e| InputError(e.to_string()))?;
             Box::new(reader.map(|item| {
                 let record = item?;
-                Ok(match &record.measurement {
-                    Measurement::Imu(s) => samples::imu(s),
-                    Measurement::Magnetometer(s) => samples::magnetometer(s),
-                    Measurement::Climate(s) => samples::climate(s),
-                    Measurement::Ultrasonic(s) => samples::range(s),
-                    Measurement::Gnss(s) => samples::gnss(s),
-                    Measurement::Odometry(s) => samples::odometry(s),
-                })
+                Ok(record.measurement.engine_sample())
             }))
         }
     })

@@ -12,7 +12,7 @@ use shmfusion_config::{load_script, Config, Source};
 use shmfusion_formats::xio;
 use shmfusion_runtime::process::EXIT_CONFIG;
 use shmfusion_sim::csv::SimCsvWriter;
-use shmfusion_sim::{Measurement, RigSensor, Scenario, Simulation};
+use shmfusion_sim::{RigSensor, Scenario, SensorSample, Simulation};
 
 #[derive(Debug, clap::Args)]
 pub struct SimArgs {
@@ -175,10 +175,10 @@ impl XioWriter {
         })
     }
 
-    fn write(&mut self, measurement: &Measurement) -> anyhow::Result<()> {
+    fn write(&mut self, measurement: &SensorSample) -> anyhow::Result<()> {
         match measurement {
-            Measurement::Magnetometer(m) => self.field_ut = m.field_ut,
-            Measurement::Imu(imu) => writeln!(self.out, "{}", xio::format_row(imu, self.field_ut))
+            SensorSample::Magnetometer(m) => self.field_ut = m.field_ut,
+            SensorSample::Imu(imu) => writeln!(self.out, "{}", xio::format_row(imu, self.field_ut))
                 .with_context(|| format!("{}: cannot write", self.path.display()))?,
             _ => {}
         }

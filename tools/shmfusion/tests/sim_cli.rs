@@ -5,7 +5,7 @@
 use std::process::{Command, Output};
 
 use shmfusion_sim::csv::read_sim_csv;
-use shmfusion_sim::Measurement;
+use shmfusion_sim::SensorSample;
 
 fn shmfusion(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_shmfusion"))
@@ -59,7 +59,7 @@ fn the_same_seed_writes_the_same_file() {
     assert_eq!(
         records
             .iter()
-            .filter(|r| matches!(r.measurement, Measurement::Imu(_)))
+            .filter(|r| matches!(r.measurement, SensorSample::Imu(_)))
             .count(),
         1000
     );

@@ -33,7 +33,7 @@ use shmfusion_runtime::clock::monotonic_ns;
 use shmfusion_runtime::{BusError, ProcessContext};
 
 use crate::bad_input::BadInput;
-use crate::record_publisher::RecordPublisher;
+use crate::sensor_publisher::SensorPublisher;
 
 /// A motion epoch older than this is not the start of this run (the driver was restarted):
 /// the replay then starts now.
@@ -131,8 +131,8 @@ pub fn run(
 fn lossless_publisher(
     context: &ProcessContext,
     kind: SensorKind,
-) -> anyhow::Result<RecordPublisher> {
-    match RecordPublisher::create(&context.bus, kind, Some(&context.shutdown)) {
+) -> anyhow::Result<SensorPublisher> {
+    match SensorPublisher::create(&context.bus, kind, Some(&context.shutdown)) {
         Err(BusError::Overwriting { service }) => {
             tracing::warn!(
                 service,
@@ -140,7 +140,7 @@ fn lossless_publisher(
                  subscriber that falls {} samples behind loses samples",
                 shmfusion_runtime::bus::SUBSCRIBER_BUFFER
             );
-            Ok(RecordPublisher::create(&context.bus, kind, None)?)
+            Ok(SensorPublisher::create(&context.bus, kind, None)?)
         }
         other => Ok(other?),
     }
@@ -157,7 +157,7 @@ fn wait_until(context: &ProcessContext, deadline_ns: u64) -> bool {
     !context.should_stop()
 }
 
-fn wait_for_subscribers(context: &ProcessContext, publisher: &RecordPublisher, wanted: u32) {
+fn wait_for_subscribers(context: &ProcessContext, publisher: &SensorPublisher, wanted: u32) {
     if wanted == 0 {
         return;
     }

@@ -1,4 +1,5 @@
-//! Serial: a device on a tty sending text lines, the dissertation's device line or NMEA 0183.
+//! Serial: a device on a tty sending text lines, the dissertation's device line, NMEA 0183 or a
+//! wheel-encoder board's lines.
 //!
 //! Each line is stamped with `CLOCK_MONOTONIC` at the read that delivered its end (the
 //! acquisition time as this computer sees it), converted to SI units and published; the device's
@@ -19,12 +20,13 @@ use shmfusion_config::{SensorKind, SerialFormat, SerialSettings};
 use shmfusion_formats::device::parse_line;
 use shmfusion_formats::lines::{Line, LineSplitter};
 use shmfusion_formats::nmea::{parse_sentence, FixAssembler, MAX_SENTENCE_BYTES};
-use shmfusion_formats::{LineError, NmeaSettings, Problem, Record};
+use shmfusion_formats::odometry::{parse_encoder_line, EncoderLines, MAX_ENCODER_LINE_BYTES};
+use shmfusion_formats::{LineError, NmeaSettings, Problem, SensorSample, Wheels};
 use shmfusion_runtime::clock::monotonic_ns;
 use shmfusion_runtime::ProcessContext;
 
 use crate::bad_input::BadInput;
-use crate::record_publisher::RecordPublisher;
+use crate::sensor_publisher::SensorPublisher;
 
 /// Longest device line accepted: ten fields of at most 11 characters and commas, with room.
 const MAX_DEVICE_LINE_BYTES: usize = 256;
@@ -40,13 +42,16 @@ const MAX_BACKOFF: Duration = Duration::from_secs(2);
 pub enum Decoder {
     Device(shmfusion_formats::DeviceScale),
     Nmea(FixAssembler),
+    Encoders(EncoderLines),
 }
 
 impl Decoder {
-    pub fn new(format: &SerialFormat) -> Self {
+    /// The decoder of `format`; encoder lines are read with `wheels`.
+    pub fn new(format: &SerialFormat, wheels: Wheels) -> Self {
         match format {
             SerialFormat::Device(scale) => Decoder::Device(*scale),
             SerialFormat::Nmea => Decoder::Nmea(FixAssembler::new(NmeaSettings::default())),
+            SerialFormat::Encoders => Decoder::Encoders(EncoderLines::new(wheels)),
         }
     }
 
@@ -55,24 +60,32 @@ impl Decoder {
         match self {
             Decoder::Device(_) => MAX_DEVICE_LINE_BYTES,
             Decoder::Nmea(_) => MAX_SENTENCE_BYTES,
+            Decoder::Encoders(_) => MAX_ENCODER_LINE_BYTES,
         }
     }
 
     /// The records of one line, stamped `t_ns`: an IMU and a magnetometer sample for a device
-    /// line, a fix when an NMEA sentence completes one.
-    pub fn decode(&mut self, line: &str, t_ns: u64) -> Result<Vec<Record>, LineError> {
+    /// line, a fix when an NMEA sentence completes one, an odometry sample per encoder line.
+    pub fn decode(&mut self, line: &str, t_ns: u64) -> Result<Vec<SensorSample>, LineError> {
         let mut records = match self {
             Decoder::Device(scale) => {
                 let reading = parse_line(line, scale)?;
-                vec![Record::Imu(reading.imu), Record::Magnetometer(reading.mag)]
+                vec![
+                    SensorSample::Imu(reading.imu),
+                    SensorSample::Magnetometer(reading.mag),
+                ]
             }
             Decoder::Nmea(assembler) => {
                 let sentence = parse_sentence(line)?;
                 assembler
                     .push(&sentence)
-                    .map(Record::Gnss)
+                    .map(SensorSample::Gnss)
                     .into_iter()
                     .collect()
+            }
+            Decoder::Encoders(lines) => {
+                let line = parse_encoder_line(line)?;
+                vec![SensorSample::Odometry(lines.push(line, t_ns))]
             }
         };
         for record in &mut records {
@@ -97,13 +110,15 @@ struct Totals {
     bad: BadInput,
 }
 
+/// Reads the device of `settings` until stopped; `wheels` is an odometry sensor's geometry.
 pub fn run(
     context: ProcessContext,
     kind: SensorKind,
     settings: &SerialSettings,
+    wheels: Option<Wheels>,
 ) -> anyhow::Result<()> {
-    let mut publisher = RecordPublisher::create(&context.bus, kind, None)?;
-    let mut decoder = Decoder::new(&settings.format);
+    let mut publisher = SensorPublisher::create(&context.bus, kind, None)?;
+    let mut decoder = Decoder::new(&settings.format, wheels.unwrap_or_default());
     let mut splitter = LineSplitter::new(decoder.max_line_bytes());
     tracing::info!(
         service = publisher.service(),
@@ -174,7 +189,7 @@ fn read_session(
     fd: &OwnedFd,
     splitter: &mut LineSplitter,
     decoder: &mut Decoder,
-    publisher: &mut RecordPublisher,
+    publisher: &mut SensorPublisher,
     totals: &mut Totals,
 ) -> anyhow::Result<Ended> {
     let mut buffer = [0u8; 4096];
@@ -238,7 +253,8 @@ mod tests {
 
     #[test]
     fn device_lines_give_both_samples_stamped_at_receipt() {
-        let mut decoder = Decoder::new(&SerialFormat::Device(Default::default()));
+        let mut decoder =
+            Decoder::new(&SerialFormat::Device(Default::default()), Wheels::default());
         let records = decoder.decode("0,0,16384,0,0,0,109,0,0,999", 42).unwrap();
         assert_eq!(records.len(), 2);
         assert!(records.iter().all(|r| r.sample_ns() == 42));
@@ -248,11 +264,29 @@ mod tests {
 
     #[test]
     fn nmea_gives_a_fix_per_gga() {
-        let mut decoder = Decoder::new(&SerialFormat::Nmea);
+        let mut decoder = Decoder::new(&SerialFormat::Nmea, Wheels::default());
         let gga = "$GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,*47";
         let records = decoder.decode(gga, 7).unwrap();
-        assert!(matches!(records.as_slice(), [Record::Gnss(f)] if f.header.sample_ns == 7));
+        assert!(matches!(records.as_slice(), [SensorSample::Gnss(f)] if f.header.sample_ns == 7));
         let e = decoder.decode(&gga.replace("*47", "*48"), 8).unwrap_err();
         assert_eq!(e.problem, Problem::Checksum);
+    }
+
+    #[test]
+    fn encoder_lines_give_odometry_stamped_at_receipt() {
+        let wheels = Wheels::default();
+        let mut decoder = Decoder::new(&SerialFormat::Encoders, wheels);
+        decoder.decode("$ODO,0,0,0", 1).unwrap();
+        let records = decoder.decode("$ODO,20,10,30", 2).unwrap();
+        let [SensorSample::Odometry(s)] = records.as_slice() else {
+            panic!("{records:?}");
+        };
+        assert_eq!(s.header.sample_ns, 2);
+        assert!(
+            s.yaw_rate_rad_s > 0.0,
+            "right wheel faster turns left: {s:?}"
+        );
+        let e = decoder.decode("$ODO,40,x,30", 3).unwrap_err();
+        assert_eq!(e.problem, Problem::Value);
     }
 }

@@ -3,14 +3,14 @@
 //! process's source id, as a second, misbehaving publisher would.
 
 use shm_types::{
-    ClimateSample, CorruptCounts, GnssFix, ImuSample, MagSample, Payload, RangeSample,
+    ClimateSample, CorruptCounts, GnssFix, ImuSample, MagSample, OdometrySample, Payload,
+    RangeSample, SensorPayload,
 };
-use shmfusion_config::{Role, SensorKind};
+use shmfusion_config::Role;
 use shmfusion_drivers::sim::SimSource;
 use shmfusion_runtime::clock::{monotonic_ns, sleep_until_ns};
 use shmfusion_runtime::schedule::Due;
 use shmfusion_runtime::{Bus, Publisher, Schedule, Shutdown};
-use shmfusion_sim::FromMeasurement;
 
 use super::Target;
 
@@ -57,7 +57,7 @@ impl Measured for GnssFix {
         &mut self.latitude_rad
     }
 }
-impl Measured for shm_types::OdometrySample {
+impl Measured for OdometrySample {
     fn measured(&mut self) -> &mut f64 {
         &mut self.forward_speed_m_s
     }
@@ -93,14 +93,7 @@ pub fn run(
         rate_hz,
         duration_s,
     };
-    let report = match sensor.kind {
-        SensorKind::Imu => job.publish::<ImuSample>(source),
-        SensorKind::Magnetometer => job.publish::<MagSample>(source),
-        SensorKind::Climate => job.publish::<ClimateSample>(source),
-        SensorKind::Ultrasonic => job.publish::<RangeSample>(source),
-        SensorKind::Gnss => job.publish::<GnssFix>(source),
-        SensorKind::Odometry => job.publish::<shm_types::OdometrySample>(source),
-    };
+    let report = shm_types::with_sensor_type!(sensor.kind, T => job.publish::<T>(source));
     bus.close();
     report
 }
@@ -114,7 +107,7 @@ struct Job<'a> {
 }
 
 impl Job<'_> {
-    fn publish<T: Measured + FromMeasurement>(
+    fn publish<T: Measured + SensorPayload>(
         &self,
         mut source: SimSource,
     ) -> anyhow::Result<serde_json::Value> {
@@ -142,7 +135,7 @@ impl Job<'_> {
                     sleep_until_ns(deadline_ns.min(end_ns));
                 }
                 Due::Tick { .. } => {
-                    let Some(mut sample) = T::from_measurement(source.acquire(now).0) else {
+                    let Some(mut sample) = T::from_sample(&source.acquire(now).0).copied() else {
                         anyhow::bail!(
                             "`{}`'s simulated preset does not match its sensor kind",
                             self.target
