@@ -10,8 +10,9 @@ use serde::Serialize;
 use shm_types::Channel;
 use shmfusion_sim::{Preset, Scenario, Trajectory};
 
-/// Time constant of the complementary filter when neither `tau_s` nor the noise figures are given.
-pub const DEFAULT_TAU_S: f64 = 0.5;
+/// Time constant of the complementary filter when neither `tau_s` nor the noise figures are given
+/// (the filter's own default).
+pub use shmfusion_estimators::complementary::DEFAULT_TAU_S;
 
 /// How many nominal periods a publisher may stay silent before the health monitor calls it stale
 /// (the one staleness rule of every process).

@@ -22,6 +22,62 @@ pub fn stale_after_s(rate_hz: f64) -> f64 {
     stale_after_ns(rate_hz, STALE_AFTER_PERIODS) as f64 * 1e-9
 }
 
+/// The freshness of one publisher by the staleness rule, in sample time: stale when nothing
+/// newer than its limit was accepted. Only a sample that is used makes it fresh (a stream of
+/// corrupt samples is no more use than silence). The fusion daemon's inputs (wall-clock
+/// arrival) and its engine (sample time, also in replay) keep one each.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Freshness {
+    /// `None`: a publisher nobody expects, never stale.
+    stale_after_ns: Option<u64>,
+    newest_ns: Option<u64>,
+    /// Whether the newest sample was refused or replaced.
+    pub flagged: bool,
+}
+
+impl Freshness {
+    /// A publisher at `rate_hz`, stale after [`STALE_AFTER_PERIODS`] (at least
+    /// [`MIN_STALE_NS`]).
+    pub fn new(rate_hz: f64) -> Self {
+        Self::with_limit(Some(stale_after_ns(rate_hz, STALE_AFTER_PERIODS)))
+    }
+
+    /// A publisher stale after `stale_after_ns` of silence; `None` never is.
+    pub fn with_limit(stale_after_ns: Option<u64>) -> Self {
+        Freshness {
+            stale_after_ns,
+            ..Default::default()
+        }
+    }
+
+    /// A sample of time `sample_ns` was used as it came.
+    pub fn accepted(&mut self, sample_ns: u64) {
+        self.newest_ns = Some(self.newest_ns.map_or(sample_ns, |t| t.max(sample_ns)));
+        self.flagged = false;
+    }
+
+    /// A sample was used in place of a faulty one (a pre-filter's estimate): fresh, but
+    /// flagged.
+    pub fn replaced(&mut self, sample_ns: u64) {
+        self.accepted(sample_ns);
+        self.flagged = true;
+    }
+
+    /// A sample was refused.
+    pub fn refused(&mut self) {
+        self.flagged = true;
+    }
+
+    pub fn is_stale(&self, now_ns: u64) -> bool {
+        match self.stale_after_ns {
+            None => false,
+            Some(limit) => self
+                .newest_ns
+                .is_none_or(|t| now_ns.saturating_sub(t) > limit),
+        }
+    }
+}
+
 /// A publisher faster than this multiple of its nominal rate is flooding: the health monitor
 /// reports it, the fusion daemon's admission gate drops what is beyond it.
 pub const FLOOD_FACTOR: f64 = 2.0;
@@ -164,6 +220,31 @@ mod tests {
         assert_eq!(stale_after_ns(200.0, STALE_AFTER_PERIODS), MIN_STALE_NS);
         assert_eq!(stale_after_ns(5.0, STALE_AFTER_PERIODS), 600_000_000);
         assert!((stale_after_s(5.0) - 0.6).abs() < 1e-12);
+    }
+
+    #[test]
+    fn only_used_samples_keep_a_publisher_fresh() {
+        let mut f = Freshness::new(200.0);
+        assert!(f.is_stale(0), "never heard from");
+        f.accepted(1_000_000_000);
+        assert!(!f.is_stale(1_000_000_000 + MIN_STALE_NS));
+        f.refused();
+        assert!(f.flagged);
+        assert!(
+            f.is_stale(1_000_000_001 + MIN_STALE_NS),
+            "refusals do not refresh"
+        );
+        f.replaced(2_000_000_000);
+        assert!(f.flagged && !f.is_stale(2_000_000_000));
+        f.accepted(1_500_000_000);
+        assert!(
+            !f.flagged && !f.is_stale(2_000_000_000),
+            "an older sample moves nothing back"
+        );
+        assert!(
+            !Freshness::default().is_stale(u64::MAX),
+            "not expected, never stale"
+        );
     }
 
     #[test]

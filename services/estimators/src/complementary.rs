@@ -71,10 +71,14 @@ pub struct ComplementarySettings {
     pub max_gated_s: f64,
 }
 
+/// The filter's time constant when nothing says otherwise, s: near the variance-optimal crossover
+/// of an MPU-6050-grade IMU (eq. 5.17 gives 0.63 s for the dissertation's figures, L4906–4920).
+pub const DEFAULT_TAU_S: f64 = 0.5;
+
 impl Default for ComplementarySettings {
     fn default() -> Self {
         Self {
-            tau_s: 0.5,
+            tau_s: DEFAULT_TAU_S,
             // Sixty times τ at the default: the bias loop barely touches the angles' response,
             // and an MPU-6050's bias instability (0.002 °/s over ~100 s) is still followed.
             bias_tau_s: 30.0,

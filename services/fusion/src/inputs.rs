@@ -3,7 +3,7 @@
 
 use std::cell::{Cell, RefCell};
 
-use shm_types::rules::{stale_after_ns, STALE_AFTER_PERIODS};
+use shm_types::rules::Freshness;
 use shm_types::{sensor_status, ImuSample, Payload, SensorKind, SensorPayload};
 use shmfusion_config::Config;
 use shmfusion_estimators::engine::Sample;
@@ -17,44 +17,6 @@ use crate::admission::{Gate, Refusals, Verdict};
 
 /// Refusals are logged at most this often (per sensor), so a flood does not flood the log too.
 const REFUSAL_LOG_PERIOD_NS: u64 = 1_000_000_000;
-
-/// Freshness bookkeeping of one sensor.
-#[derive(Debug, Clone)]
-pub struct Freshness {
-    stale_after_ns: u64,
-    newest_sample_ns: Option<u64>,
-    /// Whether the newest sample failed the plausibility checks.
-    pub rejected: bool,
-}
-
-impl Freshness {
-    /// A sensor is stale by the one rule ([`shm_types::rules::stale_after_ns`]): nothing newer
-    /// than 3 nominal periods (at least 50 ms) arrived.
-    pub fn new(rate_hz: f64) -> Self {
-        Self {
-            stale_after_ns: stale_after_ns(rate_hz, STALE_AFTER_PERIODS),
-            newest_sample_ns: None,
-            rejected: false,
-        }
-    }
-
-    /// Records a sample; only an accepted one makes the sensor fresh (a stream of corrupt
-    /// samples is no more use than silence).
-    pub fn saw(&mut self, sample_ns: u64, accepted: bool) {
-        if accepted {
-            self.newest_sample_ns = Some(
-                self.newest_sample_ns
-                    .map_or(sample_ns, |t| t.max(sample_ns)),
-            );
-        }
-        self.rejected = !accepted;
-    }
-
-    pub fn is_stale(&self, now_ns: u64) -> bool {
-        self.newest_sample_ns
-            .is_none_or(|t| now_ns.saturating_sub(t) > self.stale_after_ns)
-    }
-}
 
 /// An admitted sample, where the drain loop sends it: IMU samples wait for their tick, every
 /// other kind goes to the engine's queue at once.
@@ -147,7 +109,7 @@ impl<T: InputPayload> AnyInput for Input<T> {
         self.subscriber.owner()
     }
     fn freshness(&self) -> Freshness {
-        self.freshness.borrow().clone()
+        *self.freshness.borrow()
     }
     fn refusals(&self) -> Refusals {
         self.gate.borrow().refusals
@@ -220,7 +182,7 @@ impl Inputs {
             if f.is_stale(now_ns) {
                 bits |= sensor_status::bit(input.index(), sensor_status::STALE);
             }
-            if f.rejected {
+            if f.flagged {
                 bits |= sensor_status::bit(input.index(), sensor_status::REJECTED);
             }
         }
@@ -291,32 +253,12 @@ pub fn drain<T: Payload + Plausible>(
     Ok(input.subscriber.drain_woken(inbox, guard, |sample| {
         match gate.judge(sample, monotonic_ns()) {
             Verdict::Admitted => {
-                freshness.saw(sample.header().sample_ns, true);
+                freshness.accepted(sample.header().sample_ns);
                 keep(sample);
             }
-            Verdict::Corrupt(_) => freshness.saw(sample.header().sample_ns, false),
+            Verdict::Corrupt(_) => freshness.refused(),
             // Well-formed samples that came too fast or too late: the sensor is fine.
             Verdict::OutOfOrder | Verdict::Flood => {}
         }
     })?)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::Freshness;
-
-    #[test]
-    fn a_sensor_is_stale_after_three_periods_or_fifty_milliseconds() {
-        let mut f = Freshness::new(200.0);
-        assert!(f.is_stale(0), "never seen is stale");
-        f.saw(1_000_000_000, true);
-        assert!(!f.is_stale(1_040_000_000));
-        assert!(f.is_stale(1_051_000_000));
-        let mut slow = Freshness::new(5.0);
-        slow.saw(0, true);
-        assert!(!slow.is_stale(590_000_000));
-        assert!(slow.is_stale(601_000_000));
-        slow.saw(700_000_000, false);
-        assert!(slow.rejected);
-    }
 }

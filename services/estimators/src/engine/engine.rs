@@ -14,7 +14,9 @@ use super::estimate::Estimate;
 use super::estimator::{Estimator, EstimatorSpec, Handled};
 use super::prefilter::{ChannelFilters, Filtered, PrefilterSettings};
 use super::sample::{Sample, Sensor};
-use super::status::{Freshness, SampleCounts, SensorFlags, Status};
+use shm_types::rules::Freshness;
+
+use super::status::{SampleCounts, SensorFlags, Status};
 
 /// Everything the engine is built from.
 #[derive(Debug, Clone, Default)]
@@ -128,7 +130,7 @@ impl Engine {
         }
         let mut sensors = [Freshness::default(); Sensor::COUNT];
         for (sensor, limit) in sensors.iter_mut().zip(settings.stale_after_s) {
-            sensor.stale_after_s = limit;
+            *sensor = Freshness::with_limit(limit.map(sample_ns));
         }
         Ok(Self {
             slots,
@@ -202,7 +204,7 @@ impl Engine {
         let counts = &mut self.counts[sample.sensor().index()];
         if !t.is_finite() {
             counts.rejected += 1;
-            self.sensors[sample.sensor().index()].rejected = true;
+            self.sensors[sample.sensor().index()].refused();
             return;
         }
         if t < self.processed_to_s {
@@ -246,25 +248,25 @@ impl Engine {
         let sensor = sample.sensor().index();
         if !self.limits.accepts(&sample) {
             self.counts[sensor].rejected += 1;
-            self.sensors[sensor].saw(sample.t_s(), false);
+            self.sensors[sensor].refused();
             return;
         }
         let calibrated = self.calibration.apply(&sample);
         let filtered = match self.filters.apply(&calibrated) {
             Filtered::Refused => {
                 self.counts[sensor].filtered += 1;
-                self.sensors[sensor].saw(sample.t_s(), false);
+                self.sensors[sensor].refused();
                 return;
             }
             // The filter's estimate stands in for a faulty value (§5.2): used, but flagged.
             Filtered::Replaced(filtered) => {
                 self.counts[sensor].filtered += 1;
-                self.sensors[sensor].saw(sample.t_s(), false);
+                self.sensors[sensor].replaced(sample_ns(sample.t_s()));
                 filtered
             }
             Filtered::Passed(filtered) => {
                 self.counts[sensor].accepted += 1;
-                self.sensors[sensor].saw(sample.t_s(), true);
+                self.sensors[sensor].accepted(sample_ns(sample.t_s()));
                 filtered
             }
         };
@@ -316,8 +318,8 @@ impl Engine {
             let i = sensor.index();
             status.sensors[i] = SensorFlags {
                 used: slot.used[i],
-                stale: sensors[i].is_stale(t_s),
-                rejected: sensors[i].rejected || rejections[i] != slot.rejected_seen[i],
+                stale: sensors[i].is_stale(sample_ns(t_s)),
+                rejected: sensors[i].flagged || rejections[i] != slot.rejected_seen[i],
             };
         }
         if estimate.diverged_reset {
@@ -335,4 +337,10 @@ impl Engine {
             status,
         });
     }
+}
+
+/// A sample time in the engine's seconds as the nanoseconds the freshness rule counts in
+/// (times before 0 count as 0: the engine's clock starts at its first sample).
+fn sample_ns(t_s: f64) -> u64 {
+    (t_s * 1e9).round() as u64
 }

@@ -45,29 +45,6 @@ pub struct SampleCounts {
     pub late: u64,
 }
 
-/// Freshness of one sensor.
-#[derive(Debug, Clone, Copy, Default)]
-pub(crate) struct Freshness {
-    /// Staleness limit, s; `None` when the sensor is not expected (never flagged stale).
-    pub stale_after_s: Option<f64>,
-    pub newest_s: Option<f64>,
-    pub rejected: bool,
-}
-
-impl Freshness {
-    pub fn saw(&mut self, t_s: f64, accepted: bool) {
-        self.newest_s = Some(self.newest_s.map_or(t_s, |n| n.max(t_s)));
-        self.rejected = !accepted;
-    }
-
-    pub fn is_stale(&self, t_s: f64) -> bool {
-        match self.stale_after_s {
-            None => false,
-            Some(limit) => self.newest_s.is_none_or(|n| t_s - n > limit),
-        }
-    }
-}
-
 /// The staleness limit of a sensor publishing at `rate_hz`, s: the one rule of every process
 /// ([`shm_types::rules::stale_after_s`]).
 pub use shm_types::rules::stale_after_s;
