@@ -23,7 +23,7 @@ use std::sync::Arc;
 use shmfusion_config::channels::published_channels;
 use shmfusion_config::{BridgeSettings, Config, Role};
 use shmfusion_runtime::clock::monotonic_ns;
-use shmfusion_runtime::{Bus, Inbox, Shutdown};
+use shmfusion_runtime::{Bus, Inbox, Shutdown, WaitParts};
 
 use stats::Stats;
 
@@ -77,7 +77,8 @@ pub fn run(bridge: Bridge<'_>, ready: impl FnOnce()) -> anyhow::Result<serde_jso
             Arc::clone(&stats),
         )?)
     };
-    let inbox = Inbox::new(&shutdown)?;
+    let wait_parts = WaitParts::new()?;
+    let inbox = Inbox::new(&wait_parts, &shutdown)?;
     let mut guards = Vec::new();
     for s in &exporter.subscribers {
         if let Some(listener) = s.listener() {

@@ -17,7 +17,7 @@ use shmfusion_config::{Role, Trigger};
 use shmfusion_runtime::bench::Series;
 use shmfusion_runtime::clock::monotonic_ns;
 use shmfusion_runtime::schedule::Due;
-use shmfusion_runtime::{Inbox, ProcessContext, Publisher, Schedule, Subscriber};
+use shmfusion_runtime::{Inbox, ProcessContext, Publisher, Schedule, Subscriber, WaitParts};
 
 fn main() -> ExitCode {
     shmfusion_runtime::run("controller", run)
@@ -106,7 +106,8 @@ fn on_every_state(
     state: &mut Loop,
 ) -> anyhow::Result<()> {
     let states = Subscriber::<FusedState>::create(&context.bus, estimator)?;
-    let inbox = Inbox::new(&context.shutdown)?;
+    let wait_parts = WaitParts::new()?;
+    let inbox = Inbox::new(&wait_parts, &context.shutdown)?;
     let watch = inbox.watch_subscriber(&states)?;
     let watchdog_ns = (1e9 / rate_hz) as u64;
     // The watchdog runs from the newest command: while states come, it never fires.

@@ -19,7 +19,7 @@ use shmfusion_runtime::any_subscriber::{self, AnySubscriber};
 use shmfusion_runtime::clock::monotonic_ns;
 use shmfusion_runtime::screen::OrderCheck;
 use shmfusion_runtime::topology::published_channels;
-use shmfusion_runtime::{Inbox, ProcessContext, Publisher};
+use shmfusion_runtime::{Inbox, ProcessContext, Publisher, WaitParts};
 
 use monitor::Monitor;
 
@@ -64,7 +64,8 @@ fn run(context: ProcessContext) -> anyhow::Result<()> {
     // The monitor drains at its detection rate instead of on every sample's wake-up: one queue
     // (512 samples) holds 10 ms of even a 50 kHz flood, and a flood then costs it no more
     // wake-ups than a quiet pipeline.
-    let inbox = Inbox::new(&context.shutdown)?;
+    let wait_parts = WaitParts::new()?;
+    let inbox = Inbox::new(&wait_parts, &context.shutdown)?;
     let report_period_ns = (1e9 / settings.rate_hz) as u64;
     let mut next_report = monotonic_ns() + report_period_ns;
     let mut next_detection = monotonic_ns();

@@ -5,10 +5,11 @@
 //! `replay`, `serial` and `i2c` sources read recordings and real devices.
 
 pub mod bad_input;
-pub mod driver;
 pub mod i2c;
+pub mod publish_loop;
 pub mod replay;
 pub mod sensor_publisher;
 pub mod serial;
 pub mod sim;
+pub mod source;
 pub mod stall;

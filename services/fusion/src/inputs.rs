@@ -145,7 +145,10 @@ impl Inputs {
     }
 
     /// Attaches every subscriber's wake-up listener to `inbox`.
-    pub fn watch<'w, 'l>(&'l self, inbox: &'w Inbox) -> anyhow::Result<Watches<'w, 'l>> {
+    pub fn watch<'w, 'p, 'l>(
+        &'l self,
+        inbox: &'w Inbox<'p>,
+    ) -> anyhow::Result<Watches<'w, 'p, 'l>> {
         Ok(Watches {
             inbox,
             guards: self
@@ -159,7 +162,7 @@ impl Inputs {
     /// Drains every input once, in file order, handing each admitted sample to `keep`.
     pub fn drain_all(
         &self,
-        watches: &Watches<'_, '_>,
+        watches: &Watches<'_, '_, '_>,
         keep: &mut dyn FnMut(Admitted),
     ) -> anyhow::Result<()> {
         for (input, guard) in self.all.iter().zip(&watches.guards) {
@@ -233,8 +236,8 @@ impl Inputs {
 /// The attachments of every input's listener to the daemon's inbox, in the order of
 /// [`Inputs`]; they keep the listeners attached while they live, and tell [`drain`] which
 /// listeners woke the last wait.
-pub struct Watches<'w, 'l> {
-    pub inbox: &'w Inbox,
+pub struct Watches<'w, 'p, 'l> {
+    pub inbox: &'w Inbox<'p>,
     guards: Vec<WatchGuard<'w, 'l>>,
 }
 

@@ -26,7 +26,7 @@ use shmfusion_fusion::samples::{self, EngineSample};
 use shmfusion_fusion::{fused, setup};
 use shmfusion_runtime::clock::monotonic_ns;
 use shmfusion_runtime::inbox::Wake;
-use shmfusion_runtime::{Inbox, ProcessContext, Publisher};
+use shmfusion_runtime::{Inbox, ProcessContext, Publisher, WaitParts};
 
 use cadence::{Cadence, Step};
 use inputs::{Admitted, Inputs};
@@ -69,7 +69,8 @@ fn run(mut context: ProcessContext) -> anyhow::Result<()> {
             "fusing"
         );
     }
-    let inbox = Inbox::new(&context.shutdown)?;
+    let wait_parts = WaitParts::new()?;
+    let inbox = Inbox::new(&wait_parts, &context.shutdown)?;
 
     let mut cadence = Cadence::new(&context.config, &settings, context.epoch_ns, monotonic_ns());
     let start_ns = cadence.schedule().start_ns();

@@ -35,15 +35,37 @@ pub enum Wake {
     Shutdown,
 }
 
-/// The WaitSet of one process. Create it first, then [`Inbox::watch`] the listeners: the
-/// guards it returns keep them attached and must live as long as the loop.
-pub struct Inbox {
-    /// Keeps the deadline timer attached to the WaitSet; taken first in `drop`.
-    timer_guard: Option<WaitSetGuard<'static, 'static, ipc::Service>>,
-    /// Leaked from boxes in [`Inbox::new`] and freed in `drop`, so that the guard can point at
-    /// them for the inbox's whole life wherever the inbox moves.
-    waitset: &'static WaitSet<ipc::Service>,
-    timer: &'static DeadlineTimer,
+/// What an inbox waits in: the WaitSet and its deadline timer. The loop's scope owns them and
+/// the [`Inbox`] borrows them, so the timer's attachment (and every watch guard) lives inside
+/// that scope by construction.
+pub struct WaitParts {
+    waitset: WaitSet<ipc::Service>,
+    timer: DeadlineTimer,
+}
+
+impl WaitParts {
+    pub fn new() -> anyhow::Result<Self> {
+        Ok(WaitParts {
+            waitset: WaitSetBuilder::new()
+                .signal_handling_mode(SignalHandlingMode::Disabled)
+                .create::<ipc::Service>()
+                .map_err(|e| anyhow::anyhow!("cannot create the WaitSet: {e:?}"))?,
+            timer: DeadlineTimer::new()
+                .map_err(|e| anyhow::anyhow!("cannot create the deadline timer: {e}"))?,
+        })
+    }
+}
+
+/// The WaitSet of one process, over [`WaitParts`] its loop's scope owns. Create it first, then
+/// [`Inbox::watch`] the listeners: the guards it returns keep them attached and must live as
+/// long as the loop.
+pub struct Inbox<'p> {
+    /// Keeps the deadline timer attached to the WaitSet. The timer stays attached for the
+    /// inbox's life: attaching it per wait would cost two system calls per wake-up, one of
+    /// them between a sample's arrival and its receipt.
+    timer_guard: WaitSetGuard<'p, 'p, ipc::Service>,
+    waitset: &'p WaitSet<ipc::Service>,
+    timer: &'p DeadlineTimer,
     shutdown: Shutdown,
     watched: core::cell::Cell<usize>,
     /// The listeners that woke the last [`Inbox::wait_until`], for [`Inbox::fired`].
@@ -51,35 +73,16 @@ pub struct Inbox {
     spin: bool,
 }
 
-impl Inbox {
-    pub fn new(shutdown: &Shutdown) -> anyhow::Result<Self> {
-        let waitset = Box::new(
-            WaitSetBuilder::new()
-                .signal_handling_mode(SignalHandlingMode::Disabled)
-                .create::<ipc::Service>()
-                .map_err(|e| anyhow::anyhow!("cannot create the WaitSet: {e:?}"))?,
-        );
-        let timer = Box::new(
-            DeadlineTimer::new()
-                .map_err(|e| anyhow::anyhow!("cannot create the deadline timer: {e}"))?,
-        );
-        // The timer stays attached for the inbox's life: attaching it per wait would cost two
-        // system calls per wake-up, one of them between a sample's arrival and its receipt.
-        // Leaked here, freed in `drop` after the guard (see there).
-        let waitset: &'static WaitSet<ipc::Service> = Box::leak(waitset);
-        let timer: &'static DeadlineTimer = Box::leak(timer);
-        let timer_guard = match waitset.attach_notification(timer) {
-            Ok(guard) => guard,
-            Err(e) => {
-                // SAFETY: just leaked, and nothing borrows them.
-                unsafe { free(waitset, timer) };
-                anyhow::bail!("cannot attach the deadline timer: {e:?}");
-            }
-        };
+impl<'p> Inbox<'p> {
+    pub fn new(parts: &'p WaitParts, shutdown: &Shutdown) -> anyhow::Result<Self> {
+        let timer_guard = parts
+            .waitset
+            .attach_notification(&parts.timer)
+            .map_err(|e| anyhow::anyhow!("cannot attach the deadline timer: {e:?}"))?;
         Ok(Self {
-            timer_guard: Some(timer_guard),
-            waitset,
-            timer,
+            timer_guard,
+            waitset: &parts.waitset,
+            timer: &parts.timer,
             shutdown: shutdown.clone(),
             watched: core::cell::Cell::new(0),
             fired: core::cell::RefCell::new(Vec::new()),
@@ -162,11 +165,7 @@ impl Inbox {
                 .waitset
                 .wait_and_process_once_with_timeout(
                     |id| {
-                        if self
-                            .timer_guard
-                            .as_ref()
-                            .is_some_and(|g| id.has_event_from(g))
-                        {
+                        if id.has_event_from(&self.timer_guard) {
                             due = true;
                         } else {
                             news = true;
@@ -191,31 +190,6 @@ impl Inbox {
                 _ => {}
             }
         }
-    }
-}
-
-impl Drop for Inbox {
-    fn drop(&mut self) {
-        drop(self.timer_guard.take());
-        // SAFETY: both were leaked from boxes in `new`. The timer guard is gone, and the watch
-        // guards borrow `self`, so they are gone too: nothing refers to either any more.
-        unsafe { free(self.waitset, self.timer) };
-    }
-}
-
-/// Frees what [`Inbox::new`] leaked.
-///
-/// # Safety
-/// Both must come from `Box::leak`, and nothing may use them afterwards.
-unsafe fn free(waitset: &'static WaitSet<ipc::Service>, timer: &'static DeadlineTimer) {
-    // SAFETY: per this function's contract.
-    unsafe {
-        drop(Box::from_raw(
-            waitset as *const WaitSet<ipc::Service> as *mut WaitSet<ipc::Service>,
-        ));
-        drop(Box::from_raw(
-            timer as *const DeadlineTimer as *mut DeadlineTimer,
-        ));
     }
 }
 

@@ -23,7 +23,7 @@ pub mod wait_mode;
 pub mod wire;
 
 pub use bus::{Bus, BusError};
-pub use inbox::Inbox;
+pub use inbox::{Inbox, WaitParts};
 pub use process::{run, ProcessContext};
 pub use publisher::Publisher;
 pub use schedule::Schedule;

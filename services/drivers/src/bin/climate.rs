@@ -1,4 +1,4 @@
 //! The climate driver process.
 fn main() -> std::process::ExitCode {
-    shmfusion_drivers::driver::main(shmfusion_config::SensorKind::Climate)
+    shmfusion_drivers::source::main(shmfusion_config::SensorKind::Climate)
 }

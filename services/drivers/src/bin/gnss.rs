@@ -1,4 +1,4 @@
 //! The gnss driver process.
 fn main() -> std::process::ExitCode {
-    shmfusion_drivers::driver::main(shmfusion_config::SensorKind::Gnss)
+    shmfusion_drivers::source::main(shmfusion_config::SensorKind::Gnss)
 }

@@ -1,4 +1,4 @@
 //! The imu driver process.
 fn main() -> std::process::ExitCode {
-    shmfusion_drivers::driver::main(shmfusion_config::SensorKind::Imu)
+    shmfusion_drivers::source::main(shmfusion_config::SensorKind::Imu)
 }

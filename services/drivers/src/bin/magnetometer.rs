@@ -1,4 +1,4 @@
 //! The magnetometer driver process.
 fn main() -> std::process::ExitCode {
-    shmfusion_drivers::driver::main(shmfusion_config::SensorKind::Magnetometer)
+    shmfusion_drivers::source::main(shmfusion_config::SensorKind::Magnetometer)
 }

@@ -1,4 +1,4 @@
 //! The odometry driver process: the wheel encoders of a differential-drive robot.
 fn main() -> std::process::ExitCode {
-    shmfusion_drivers::driver::main(shmfusion_config::SensorKind::Odometry)
+    shmfusion_drivers::source::main(shmfusion_config::SensorKind::Odometry)
 }

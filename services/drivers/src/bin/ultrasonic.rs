@@ -1,4 +1,4 @@
 //! The ultrasonic driver process.
 fn main() -> std::process::ExitCode {
-    shmfusion_drivers::driver::main(shmfusion_config::SensorKind::Ultrasonic)
+    shmfusion_drivers::source::main(shmfusion_config::SensorKind::Ultrasonic)
 }

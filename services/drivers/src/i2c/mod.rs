@@ -89,7 +89,7 @@ fn poll<C: Chip>(context: ProcessContext, mut chip: C) -> anyhow::Result<()> {
     chip.init().map_err(|e| anyhow::anyhow!("{e}"))?;
     let mut bad = BadInput::default();
     let mut healthy = true;
-    crate::driver::run_fallible(context, crate::driver::Stamp::Read, move |_| {
+    crate::publish_loop::run_fallible(context, crate::publish_loop::Stamp::Read, move |_| {
         if !healthy {
             if let Err(e) = chip.init() {
                 bad.report(Problem::Format, &e);

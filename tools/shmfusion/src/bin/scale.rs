@@ -16,7 +16,9 @@ use shm_types::ImuSample;
 use shmfusion_runtime::clock::{monotonic_ns, sleep_until_ns, use_fine_timer_slack};
 use shmfusion_runtime::schedule::Due;
 use shmfusion_runtime::WaitMode;
-use shmfusion_runtime::{bench, wait_mode, Bus, Inbox, Publisher, Schedule, Shutdown, Subscriber};
+use shmfusion_runtime::{
+    bench, wait_mode, Bus, Inbox, Publisher, Schedule, Shutdown, Subscriber, WaitParts,
+};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 enum Role {
@@ -158,7 +160,8 @@ fn subscribe(bus: &Bus, shutdown: &Shutdown, args: &Args) -> anyhow::Result<()> 
         }
         subscribers.push(Subscriber::<ImuSample>::create(bus, &channel_owner(i))?);
     }
-    let inbox = Inbox::new(shutdown)?;
+    let wait_parts = WaitParts::new()?;
+    let inbox = Inbox::new(&wait_parts, shutdown)?;
     let guards = subscribers
         .iter()
         .map(|s| inbox.watch_subscriber(s))
