@@ -23,14 +23,9 @@ use crate::validate::{is_valid_chunk_size, is_valid_name, NAME_RULE};
 /// 1e15 s, and its nanoseconds still fit the clock's integers.
 const MAX_STALE_AFTER_PERIODS: f64 = 1e6;
 
-/// Every accepted `kind`, in the order error messages list them.
-pub(crate) const KINDS: [&str; 12] = [
-    "imu",
-    "magnetometer",
-    "climate",
-    "ultrasonic",
-    "gnss",
-    "odometry",
+/// The kinds of process that are not sensors, in the order error messages list them after the
+/// sensors.
+const ROLE_KINDS: [&str; 6] = [
     "fusion",
     "controller",
     "health",
@@ -38,6 +33,16 @@ pub(crate) const KINDS: [&str; 12] = [
     "bridge",
     "foxglove",
 ];
+
+/// Every accepted `kind`, in the order error messages list them: the sensors' names from the
+/// registry, then the other roles.
+pub(crate) fn kinds() -> Vec<&'static str> {
+    SensorKind::ALL
+        .iter()
+        .map(|k| k.name())
+        .chain(ROLE_KINDS)
+        .collect()
+}
 
 const SENSOR_KEYS: &[&str] = &[
     "name", "kind", "rate_hz", "source", "sim", "replay", "serial", "i2c",
@@ -146,7 +151,7 @@ pub(crate) fn decode<'a>(
                     &doc,
                     format!(
                         "unknown kind `{kind}` (expected one of {})",
-                        KINDS.join(", ")
+                        kinds().join(", ")
                     ),
                 ))
             }

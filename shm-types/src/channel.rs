@@ -1,8 +1,9 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::{
-    ClimateSample, ControllerCommand, FusedState, GnssFix, Header, HealthReport, ImuSample,
-    LogLine, MagSample, OdometrySample, RangeSample, SensorKind, TruthSample,
+    AnySample, ClimateSample, ControllerCommand, FusedState, GnssFix, Header, HealthReport,
+    ImuSample, LogLine, MagSample, OdometrySample, RangeSample, SensorKind, SensorPayload,
+    TruthSample,
 };
 
 /// The version of every layout in this crate. Bump it (and the `vN` in every `type_name`) with
@@ -83,10 +84,13 @@ pub trait Payload: ZeroCopySend + Copy + Default + core::fmt::Debug + 'static {
     const LAYOUT: u32 = LAYOUT_VERSION;
     fn header(&self) -> &Header;
     fn header_mut(&mut self) -> &mut Header;
+    /// A copy as a sample of any channel.
+    fn into_any(self) -> AnySample;
 }
 
+// The large payloads are boxed in an `AnySample`; a sensor's goes into its `SensorSample`.
 macro_rules! payload {
-    ($($ty:ty => $channel:ident),* $(,)?) => {
+    ($($ty:ty => $channel:ident, $any:expr);* $(;)?) => {
         $(impl Payload for $ty {
             const CHANNEL: Channel = Channel::$channel;
             fn header(&self) -> &Header {
@@ -95,22 +99,25 @@ macro_rules! payload {
             fn header_mut(&mut self) -> &mut Header {
                 &mut self.header
             }
+            fn into_any(self) -> AnySample {
+                ($any)(self)
+            }
         })*
     };
 }
 
 payload! {
-    ImuSample => Imu,
-    MagSample => Magnetometer,
-    ClimateSample => Climate,
-    RangeSample => Ultrasonic,
-    GnssFix => Gnss,
-    OdometrySample => Odometry,
-    FusedState => Fused,
-    ControllerCommand => Command,
-    HealthReport => Health,
-    TruthSample => Truth,
-    LogLine => Log,
+    ImuSample => Imu, |p: Self| AnySample::Sensor(p.into_sample());
+    MagSample => Magnetometer, |p: Self| AnySample::Sensor(p.into_sample());
+    ClimateSample => Climate, |p: Self| AnySample::Sensor(p.into_sample());
+    RangeSample => Ultrasonic, |p: Self| AnySample::Sensor(p.into_sample());
+    GnssFix => Gnss, |p: Self| AnySample::Sensor(p.into_sample());
+    OdometrySample => Odometry, |p: Self| AnySample::Sensor(p.into_sample());
+    FusedState => Fused, AnySample::Fused;
+    ControllerCommand => Command, AnySample::Command;
+    HealthReport => Health, |p| AnySample::Health(Box::new(p));
+    TruthSample => Truth, AnySample::Truth;
+    LogLine => Log, |p| AnySample::Log(Box::new(p));
 }
 
 #[cfg(test)]

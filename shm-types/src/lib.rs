@@ -73,8 +73,7 @@ pub use health::{
     CorruptCounts, HealthEntry, HealthReport, HealthState, ReportTrigger, MAX_HEALTH_ENTRIES,
 };
 pub use log_line::{LogLevel, LogLine, LOG_FILE_BYTES, LOG_MESSAGE_BYTES};
-pub use registry::{SensorKind, SensorPayload, SensorSample};
-pub use sensors::{
-    ClimateSample, FixKind, GnssFix, ImuSample, MagSample, OdometrySample, RangeSample,
-};
+pub use registry::{AnySample, SensorKind, SensorPayload, SensorSample};
+// Every sensor payload, whichever are added.
+pub use sensors::*;
 pub use truth::TruthSample;

@@ -7,8 +7,8 @@
 use serde::{Deserialize, Serialize};
 
 use crate::{
-    Channel, ClimateSample, GnssFix, Header, ImuSample, MagSample, OdometrySample, Payload,
-    RangeSample,
+    Channel, ClimateSample, ControllerCommand, FusedState, GnssFix, Header, HealthReport,
+    ImuSample, LogLine, MagSample, OdometrySample, Payload, RangeSample, TruthSample,
 };
 
 /// The sensor kinds: the one list every layer uses (configuration `kind`, channel, engine
@@ -254,6 +254,33 @@ impl SensorSample {
     }
 }
 
+/// A copy of one sample of any channel (payloads are plain data: copying one out of shared
+/// memory lets another thread take it), for the readers that treat every channel alike (the
+/// logger, the live view). The two large payloads are boxed, so that a queue of samples costs
+/// what its samples do, not what the largest payload would.
+#[derive(Debug, Clone, PartialEq)]
+pub enum AnySample {
+    Sensor(SensorSample),
+    Fused(FusedState),
+    Command(ControllerCommand),
+    Health(Box<HealthReport>),
+    Truth(TruthSample),
+    Log(Box<LogLine>),
+}
+
+impl AnySample {
+    pub fn header(&self) -> &Header {
+        match self {
+            AnySample::Sensor(s) => s.header(),
+            AnySample::Fused(s) => s.header(),
+            AnySample::Command(s) => s.header(),
+            AnySample::Health(s) => s.header(),
+            AnySample::Truth(s) => s.header(),
+            AnySample::Log(s) => s.header(),
+        }
+    }
+}
+
 fn kind_of<T: SensorPayload>(_: &T) -> SensorKind {
     T::KIND
 }
@@ -272,6 +299,7 @@ mod tests {
         assert_eq!(sample.channel(), kind.channel());
         assert_eq!(sample.sample_ns(), 7);
         assert_eq!(T::from_sample(&sample), Some(&payload));
+        assert_eq!(payload.into_any(), AnySample::Sensor(sample));
     }
 
     #[test]

@@ -7,11 +7,11 @@ use std::path::{Path, PathBuf};
 
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression as McapCompression, WriteOptions, Writer};
+use shm_types::AnySample;
 use shm_types::LAYOUT_VERSION;
 use shmfusion_config::{Compression, LoggerSettings};
 use shmfusion_record::loss::LossRecord;
 use shmfusion_record::{outputs, schema, Encoder, UnixClock};
-use shmfusion_runtime::any_subscriber::AnySample;
 use shmfusion_runtime::clock::monotonic_ns;
 use shmfusion_runtime::topology::PublishedChannel;
 use shmfusion_runtime::ProcessContext;

@@ -4,8 +4,8 @@
 use std::time::Duration;
 
 use crossbeam_channel::{Receiver, RecvTimeoutError};
+use shm_types::AnySample;
 use shmfusion_record::loss::{LossRecord, TopicLoss};
-use shmfusion_runtime::any_subscriber::AnySample;
 use shmfusion_runtime::clock::monotonic_ns;
 
 use crate::recorder::Recorder;

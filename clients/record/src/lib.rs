@@ -24,9 +24,11 @@ use std::collections::BTreeMap;
 
 use foxglove::messages::{FrameTransform, LocationFix, Log, PoseInFrame};
 use foxglove::{Encode, Schema};
+use sensors::SensorRecord;
 use serde::Serialize;
-use shm_types::Channel;
-use shmfusion_runtime::any_subscriber::AnySample;
+use shm_types::{
+    with_sensor_sample, with_sensor_type, AnySample, Channel, SensorKind, SensorSample,
+};
 use shmfusion_runtime::topology::PublishedChannel;
 
 pub use header::UnixClock;
@@ -84,15 +86,6 @@ pub fn outputs(published: &PublishedChannel) -> Vec<Output> {
     ]);
     let m = &metadata;
     match published.channel {
-        Channel::Imu => vec![record::<sensors::ImuRecord>(topic, m)],
-        Channel::Magnetometer => vec![record::<sensors::MagRecord>(topic, m)],
-        Channel::Climate => vec![record::<sensors::ClimateRecord>(topic, m)],
-        Channel::Ultrasonic => vec![record::<sensors::RangeRecord>(topic, m)],
-        Channel::Odometry => vec![record::<sensors::OdometryRecord>(topic, m)],
-        Channel::Gnss => vec![
-            record::<sensors::GnssRecord>(topic.clone(), m),
-            well_known::<LocationFix>(format!("{topic}/fix"), m),
-        ],
         Channel::Fused => vec![
             record::<fused::FusedRecord>(topic.clone(), m),
             well_known::<FrameTransform>(format!("{topic}/transform"), m),
@@ -105,6 +98,18 @@ pub fn outputs(published: &PublishedChannel) -> Vec<Output> {
             well_known::<FrameTransform>(format!("{topic}/transform"), m),
         ],
         Channel::Log => vec![well_known::<Log>(LOG_TOPIC.to_string(), m)],
+        sensor => {
+            let kind = sensor
+                .sensor()
+                .expect("the other channels are listed above");
+            let record = with_sensor_type!(kind, T => record::<<T as SensorRecord>::Record>(topic.clone(), m));
+            let mut outputs = vec![record];
+            // A fix is also a point on a map.
+            if kind == SensorKind::Gnss {
+                outputs.push(well_known::<LocationFix>(format!("{topic}/fix"), m));
+            }
+            outputs
+        }
     }
 }
 
@@ -177,15 +182,12 @@ impl Encoder {
             move |b| value.take().is_some_and(|v| v.encode(b).is_ok())
         }
         match sample {
-            AnySample::Imu(s) => emit(0, &mut json(sensors::ImuRecord::new(s, &clock))),
-            AnySample::Magnetometer(s) => emit(0, &mut json(sensors::MagRecord::new(s, &clock))),
-            AnySample::Climate(s) => emit(0, &mut json(sensors::ClimateRecord::new(s, &clock))),
-            AnySample::Ultrasonic(s) => emit(0, &mut json(sensors::RangeRecord::new(s, &clock))),
-            AnySample::Odometry(s) => emit(0, &mut json(sensors::OdometryRecord::new(s, &clock))),
-            AnySample::Gnss(s) => {
-                emit(0, &mut json(sensors::GnssRecord::new(s, &clock)));
-                let frame = format!("gnss_{}", header.source_id);
-                emit(1, &mut proto(wellknown::location_fix(s, log_time, &frame)));
+            AnySample::Sensor(sample) => {
+                with_sensor_sample!(sample, s => emit(0, &mut json(s.record(&clock))));
+                if let SensorSample::Gnss(s) = sample {
+                    let frame = format!("gnss_{}", header.source_id);
+                    emit(1, &mut proto(wellknown::location_fix(s, log_time, &frame)));
+                }
             }
             AnySample::Fused(s) => {
                 emit(0, &mut json(fused::FusedRecord::new(s, &clock)));
@@ -199,6 +201,34 @@ impl Encoder {
                 emit(1, &mut proto(Some(wellknown::truth_transform(s, log_time))));
             }
             AnySample::Log(s) => emit(0, &mut proto(Some(wellknown::log(s, log_time)))),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_channel_has_its_record_first_and_sensors_one_each() {
+        for channel in Channel::ALL {
+            let published = PublishedChannel {
+                channel,
+                owner: "p".into(),
+                process: "p".into(),
+                rate_hz: 1.0,
+                imported_from: None,
+            };
+            let outputs = outputs(&published);
+            assert!(!outputs.is_empty(), "{channel:?}");
+            let extra = match channel {
+                Channel::Gnss => 1,
+                c if c.sensor().is_some() => 0,
+                _ => continue,
+            };
+            assert_eq!(outputs.len(), 1 + extra, "{channel:?}");
+            assert_eq!(outputs[0].message_encoding, "json");
+            assert_eq!(outputs[0].topic, published.topic());
         }
     }
 }

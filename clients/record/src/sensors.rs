@@ -7,8 +7,37 @@ use shm_types::{
     ClimateSample, FixKind, GnssFix, ImuSample, MagSample, OdometrySample, RangeSample,
 };
 
+use shm_types::SensorPayload;
+
 use crate::header::{HeaderRecord, UnixClock};
 use crate::number::{readings3, Reading};
+
+/// A sensor payload as the logger and the live view show it: its record type (JSON, with the
+/// schema the topic advertises).
+pub trait SensorRecord: SensorPayload {
+    type Record: Serialize + JsonSchema;
+    fn record(&self, clock: &UnixClock) -> Self::Record;
+}
+
+macro_rules! sensor_records {
+    ($($ty:ty => $record:ident),* $(,)?) => {
+        $(impl SensorRecord for $ty {
+            type Record = $record;
+            fn record(&self, clock: &UnixClock) -> $record {
+                $record::new(self, clock)
+            }
+        })*
+    };
+}
+
+sensor_records! {
+    ImuSample => ImuRecord,
+    MagSample => MagRecord,
+    ClimateSample => ClimateRecord,
+    RangeSample => RangeRecord,
+    GnssFix => GnssRecord,
+    OdometrySample => OdometryRecord,
+}
 
 /// One inertial measurement in the body frame: x forward, y left, z up.
 #[derive(Debug, Serialize, JsonSchema)]

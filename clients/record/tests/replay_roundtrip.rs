@@ -5,10 +5,10 @@
 use std::collections::BTreeMap;
 
 use mcap::records::MessageHeader;
+use shm_types::AnySample;
 use shm_types::{FixKind, GnssFix, Header, ImuSample, RangeSample};
 use shmfusion_formats::{open, Format, SensorSample};
 use shmfusion_record::{outputs, Encoder, UnixClock};
-use shmfusion_runtime::any_subscriber::AnySample;
 use shmfusion_runtime::topology::PublishedChannel;
 
 fn header(seq: u64) -> Header {
@@ -36,16 +36,16 @@ fn logged_sensor_samples_read_back_exactly() {
     let samples = vec![
         (
             0,
-            AnySample::Imu(ImuSample {
+            AnySample::Sensor(SensorSample::Imu(ImuSample {
                 header: header(0),
                 specific_force_m_s2: [0.1, -0.0, 9.80665 + f64::EPSILON],
                 angular_rate_rad_s: [1e-300, 1.0 / 3.0, std::f64::consts::PI],
                 temperature_c: f64::NAN,
-            }),
+            })),
         ),
         (
             1,
-            AnySample::Ultrasonic(RangeSample {
+            AnySample::Sensor(SensorSample::Ultrasonic(RangeSample {
                 header: header(1),
                 echo_count: 5831,
                 counter_period_s: 1e-6,
@@ -53,11 +53,11 @@ fn logged_sensor_samples_read_back_exactly() {
                 distance_m: 1.0005,
                 valid: true,
                 reserved: [0; 7],
-            }),
+            })),
         ),
         (
             2,
-            AnySample::Gnss(GnssFix {
+            AnySample::Sensor(SensorSample::Gnss(GnssFix {
                 header: header(2),
                 latitude_rad: 0.8763,
                 longitude_rad: 0.5288,
@@ -68,7 +68,7 @@ fn logged_sensor_samples_read_back_exactly() {
                 speed_accuracy_m_s: 0.09,
                 fix_kind: FixKind::Differential as u32,
                 satellites: 9,
-            }),
+            })),
         ),
     ];
     let published = [
@@ -120,7 +120,9 @@ fn logged_sensor_samples_read_back_exactly() {
         .map(|r| r.unwrap())
         .collect();
     assert_eq!(read.len(), 3, "the well-known messages are not samples");
-    let (SensorSample::Imu(imu), AnySample::Imu(logged)) = (&read[0], &samples[0].1) else {
+    let (SensorSample::Imu(imu), AnySample::Sensor(SensorSample::Imu(logged))) =
+        (&read[0], &samples[0].1)
+    else {
         panic!("{:?}", read[0])
     };
     assert_eq!(imu.header, logged.header);
@@ -130,13 +132,15 @@ fn logged_sensor_samples_read_back_exactly() {
     );
     assert_eq!(imu.angular_rate_rad_s, logged.angular_rate_rad_s);
     assert!(imu.temperature_c.is_nan());
-    let (SensorSample::Ultrasonic(range), AnySample::Ultrasonic(logged)) =
+    let (SensorSample::Ultrasonic(range), AnySample::Sensor(SensorSample::Ultrasonic(logged))) =
         (&read[1], &samples[1].1)
     else {
         panic!("{:?}", read[1])
     };
     assert_eq!(range, logged);
-    let (SensorSample::Gnss(fix), AnySample::Gnss(logged)) = (&read[2], &samples[2].1) else {
+    let (SensorSample::Gnss(fix), AnySample::Sensor(SensorSample::Gnss(logged))) =
+        (&read[2], &samples[2].1)
+    else {
         panic!("{:?}", read[2])
     };
     assert_eq!(fix.fix_kind, FixKind::Differential as u32);

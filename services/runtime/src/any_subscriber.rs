@@ -8,10 +8,7 @@
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::ipc;
 use serde::Serialize;
-use shm_types::{
-    ClimateSample, ControllerCommand, FusedState, GnssFix, Header, HealthReport, ImuSample,
-    LogLine, MagSample, OdometrySample, Payload, RangeSample, TruthSample,
-};
+use shm_types::{AnySample, Header, Payload};
 
 use crate::bus::{Bus, BusError};
 use crate::clock::monotonic_ns;
@@ -45,80 +42,13 @@ pub trait AnySubscriber {
     fn drain_samples(&self, f: &mut dyn FnMut(AnySample)) -> Result<usize, BusError>;
 }
 
-/// A copy of one sample of any channel (payloads are plain data: copying one out of shared
-/// memory lets another thread take it). The two large payloads are boxed, so that a queue of
-/// samples costs what its samples do, not what the largest payload would.
-#[derive(Debug, Clone)]
-pub enum AnySample {
-    Imu(ImuSample),
-    Magnetometer(MagSample),
-    Climate(ClimateSample),
-    Ultrasonic(RangeSample),
-    Gnss(GnssFix),
-    Odometry(OdometrySample),
-    Fused(FusedState),
-    Command(ControllerCommand),
-    Health(Box<HealthReport>),
-    Truth(TruthSample),
-    Log(Box<LogLine>),
-}
-
-impl AnySample {
-    pub fn header(&self) -> &Header {
-        match self {
-            AnySample::Imu(s) => s.header(),
-            AnySample::Magnetometer(s) => s.header(),
-            AnySample::Climate(s) => s.header(),
-            AnySample::Ultrasonic(s) => s.header(),
-            AnySample::Gnss(s) => s.header(),
-            AnySample::Odometry(s) => s.header(),
-            AnySample::Fused(s) => s.header(),
-            AnySample::Command(s) => s.header(),
-            AnySample::Health(s) => s.header(),
-            AnySample::Truth(s) => s.header(),
-            AnySample::Log(s) => s.header(),
-        }
-    }
-}
-
-/// A payload that can be wrapped as an [`AnySample`].
-pub trait IntoAny: Payload {
-    fn into_any(self) -> AnySample;
-}
-
-macro_rules! into_any {
-    ($($ty:ty => $variant:ident $(boxed $boxed:tt)?),* $(,)?) => {
-        $(impl IntoAny for $ty {
-            fn into_any(self) -> AnySample {
-                AnySample::$variant(into_any!(@wrap self $($boxed)?))
-            }
-        })*
-    };
-    (@wrap $value:ident) => { $value };
-    (@wrap $value:ident yes) => { Box::new($value) };
-}
-
-into_any! {
-    ImuSample => Imu,
-    MagSample => Magnetometer,
-    ClimateSample => Climate,
-    RangeSample => Ultrasonic,
-    GnssFix => Gnss,
-    OdometrySample => Odometry,
-    FusedState => Fused,
-    ControllerCommand => Command,
-    HealthReport => Health boxed yes,
-    TruthSample => Truth,
-    LogLine => Log boxed yes,
-}
-
 struct Typed<T: Payload> {
     published: PublishedChannel,
     subscriber: Subscriber<T>,
     buffer: std::cell::RefCell<Vec<u8>>,
 }
 
-impl<T: Payload + Plausible + Serialize + IntoAny> AnySubscriber for Typed<T> {
+impl<T: Payload + Plausible + Serialize> AnySubscriber for Typed<T> {
     fn published(&self) -> &PublishedChannel {
         &self.published
     }
@@ -176,7 +106,7 @@ impl<T: Payload + Plausible + Serialize + IntoAny> AnySubscriber for Typed<T> {
     }
 }
 
-fn typed<T: Payload + Plausible + Serialize + IntoAny>(
+fn typed<T: Payload + Plausible + Serialize>(
     bus: &Bus,
     published: &PublishedChannel,
     woken: bool,

@@ -6,7 +6,7 @@
 use std::process::ExitCode;
 
 use iceoryx2::prelude::ZeroCopySend;
-use shm_types::{Channel, Header, ImuSample, Payload};
+use shm_types::{AnySample, Channel, Header, ImuSample, Payload};
 use shmfusion_runtime::bus::{Bus, BusError};
 use shmfusion_runtime::{Publisher, Subscriber};
 
@@ -28,6 +28,10 @@ impl Payload for ImuSampleV999 {
     }
     fn header_mut(&mut self) -> &mut Header {
         &mut self.header
+    }
+    /// As the IMU sample it carries (this build's readers see that much of it).
+    fn into_any(self) -> AnySample {
+        self.sample.into_any()
     }
 }
 
