@@ -81,6 +81,9 @@ impl SensorKind {
 /// A sensor's payload: its kind and its place in [`SensorSample`].
 pub trait SensorPayload: Payload {
     const KIND: SensorKind;
+    /// The payload type's name (`ImuSample`): the last part of its iceoryx2 type name, and
+    /// its record's schema name after `shmfusion.`.
+    const NAME: &'static str;
     fn into_sample(self) -> SensorSample;
     /// The payload, when `sample` is of this kind.
     fn from_sample(sample: &SensorSample) -> Option<&Self>;
@@ -102,6 +105,7 @@ macro_rules! sensor_payloads {
     ($($ty:ident => $kind:ident),* $(,)?) => {
         $(impl SensorPayload for $ty {
             const KIND: SensorKind = SensorKind::$kind;
+            const NAME: &'static str = stringify!($ty);
             fn into_sample(self) -> SensorSample {
                 SensorSample::$kind(self)
             }
@@ -230,6 +234,13 @@ macro_rules! with_channel_type {
     };
 }
 
+impl SensorKind {
+    /// The name of its payload type ([`SensorPayload::NAME`]).
+    pub fn payload_name(self) -> &'static str {
+        with_sensor_type!(self, T => T::NAME)
+    }
+}
+
 impl SensorSample {
     pub fn kind(&self) -> SensorKind {
         with_sensor_sample!(self, s => kind_of(s))
@@ -300,6 +311,10 @@ mod tests {
         assert_eq!(sample.sample_ns(), 7);
         assert_eq!(T::from_sample(&sample), Some(&payload));
         assert_eq!(payload.into_any(), AnySample::Sensor(sample));
+        // SAFETY: type_name only returns the name given by the derive attribute.
+        let type_name = unsafe { <T as iceoryx2::prelude::ZeroCopySend>::type_name() };
+        assert!(type_name.ends_with(&format!("/{}", T::NAME)), "{type_name}");
+        assert_eq!(kind.payload_name(), T::NAME);
     }
 
     #[test]

@@ -221,11 +221,13 @@ mod tests {
             };
             let outputs = outputs(&published);
             assert!(!outputs.is_empty(), "{channel:?}");
-            let extra = match channel {
-                Channel::Gnss => 1,
-                c if c.sensor().is_some() => 0,
-                _ => continue,
+            let Some(kind) = channel.sensor() else {
+                continue;
             };
+            // The MCAP reader finds a sensor's records by this name.
+            let name = format!("shmfusion.{}", kind.payload_name());
+            assert_eq!(outputs[0].schema.name, name);
+            let extra = if kind == SensorKind::Gnss { 1 } else { 0 };
             assert_eq!(outputs.len(), 1 + extra, "{channel:?}");
             assert_eq!(outputs[0].message_encoding, "json");
             assert_eq!(outputs[0].topic, published.topic());

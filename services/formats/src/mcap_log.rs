@@ -34,7 +34,7 @@ use mcap::records::op;
 use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use serde_json::Value;
 use shm_types::{
-    ClimateSample, GnssFix, Header, ImuSample, MagSample, OdometrySample, RangeSample,
+    ClimateSample, GnssFix, Header, ImuSample, MagSample, OdometrySample, RangeSample, SensorKind,
 };
 
 use crate::error::{FormatError, LineError, Position, Problem};
@@ -51,29 +51,13 @@ pub const MAX_CHUNK_BYTES: u64 = 64 * 1024 * 1024;
 /// An MCAP record's opcode and length.
 const OPCODE_LEN_SIZE: usize = 1 + 8;
 
-/// The payloads this reader decodes, by schema name.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum SensorSchema {
-    Imu,
-    Magnetometer,
-    Climate,
-    Ultrasonic,
-    Gnss,
-    Odometry,
-}
-
-impl SensorSchema {
-    fn from_name(name: &str) -> Option<Self> {
-        Some(match name {
-            "shmfusion.ImuSample" => SensorSchema::Imu,
-            "shmfusion.MagSample" => SensorSchema::Magnetometer,
-            "shmfusion.ClimateSample" => SensorSchema::Climate,
-            "shmfusion.RangeSample" => SensorSchema::Ultrasonic,
-            "shmfusion.GnssFix" => SensorSchema::Gnss,
-            "shmfusion.OdometrySample" => SensorSchema::Odometry,
-            _ => return None,
-        })
-    }
+/// The sensor whose records a schema holds: `shmfusion.{payload type name}`, as the logger
+/// names them.
+fn schema_kind(name: &str) -> Option<SensorKind> {
+    let payload = name.strip_prefix("shmfusion.")?;
+    SensorKind::ALL
+        .into_iter()
+        .find(|kind| kind.payload_name() == payload)
 }
 
 /// A problem with the file, and whether reading can go on after it.
@@ -85,8 +69,8 @@ struct Problematic {
 /// What the records read so far declared, and the samples' time check.
 struct Declared {
     path: PathBuf,
-    schemas: HashMap<u16, Option<SensorSchema>>,
-    channels: HashMap<u16, (String, Option<SensorSchema>)>,
+    schemas: HashMap<u16, Option<SensorKind>>,
+    channels: HashMap<u16, (String, Option<SensorKind>)>,
     messages: u64,
     steps: TimeSteps,
 }
@@ -117,7 +101,7 @@ impl Declared {
             op::SCHEMA => {
                 let (id, name) =
                     schema(data).map_err(|e| self.fatal(format!("bad schema record: {e}")))?;
-                self.schemas.insert(id, SensorSchema::from_name(name));
+                self.schemas.insert(id, schema_kind(name));
             }
             op::CHANNEL => {
                 let (id, schema_id, topic) =
@@ -530,7 +514,7 @@ fn float(value: &Value, path: &str) -> Result<f64, LineError> {
     }
 }
 
-fn decode(schema: SensorSchema, data: &[u8]) -> Result<SensorSample, LineError> {
+fn decode(kind: SensorKind, data: &[u8]) -> Result<SensorSample, LineError> {
     let value: Value = serde_json::from_slice(data)
         .map_err(|e| LineError::line(Problem::Format, format!("not JSON: {e}")))?;
     let o = Object {
@@ -538,24 +522,24 @@ fn decode(schema: SensorSchema, data: &[u8]) -> Result<SensorSample, LineError> 
         path: String::new(),
     };
     let header = o.header()?;
-    Ok(match schema {
-        SensorSchema::Imu => SensorSample::Imu(ImuSample {
+    Ok(match kind {
+        SensorKind::Imu => SensorSample::Imu(ImuSample {
             header,
             specific_force_m_s2: o.floats3("specific_force_m_s2")?,
             angular_rate_rad_s: o.floats3("angular_rate_rad_s")?,
             temperature_c: o.float("temperature_c")?,
         }),
-        SensorSchema::Magnetometer => SensorSample::Magnetometer(MagSample {
+        SensorKind::Magnetometer => SensorSample::Magnetometer(MagSample {
             header,
             field_ut: o.floats3("field_ut")?,
         }),
-        SensorSchema::Climate => SensorSample::Climate(ClimateSample {
+        SensorKind::Climate => SensorSample::Climate(ClimateSample {
             header,
             temperature_c: o.float("temperature_c")?,
             pressure_pa: o.float("pressure_pa")?,
             humidity_percent: o.float("humidity_percent")?,
         }),
-        SensorSchema::Ultrasonic => SensorSample::Ultrasonic(RangeSample {
+        SensorKind::Ultrasonic => SensorSample::Ultrasonic(RangeSample {
             header,
             echo_count: o.unsigned("echo_count")?,
             counter_period_s: o.float("counter_period_s")?,
@@ -564,7 +548,7 @@ fn decode(schema: SensorSchema, data: &[u8]) -> Result<SensorSample, LineError> 
             valid: o.bool("valid")?,
             reserved: [0; 7],
         }),
-        SensorSchema::Gnss => SensorSample::Gnss(GnssFix {
+        SensorKind::Gnss => SensorSample::Gnss(GnssFix {
             header,
             latitude_rad: o.float("latitude_rad")?,
             longitude_rad: o.float("longitude_rad")?,
@@ -580,7 +564,7 @@ fn decode(schema: SensorSchema, data: &[u8]) -> Result<SensorSample, LineError> 
             },
             satellites: o.u32("satellites")?,
         }),
-        SensorSchema::Odometry => SensorSample::Odometry(OdometrySample {
+        SensorKind::Odometry => SensorSample::Odometry(OdometrySample {
             header,
             left_ticks: o.signed("left_ticks")?,
             right_ticks: o.signed("right_ticks")?,
