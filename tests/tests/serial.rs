@@ -85,6 +85,23 @@ fn stop_and_count(driver: shmfusion_tests::Started) -> (std::process::Output, se
     (out, counts)
 }
 
+/// Stops the driver, checks its final counts of published samples and bad lines by kind, and
+/// that nothing is left behind; returns its output and counters for more checks.
+fn finish<T: shm_types::Payload>(
+    driver: shmfusion_tests::Started,
+    (sub, bus, prefix): (Subscriber<T>, Bus, String),
+    published: u64,
+    bad_by_kind: &str,
+) -> (std::process::Output, serde_json::Value) {
+    let (out, counts) = stop_and_count(driver);
+    assert_eq!(counts["published"], published, "{counts}");
+    assert_eq!(counts["bad_by_kind"], bad_by_kind, "{counts}");
+    drop(sub);
+    bus.close();
+    assert!(leftovers(&prefix).is_empty(), "{:?}", leftovers(&prefix));
+    (out, counts)
+}
+
 /// The `done` record's fields from the driver's JSON log.
 fn final_counts(stderr: &[u8]) -> serde_json::Value {
     let done = log_records(stderr, "done");
@@ -166,11 +183,12 @@ fn device_lines_bad_lines_and_a_device_that_goes_away() {
     assert_eq!(more.len(), 5);
     assert!((more[0].specific_force_m_s2[0] + 20.0 * 9.80665 / 16384.0).abs() < 1e-12);
 
-    let (out, counts) = stop_and_count(driver);
-    assert_eq!(counts["published"], 25, "{counts}");
-    assert_eq!(
-        counts["bad_by_kind"], "field_count=2 value=2 overlong=1 binary=1",
-        "{counts}"
+    assert_eq!(sub.gaps(), 0);
+    let (out, counts) = finish(
+        driver,
+        (sub, bus, prefix),
+        25,
+        "field_count=2 value=2 overlong=1 binary=1",
     );
     assert_eq!(counts["reopens"], 1, "{counts}");
     let gone = log_records(&out.stderr, "device went away");
@@ -182,10 +200,6 @@ fn device_lines_bad_lines_and_a_device_that_goes_away() {
         "{} warnings",
         warned.len()
     );
-    assert_eq!(sub.gaps(), 0);
-    drop(sub);
-    bus.close();
-    assert!(leftovers(&prefix).is_empty(), "{:?}", leftovers(&prefix));
 }
 
 #[test]
@@ -228,15 +242,12 @@ fn nmea_sentences_with_bad_checksums_and_garbage() {
         let speed = 5.5 * 1852.0 / 3600.0;
         assert!((fix.velocity_ned_m_s[0] - speed * 54.7f64.to_radians().cos()).abs() < 1e-9);
     }
-    let (_, counts) = stop_and_count(driver);
-    assert_eq!(counts["published"], 2, "{counts}");
-    assert_eq!(
-        counts["bad_by_kind"], "field_count=1 checksum=2 value=1 overlong=1 binary=1",
-        "{counts}"
+    finish(
+        driver,
+        (sub, bus, prefix),
+        2,
+        "field_count=1 checksum=2 value=1 overlong=1 binary=1",
     );
-    drop(sub);
-    bus.close();
-    assert!(leftovers(&prefix).is_empty(), "{:?}", leftovers(&prefix));
 }
 
 #[test]
@@ -273,13 +284,10 @@ fn encoder_lines_become_odometry_with_bad_lines_counted() {
         );
     }
     assert_eq!((samples[2].left_ticks, samples[2].right_ticks), (32, 64));
-    let (_, counts) = stop_and_count(driver);
-    assert_eq!(counts["published"], 3, "{counts}");
-    assert_eq!(
-        counts["bad_by_kind"], "field_count=1 value=1 format=1",
-        "{counts}"
+    finish(
+        driver,
+        (sub, bus, prefix),
+        3,
+        "field_count=1 value=1 format=1",
     );
-    drop(sub);
-    bus.close();
-    assert!(leftovers(&prefix).is_empty(), "{:?}", leftovers(&prefix));
 }
