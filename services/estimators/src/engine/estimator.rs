@@ -34,9 +34,6 @@ impl Handled {
 /// pre-filtered; a stale sensor simply sends nothing, so an estimator must age its own inputs
 /// (never assume a sensor it has not heard from reads zero).
 pub trait Estimator: Send {
-    /// The method, as in the configuration's `kind`.
-    fn kind(&self) -> &'static str;
-
     /// Takes one sample.
     fn handle(&mut self, sample: &Sample) -> Handled;
 

@@ -173,9 +173,6 @@ fn late_samples_are_dropped_and_counted() {
 struct Exploding(u32);
 
 impl Estimator for Exploding {
-    fn kind(&self) -> &'static str {
-        "exploding"
-    }
     fn handle(&mut self, _: &Sample) -> Handled {
         self.0 += 1;
         Handled::Used

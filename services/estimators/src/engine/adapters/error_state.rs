@@ -137,14 +137,6 @@ pub fn enu_from(reference: &GnssSample, fix: &GnssSample) -> Vector3<f64> {
 }
 
 impl Estimator for ErrorStateAdapter {
-    fn kind(&self) -> &'static str {
-        if self.imu_only {
-            "lns"
-        } else {
-            "error_state"
-        }
-    }
-
     fn max_imu_gap_s(&self) -> f64 {
         self.filter.settings().max_step_s
     }

@@ -27,10 +27,6 @@ impl GravityKfAdapter {
 }
 
 impl Estimator for GravityKfAdapter {
-    fn kind(&self) -> &'static str {
-        "gravity_kf"
-    }
-
     fn max_imu_gap_s(&self) -> f64 {
         self.filter.settings().max_step_s
     }

@@ -30,10 +30,6 @@ impl LnsAdapter {
 }
 
 impl Estimator for LnsAdapter {
-    fn kind(&self) -> &'static str {
-        "lns"
-    }
-
     fn max_imu_gap_s(&self) -> f64 {
         self.filter.settings().max_step_s
     }
