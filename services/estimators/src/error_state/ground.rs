@@ -9,7 +9,7 @@
 //! zero-velocity update it may not change a heading nothing observes (`Gain::level_only`): the
 //! velocity follows the heading, not the heading the velocity.
 
-use nalgebra::{Matrix2, SMatrix, Vector2};
+use nalgebra::{Matrix2, SMatrix, Vector2, Vector3};
 
 use super::covariance::{skew, ATTITUDE, VELOCITY};
 use super::kalman::{Gain, Measurement};
@@ -22,21 +22,7 @@ impl ErrorStateEkf {
         let Some(ground) = self.settings.ground else {
             return Err(Rejected::NotStationary);
         };
-        let r_t = self
-            .nominal
-            .attitude
-            .inverse()
-            .to_rotation_matrix()
-            .into_inner();
-        let v_b = r_t * self.nominal.velocity;
-        let v_skew = skew(&v_b);
-        let mut jacobian = SMatrix::<f64, 2, { super::N }>::zeros();
-        for (row, axis) in [1usize, 2].into_iter().enumerate() {
-            for j in 0..3 {
-                jacobian[(row, VELOCITY + j)] = r_t[(axis, j)];
-                jacobian[(row, ATTITUDE + j)] = v_skew[(axis, j)];
-            }
-        }
+        let (v_b, jacobian) = self.body_velocity([1, 2]);
         let sigma = ground.velocity_sigma_m_s;
         let measurement = Measurement::<2> {
             jacobian,
@@ -48,5 +34,30 @@ impl ErrorStateEkf {
             },
         };
         self.correct(Aid::NonHolonomic, &measurement, None::<fn(&mut Self)>)
+    }
+
+    /// The body velocity `v_b = Rᵀ·v` and the rows of its Jacobian on (δv, δθ) for the body
+    /// `axes` (0 forward, 1 left, 2 up): row `i` is row `axes[i]` of `[Rᵀ | [v_b]×]` (see the
+    /// module's derivation). The wheel-speed update takes all three, the constraint two.
+    pub(super) fn body_velocity<const M: usize>(
+        &self,
+        axes: [usize; M],
+    ) -> (Vector3<f64>, SMatrix<f64, M, { super::N }>) {
+        let r_t = self
+            .nominal
+            .attitude
+            .inverse()
+            .to_rotation_matrix()
+            .into_inner();
+        let v_b = r_t * self.nominal.velocity;
+        let v_skew = skew(&v_b);
+        let mut jacobian = SMatrix::<f64, M, { super::N }>::zeros();
+        for (row, axis) in axes.into_iter().enumerate() {
+            for j in 0..3 {
+                jacobian[(row, VELOCITY + j)] = r_t[(axis, j)];
+                jacobian[(row, ATTITUDE + j)] = v_skew[(axis, j)];
+            }
+        }
+        (v_b, jacobian)
     }
 }

@@ -15,9 +15,9 @@
 //! speed (unequal wheel radii read as a turn) and with the turn rate (the track's error scales
 //! it), so it teaches the filter the bias mostly while the robot drives straight or slowly.
 
-use nalgebra::{Matrix1, Matrix3, RowSVector, SMatrix, Vector1, Vector3};
+use nalgebra::{Matrix1, Matrix3, RowSVector, Vector1, Vector3};
 
-use super::covariance::{skew, ATTITUDE, GYRO_BIAS, VELOCITY};
+use super::covariance::{GYRO_BIAS, VELOCITY};
 use super::kalman::{Gain, Measurement};
 use super::rejection::check_vector;
 use super::{Aid, ErrorStateEkf, Rejected, Update};
@@ -96,21 +96,7 @@ impl ErrorStateEkf {
         forward_speed_m_s: f64,
         noise: &OdometryNoise,
     ) -> Result<Update, Rejected> {
-        let r_t = self
-            .nominal
-            .attitude
-            .inverse()
-            .to_rotation_matrix()
-            .into_inner();
-        let v_b = r_t * self.nominal.velocity;
-        let v_skew = skew(&v_b);
-        let mut jacobian = SMatrix::<f64, 3, { super::N }>::zeros();
-        for axis in 0..3 {
-            for j in 0..3 {
-                jacobian[(axis, VELOCITY + j)] = r_t[(axis, j)];
-                jacobian[(axis, ATTITUDE + j)] = v_skew[(axis, j)];
-            }
-        }
+        let (v_b, jacobian) = self.body_velocity([0, 1, 2]);
         let forward_sigma = noise.forward_m_s + noise.forward_relative * forward_speed_m_s.abs();
         let measurement = Measurement::<3> {
             jacobian,
