@@ -12,18 +12,17 @@ use shmfusion_runtime::{Bus, Subscriber};
 
 use crate::{leftovers, read_log, run, unique_prefix, Log, Logged, Started};
 
-/// The processes of the default configuration.
-pub const DEFAULT_PROCESSES: [&str; 9] = [
-    "logger",
-    "health",
-    "fusion",
-    "controller",
-    "imu",
-    "magnetometer",
-    "climate",
-    "ultrasonic",
-    "gnss",
-];
+/// The processes the configuration at `config` (the default when `None`) starts, in file order;
+/// the live view only when `foxglove` (the tests start `up` with `--foxglove off` otherwise).
+pub fn processes_of(config: Option<&Path>, foxglove: bool) -> Vec<String> {
+    let config = shmfusion_config::Config::load(config).expect("the test's configuration loads");
+    config
+        .processes
+        .iter()
+        .filter(|p| foxglove || !matches!(p.role, shmfusion_config::Role::Foxglove(_)))
+        .map(|p| p.name.clone())
+        .collect()
+}
 
 pub struct Pipeline {
     pub prefix: String,
@@ -49,43 +48,27 @@ impl Pipeline {
     /// publishing. It runs until [`Pipeline::finish`] (or at most a minute, should the test
     /// get stuck).
     pub fn start(tag: &str) -> Self {
-        Self::start_config(tag, None, &DEFAULT_PROCESSES)
+        Self::start_config(tag, None)
     }
 
-    /// [`Pipeline::start`] of the configuration at `config` (the default when `None`), whose
-    /// processes are `processes` (it must have a health monitor).
-    pub fn start_config(tag: &str, config: Option<&Path>, processes: &[&str]) -> Self {
-        Self::start_full(tag, config, processes, "health", &[])
+    /// [`Pipeline::start`] of the configuration at `config` (the default when `None`; it must
+    /// have a health monitor), waiting for every process it lists.
+    pub fn start_config(tag: &str, config: Option<&Path>) -> Self {
+        Self::start_full(tag, config, "health", &[])
     }
 
     /// [`Pipeline::start_config`] with `extra` arguments for `up`.
-    pub fn start_with(
-        tag: &str,
-        config: Option<&Path>,
-        processes: &[&str],
-        extra: &[&str],
-    ) -> Self {
-        Self::start_full(tag, config, processes, "health", extra)
+    pub fn start_with(tag: &str, config: Option<&Path>, extra: &[&str]) -> Self {
+        Self::start_full(tag, config, "health", extra)
     }
 
     /// [`Pipeline::start_config`] with a health monitor of another name than `health`.
-    pub fn start_watched(
-        tag: &str,
-        config: Option<&Path>,
-        processes: &[&str],
-        health: &str,
-    ) -> Self {
-        Self::start_full(tag, config, processes, health, &[])
+    pub fn start_watched(tag: &str, config: Option<&Path>, health: &str) -> Self {
+        Self::start_full(tag, config, health, &[])
     }
 
     /// The general form: the health monitor's name and `extra` arguments for `up`.
-    pub fn start_full(
-        tag: &str,
-        config: Option<&Path>,
-        processes: &[&str],
-        health: &str,
-        extra: &[&str],
-    ) -> Self {
+    pub fn start_full(tag: &str, config: Option<&Path>, health: &str, extra: &[&str]) -> Self {
         let duration_s = 60.0;
         let prefix = unique_prefix(tag);
         let dir = tempfile::tempdir().unwrap();
@@ -105,7 +88,8 @@ impl Pipeline {
         }
         // Without the live view unless asked for: its port is one per machine, and the other
         // tests do not look.
-        if !extra.contains(&"--foxglove") {
+        let foxglove = extra.contains(&"--foxglove");
+        if !foxglove {
             args.extend(["--foxglove", "off"]);
         }
         args.extend_from_slice(extra);
@@ -116,7 +100,9 @@ impl Pipeline {
             dir: Some(dir),
             up,
         };
-        pipeline.wait_for_nodes(processes, Duration::from_secs(30));
+        let processes = processes_of(config, foxglove);
+        let processes: Vec<&str> = processes.iter().map(String::as_str).collect();
+        pipeline.wait_for_nodes(&processes, Duration::from_secs(30));
         pipeline.wait_until_healthy(Duration::from_secs(30));
         pipeline
     }

@@ -150,8 +150,9 @@ fn a_short_bench_run_reports_every_figure_and_cleans_up() {
 
     // Every process of the default pipeline, measured from /proc.
     let processes = report["processes"].as_array().unwrap();
-    // Six sensor drivers, fusion, controller, health and logger (the live view is off).
-    assert_eq!(processes.len(), 10, "{processes:?}");
+    // Every process of the default configuration but the live view (off).
+    let expected = shmfusion_tests::running::processes_of(None, false);
+    assert_eq!(processes.len(), expected.len(), "{processes:?}");
     for p in processes {
         assert!(p["name"].is_string(), "{p}");
         assert!(number(p, "cpu_percent") >= 0.0, "{p}");

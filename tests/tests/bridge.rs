@@ -47,30 +47,23 @@ fn station_config(dir: &Path, endpoint: &str, robot_prefix: &str, robot: &Path) 
     write_config(dir, "station.toml", &text)
 }
 
-const ROBOT: [&str; 10] = [
-    "logger",
-    "health",
-    "fusion",
-    "controller",
-    "imu",
-    "magnetometer",
-    "climate",
-    "ultrasonic",
-    "gnss",
-    "bridge",
-];
-const STATION: [&str; 3] = ["logger", "monitor", "bridge"];
-const FUSED: [&str; 4] = ["complementary", "gravity_kf", "lns", "error_state"];
+/// The robot's estimators (the default configuration's): each is one exported state channel.
+fn fused() -> Vec<String> {
+    let config = shmfusion_config::Config::load(None).unwrap();
+    config
+        .estimators()
+        .map(|(_, _, e)| e.name.clone())
+        .collect()
+}
 
 /// The robot and the station, started in that order.
 fn two_domains(tag: &str, encoding: &str) -> (Pipeline, Pipeline, tempfile::TempDir) {
     let dir = tempfile::tempdir().unwrap();
     let endpoint = format!("tcp/127.0.0.1:{}", free_port());
     let robot_toml = robot_config(dir.path(), &endpoint, encoding);
-    let robot = Pipeline::start_config(&format!("{tag}r"), Some(&robot_toml), &ROBOT);
+    let robot = Pipeline::start_config(&format!("{tag}r"), Some(&robot_toml));
     let station_toml = station_config(dir.path(), &endpoint, &robot.prefix, &robot_toml);
-    let station =
-        Pipeline::start_watched(&format!("{tag}s"), Some(&station_toml), &STATION, "monitor");
+    let station = Pipeline::start_watched(&format!("{tag}s"), Some(&station_toml), "monitor");
     (robot, station, dir)
 }
 
@@ -137,7 +130,7 @@ fn the_station_sees_every_robot_state_and_a_foreign_client_reads_the_keys() {
             &["listen", &endpoint, &key, "2.5"],
         ))
         .unwrap();
-        for estimator in FUSED {
+        for estimator in fused() {
             let entry = &seen[format!("shmfusion/{}/fused/{estimator}", robot.prefix)];
             assert!(
                 entry["count"].as_u64().unwrap() >= 100,
@@ -158,7 +151,7 @@ fn the_station_sees_every_robot_state_and_a_foreign_client_reads_the_keys() {
     robot.finish(Duration::ZERO);
     let log = station_done.log();
     // Every state of every estimator since the station's bridge started, none missing.
-    for estimator in FUSED {
+    for estimator in fused() {
         let topic = format!("/fused/{estimator}");
         let s = seqs(&log, &topic);
         assert!(s.len() > 200, "{topic}: {} states", s.len());

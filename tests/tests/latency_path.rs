@@ -30,8 +30,12 @@ fn drivers_start_after_every_reader_is_ready_and_their_first_samples_arrive() {
         .iter()
         .filter(|p| !READERS.contains(&p["kind"].as_str().unwrap()))
         .collect();
-    // The six sensor drivers.
-    assert_eq!(drivers.len(), 6, "{}", done.summary);
+    // Every sensor driver of the default configuration.
+    let sensors = shmfusion_config::Config::load(None)
+        .unwrap()
+        .sensors()
+        .count();
+    assert_eq!(drivers.len(), sensors, "{}", done.summary);
     for driver in drivers {
         let started = first_run(driver, "started_ns").unwrap();
         assert!(

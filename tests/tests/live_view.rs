@@ -5,7 +5,7 @@
 
 use std::process::Command;
 
-use shmfusion_tests::running::{Pipeline, DEFAULT_PROCESSES};
+use shmfusion_tests::running::Pipeline;
 
 /// A port nothing listens on now (the kernel's pick, released at once).
 fn free_port() -> u16 {
@@ -26,12 +26,7 @@ fn a_websocket_client_sees_the_live_pipeline() {
     }
     let port = free_port();
     let address = format!("127.0.0.1:{port}");
-    let processes: Vec<&str> = DEFAULT_PROCESSES
-        .iter()
-        .copied()
-        .chain(["foxglove"])
-        .collect();
-    let pipeline = Pipeline::start_with("live", None, &processes, &["--foxglove", &address]);
+    let pipeline = Pipeline::start_with("live", None, &["--foxglove", &address]);
     let topics = [
         "/imu/imu",
         "/fused/lns/transform",
@@ -117,8 +112,12 @@ fn a_websocket_client_sees_the_live_pipeline() {
     let entries = received["/health/health"]["first"]["entries"]
         .as_array()
         .unwrap();
-    // Every publisher but the monitor itself: six sensors, the truth, five estimators and the
-    // controller.
-    assert_eq!(entries.len(), 13);
+    // Every publisher but the monitor itself (sensors, the truth, estimators, the controller).
+    let config = shmfusion_config::Config::load(None).unwrap();
+    let watched = shmfusion_config::channels::published_channels(&config)
+        .into_iter()
+        .filter(|c| c.process != "health")
+        .count();
+    assert_eq!(entries.len(), watched);
     assert!(entries.iter().all(|e| e["state"].is_string()));
 }

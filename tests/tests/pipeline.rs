@@ -46,7 +46,9 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&summary_path).unwrap()).unwrap();
     let processes = summary["processes"].as_array().unwrap();
-    assert_eq!(processes.len(), 11);
+    // Every process of the default configuration, the live view included.
+    let expected = shmfusion_tests::running::processes_of(None, true);
+    assert_eq!(processes.len(), expected.len(), "{expected:?}");
     for p in processes {
         assert_eq!(p["exit"], "exit 0", "{p}");
         assert_eq!(p["restarts"], 0, "{p}");

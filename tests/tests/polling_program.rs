@@ -22,16 +22,6 @@ const PLAN: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/../config/examples/polling-plan.json"
 );
-const PROCESSES: [&str; 7] = [
-    "imu",
-    "magnetometer",
-    "climate",
-    "gnss",
-    "fusion",
-    "health",
-    "logger",
-];
-
 fn median(values: &mut [f64]) -> f64 {
     values.sort_by(f64::total_cmp);
     values[values.len() / 2]
@@ -46,7 +36,7 @@ fn polled_sensors_sample_at_the_planned_rates_and_phases() {
     let cycle_s = slots.len() as f64 / slot_hz;
     let slot_s = 1.0 / slot_hz;
 
-    let pipeline = Pipeline::start_config("poll", Some(Path::new(CONFIG)), &PROCESSES);
+    let pipeline = Pipeline::start_config("poll", Some(Path::new(CONFIG)));
     let epoch_ns = pipeline.epoch_ns();
     let done = pipeline.finish(Duration::from_secs(3));
     let log = done.log();

@@ -87,7 +87,6 @@ fn a_child_that_keeps_crashing_stops_the_pipeline_naming_it() {
     let pipeline = Pipeline::start_with(
         "crashloop",
         None,
-        &shmfusion_tests::running::DEFAULT_PROCESSES,
         &["--restart-limit", "2", "--restart-window", "60"],
     );
     // Three crashes in a row (each restart waited for): one more than the limit allows.
