@@ -127,6 +127,9 @@ impl Import {
 }
 
 /// The import thread's body.
+/// The local republisher of each imported key.
+type Forwarders = HashMap<String, Box<dyn AnyForwarder>>;
+
 fn republish(
     prefix: &str,
     process: &str,
@@ -136,7 +139,7 @@ fn republish(
     stop: &AtomicBool,
     stats: &Stats,
 ) -> anyhow::Result<()> {
-    let open = || -> anyhow::Result<(Bus, HashMap<String, Box<dyn AnyForwarder>>)> {
+    let open = || -> anyhow::Result<(Bus, Forwarders)> {
         let bus = Bus::open(prefix, process)?;
         let mut forwarders = HashMap::new();
         for c in channels {

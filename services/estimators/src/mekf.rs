@@ -288,7 +288,8 @@ impl Mekf {
             return Update::Gated;
         };
         let nis = (innovation.transpose() * inverse * innovation)[(0, 0)];
-        if !(nis <= s.gate_nis) {
+        // A NaN NIS (a degenerate innovation) is gated too.
+        if nis.is_nan() || nis > s.gate_nis {
             self.gated_for_s += dt;
             if self.gated_for_s > s.max_gated_s {
                 // Drifted beyond what the covariance admits: widen the tilt so the references
