@@ -1,7 +1,7 @@
 //! Any simulated sensor, behind one type: what the offline simulation and the drivers build
 //! from a preset.
 
-use shm_types::{Channel, SensorPayload, SensorSample};
+use shm_types::{SensorPayload, SensorSample};
 
 use crate::climate::ClimateSim;
 use crate::gnss::GnssSim;
@@ -40,17 +40,6 @@ impl SimSensor {
             SensorSettings::Ultrasonic(s) => SimSensor::Ultrasonic(RangerSim::new(s, rng)),
             SensorSettings::Gnss(s) => SimSensor::Gnss(GnssSim::new(s, rng)),
             SensorSettings::Odometry(s) => SimSensor::Odometry(OdometrySim::new(s, rng)),
-        }
-    }
-
-    pub fn channel(&self) -> Channel {
-        match self {
-            SimSensor::Imu(_) => Channel::Imu,
-            SimSensor::Magnetometer(_) => Channel::Magnetometer,
-            SimSensor::Climate(_) => Channel::Climate,
-            SimSensor::Ultrasonic(_) => Channel::Ultrasonic,
-            SimSensor::Gnss(_) => Channel::Gnss,
-            SimSensor::Odometry(_) => Channel::Odometry,
         }
     }
 
