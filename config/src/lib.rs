@@ -12,29 +12,24 @@
 //!
 //! This crate does no I/O beyond reading the file it is given.
 
-pub mod bridge;
-mod calibration;
-pub mod channels;
-pub mod device_source;
-mod document;
+mod decode;
 mod error;
-mod estimator;
-mod fields;
 pub mod limits;
 mod load;
 mod model;
-mod polling;
-mod prefilter;
-mod process;
-mod script;
-mod sim_source;
-mod site;
 mod validate;
 mod write;
 
+pub use decode::bridge;
+pub use decode::device_source;
+pub use model::channels;
+
 pub use bridge::{BridgeSettings, ImportedChannel, WireEncoding, ZenohMode};
-pub use calibration::{CalibrationSettings, LinearCalibration, SensorCalibration};
 pub use channels::publishes_truth;
+pub use decode::calibration::{CalibrationSettings, LinearCalibration, SensorCalibration};
+pub use decode::prefilter::{ChannelFilter, Extrapolation, PrefilterConfig, PREFILTER_CHANNELS};
+pub use decode::script::{load_script, parse_script};
+pub use decode::site::Site;
 pub use device_source::{
     DeviceSource, I2cDevice, I2cSettings, ReplayFormat, ReplaySettings, ReplayTiming, SerialFormat,
     SerialSettings,
@@ -49,9 +44,6 @@ pub use model::{
     DEFAULT_FOXGLOVE_ADDRESS, DEFAULT_SIM_SCENARIO, DEFAULT_SIM_SEED, DEFAULT_STALE_AFTER_PERIODS,
     DEFAULT_TAU_S, MIN_CHUNK_SIZE_BYTES,
 };
-pub use prefilter::{ChannelFilter, Extrapolation, PrefilterConfig, PREFILTER_CHANNELS};
-pub use script::{load_script, parse_script};
-pub use site::Site;
 
 /// The embedded default configuration: every sensor simulated, so it runs on any machine.
 pub const DEFAULT_TOML: &str = include_str!("../default.toml");

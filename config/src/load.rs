@@ -7,11 +7,11 @@ use std::path::Path;
 
 use toml::de::{DeTable, DeValue};
 
-use crate::document::Document;
+use crate::decode::document::Document;
+use crate::decode::fields::{with_article, Result, Section};
+use crate::decode::process::{self, Decoded};
 use crate::error::ConfigError;
-use crate::fields::{with_article, Result, Section};
 use crate::model::Config;
-use crate::process::{self, Decoded};
 use crate::validate::{
     check_estimators, check_publisher_count, check_unique_estimators, check_unique_names,
     is_valid_name, NAME_RULE,
@@ -85,15 +85,15 @@ fn decode_root(root: &Section<'_>) -> Result<Config> {
     check_unique_names(&root.doc, &decoded)?;
     check_unique_estimators(&root.doc, &decoded)?;
     check_estimators(&root.doc, &decoded)?;
-    let polling = crate::polling::decode(root, &mut decoded)?;
-    let site = crate::site::decode(root)?;
+    let polling = crate::decode::polling::decode(root, &mut decoded)?;
+    let site = crate::decode::site::decode(root)?;
     // One gravity: every simulated sensor's is the site's.
     for entry in &mut decoded {
         if let crate::model::Role::Sensor(sensor) = &mut entry.process.role {
             sensor.sim.gravity_m_s2 = site.gravity_m_s2();
         }
     }
-    crate::bridge::check_bridges(&root.doc, &mut decoded, prefix, log_dir.as_ref())?;
+    crate::decode::bridge::check_bridges(&root.doc, &mut decoded, prefix, log_dir.as_ref())?;
     check_publisher_count(&root.doc, &decoded)?;
     Ok(Config {
         polling,

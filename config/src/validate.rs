@@ -6,10 +6,10 @@
 
 use std::collections::HashMap;
 
-use crate::document::Document;
-use crate::fields::Result;
+use crate::decode::document::Document;
+use crate::decode::fields::Result;
+use crate::decode::process::Decoded;
 use crate::model::{Role, MIN_CHUNK_SIZE_BYTES};
-use crate::process::Decoded;
 
 /// What a prefix or process name may look like: both end up inside iceoryx2 service names and
 /// file names, so they stay short and free of separators.
@@ -82,7 +82,7 @@ pub(crate) fn check_publisher_count(doc: &Document<'_>, decoded: &[Decoded<'_>])
             if std::ptr::eq(entry, monitor) {
                 continue;
             }
-            watched += crate::channels::channels_of(&entry.process).len();
+            watched += crate::model::channels::channels_of(&entry.process).len();
             if watched > limit {
                 return Err(entry.name.error(
                     doc,

@@ -6,8 +6,8 @@
 
 use serde::Serialize;
 
-use crate::calibration::CalibrationTable;
-use crate::device_source::{DeviceSource, SourceTable};
+use crate::decode::calibration::CalibrationTable;
+use crate::decode::device_source::{DeviceSource, SourceTable};
 use crate::model::{
     ComplementarySettings, Compression, Config, ErrorStateSettings, EstimatorMethod, LnsSettings,
     NoiseSettings, Role, Source, Trigger,
@@ -21,7 +21,7 @@ struct File<'a> {
     /// As resolved, so that the written file finds the program from wherever it is read.
     #[serde(skip_serializing_if = "Option::is_none")]
     polling_program: Option<String>,
-    site: &'a crate::site::Site,
+    site: &'a crate::decode::site::Site,
     process: Vec<ProcessTable<'a>>,
 }
 

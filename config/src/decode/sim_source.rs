@@ -17,9 +17,9 @@
 
 use shmfusion_sim::{Preset, Scenario};
 
-use crate::fields::{Result, Section};
+use crate::decode::fields::{Result, Section};
+use crate::decode::script::load_script;
 use crate::model::{SensorKind, SimScenario, SimSettings, DEFAULT_SIM_SCENARIO, DEFAULT_SIM_SEED};
-use crate::script::load_script;
 
 const SIM_KEYS: &[&str] = &["scenario", "preset", "seed", "device_errors"];
 

@@ -8,15 +8,15 @@
 use toml::de::DeValue;
 use toml::Spanned;
 
-use crate::document::Document;
-use crate::estimator::{decode_estimators, optional_positive, DecodedEstimator};
-use crate::fields::{with_article, Field, Result, Section};
+use crate::decode::document::Document;
+use crate::decode::estimator::{decode_estimators, optional_positive, DecodedEstimator};
+use crate::decode::fields::{with_article, Field, Result, Section};
+use crate::decode::sim_source::{sim_settings, GNSS_RATE_HZ};
 use crate::model::{
     Compression, ControllerSettings, FoxgloveSettings, FusionSettings, HealthSettings,
     LoggerSettings, Process, Role, SensorKind, SensorSettings, Source, Trigger,
     DEFAULT_STALE_AFTER_PERIODS, MIN_CHUNK_SIZE_BYTES,
 };
-use crate::sim_source::{sim_settings, GNSS_RATE_HZ};
 use crate::validate::{is_valid_chunk_size, is_valid_name, NAME_RULE};
 
 /// Most periods a publisher may be silent before it is stale: with the slowest rate that is
@@ -87,7 +87,7 @@ pub(crate) struct Decoded<'a> {
     /// A sensor's `rate_hz` key, which the polling program must meet.
     pub rate_hz: Option<Field<'a>>,
     /// Where a bridge's table is, for the checks that need every process.
-    pub bridge: Option<crate::bridge::Located>,
+    pub bridge: Option<crate::decode::bridge::Located>,
 }
 
 /// Reads `process[index]`.
@@ -141,7 +141,7 @@ pub(crate) fn decode<'a>(
             "logger" => Role::Logger(logger_settings(&section)?),
             "bridge" => {
                 section.deny_unknown(BRIDGE_KEYS, &what("bridge"))?;
-                let (settings, located) = crate::bridge::decode(&section)?;
+                let (settings, located) = crate::decode::bridge::decode(&section)?;
                 bridge = located;
                 Role::Bridge(settings)
             }
@@ -208,7 +208,7 @@ fn sensor_settings(section: &Section<'_>, kind: SensorKind) -> Result<SensorSett
             format!("unknown source `{name}` (expected {})", names.join(", ")),
         ));
     };
-    let device = crate::device_source::decode(section, kind, source, &field)?;
+    let device = crate::decode::device_source::decode(section, kind, source, &field)?;
     let sim = sim_settings(section, kind)?;
     if source != Source::Sim {
         if let Some(field) = section.get("sim") {
@@ -262,11 +262,11 @@ fn fusion_settings<'a>(
     let rate_hz = rate(section, "fusion")?;
     let estimators = decode_estimators(section, rate_hz)?;
     let calibration = match section.table("calibration")? {
-        Some(table) => crate::calibration::calibration_settings(&table)?,
+        Some(table) => crate::decode::calibration::calibration_settings(&table)?,
         None => Default::default(),
     };
     let prefilter = match section.table("prefilter")? {
-        Some(table) => crate::prefilter::prefilter_settings(&table)?,
+        Some(table) => crate::decode::prefilter::prefilter_settings(&table)?,
         None => Default::default(),
     };
     let settings = FusionSettings {

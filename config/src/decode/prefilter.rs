@@ -15,8 +15,8 @@
 
 use serde::Serialize;
 
-use crate::estimator::optional_positive;
-use crate::fields::{Result, Section};
+use crate::decode::estimator::optional_positive;
+use crate::decode::fields::{Result, Section};
 
 /// The channels a pre-filter can sit on, as written in the file.
 pub const PREFILTER_CHANNELS: [&str; 6] = [

@@ -10,7 +10,7 @@ use std::ops::Range;
 use toml::de::{DeTable, DeValue};
 use toml::Spanned;
 
-use crate::document::Document;
+use crate::decode::document::Document;
 use crate::error::{ConfigError, MISSING};
 
 pub(crate) type Result<T> = std::result::Result<T, ConfigError>;

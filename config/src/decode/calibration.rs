@@ -20,7 +20,7 @@ use serde::Serialize;
 use toml::de::DeValue;
 use toml::Spanned;
 
-use crate::fields::{value_number, Field, Result, Section};
+use crate::decode::fields::{value_number, Field, Result, Section};
 
 /// The sensors a calibration table can name, with the units of their K.
 const SENSORS: [(&str, &str); 3] = [

@@ -31,9 +31,9 @@ use std::path::Path;
 use shmfusion_sim::{Segment, Trajectory, TrajectoryError, Vibration};
 use toml::de::DeTable;
 
-use crate::document::Document;
+use crate::decode::document::Document;
+use crate::decode::fields::{Result, Section};
 use crate::error::ConfigError;
-use crate::fields::{Result, Section};
 use crate::load::syntax_error;
 
 const TOP_KEYS: &[&str] = &["initial_yaw_deg", "repeat", "segment", "vibration"];

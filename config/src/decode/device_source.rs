@@ -13,7 +13,7 @@ use std::path::PathBuf;
 use serde::Serialize;
 pub use shmfusion_formats::DeviceScale;
 
-use crate::fields::{Field, Result, Section};
+use crate::decode::fields::{Field, Result, Section};
 use crate::model::{SensorKind, Source};
 use crate::validate::is_positive;
 

@@ -10,6 +10,8 @@ use serde::Serialize;
 use shm_types::Channel;
 use shmfusion_sim::{Preset, Scenario, Trajectory};
 
+pub mod channels;
+
 /// Time constant of the complementary filter when neither `tau_s` nor the noise figures are given
 /// (the filter's own default).
 pub use shmfusion_estimators::complementary::DEFAULT_TAU_S;
@@ -37,7 +39,7 @@ pub struct Config {
     /// The top-level `polling_program`, when the sensors follow one.
     pub polling: Option<PollingSettings>,
     /// Where the robot is: the local gravity of the simulator and every estimator.
-    pub site: crate::site::Site,
+    pub site: crate::decode::site::Site,
     /// The file this came from, or `<embedded default>`; repeated in every error.
     pub origin: String,
 }
@@ -68,7 +70,7 @@ pub enum Role {
     /// The MCAP logger, recording every sample.
     Logger(LoggerSettings),
     /// The network bridge: exports channels over Zenoh and imports another pipeline's.
-    Bridge(crate::bridge::BridgeSettings),
+    Bridge(crate::decode::bridge::BridgeSettings),
     /// The live view: every channel served over the Foxglove WebSocket protocol.
     Foxglove(FoxgloveSettings),
 }
@@ -114,7 +116,7 @@ pub struct SensorSettings {
     pub source: Source,
     /// The settings of a non-simulated source (`[process.replay]`, `[process.serial]`,
     /// `[process.i2c]`); `None` for `sim`.
-    pub device: Option<crate::device_source::DeviceSource>,
+    pub device: Option<crate::decode::device_source::DeviceSource>,
     /// What the simulator makes this sensor read; used when `source` is `sim`.
     pub sim: SimSettings,
     /// Its polls in the polling program; `None` for a sensor on its own fixed rate.

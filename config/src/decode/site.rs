@@ -16,7 +16,7 @@ use shmfusion_estimators::gravity::{
     normal_gravity, DEFAULT_SITE_HEIGHT_M, DEFAULT_SITE_LATITUDE_DEG,
 };
 
-use crate::fields::{Result, Section};
+use crate::decode::fields::{Result, Section};
 
 const SITE_KEYS: &[&str] = &["latitude_deg", "height_m", "gravity_m_s2"];
 /// Gravity anywhere on or near the Earth's surface lies well inside this, m/s².

@@ -3,7 +3,7 @@
 
 use toml::de::DeValue;
 
-use crate::fields::{with_article, Field, Result, Section};
+use crate::decode::fields::{with_article, Field, Result, Section};
 use crate::model::{
     ComplementarySettings, ErrorStateSettings, EstimatorMethod, EstimatorSettings, LnsModel,
     LnsSettings, NoiseSettings,

@@ -19,15 +19,15 @@
 //!
 //! The imported channels are resolved here, against the remote pipeline's configuration: the
 //! importing side's logger and health monitor then know every one of them, with its nominal
-//! rate, as if its own processes published it ([`crate::channels::published_channels`]).
+//! rate, as if its own processes published it ([`crate::model::channels::published_channels`]).
 
 use std::path::PathBuf;
 
 use serde::Serialize;
 use shm_types::Channel;
 
-use crate::channels::{own_channels, PublishedChannel};
-use crate::fields::{Result, Section};
+use crate::decode::fields::{Result, Section};
+use crate::model::channels::{own_channels, PublishedChannel};
 use crate::model::Config;
 use crate::validate::is_valid_name;
 
@@ -412,8 +412,8 @@ pub(crate) struct Located {
 
 /// Resolves every bridge's imports and checks its exports against the whole configuration.
 pub(crate) fn check_bridges(
-    doc: &crate::document::Document<'_>,
-    decoded: &mut [crate::process::Decoded<'_>],
+    doc: &crate::decode::document::Document<'_>,
+    decoded: &mut [crate::decode::process::Decoded<'_>],
     prefix: &str,
     log_dir: &std::path::Path,
 ) -> Result<()> {
@@ -423,7 +423,7 @@ pub(crate) fn check_bridges(
         log_dir: log_dir.to_path_buf(),
         processes: decoded.iter().map(|d| d.process.clone()).collect(),
         polling: None,
-        site: crate::site::Site::default(),
+        site: crate::decode::site::Site::default(),
         origin: doc.origin.to_string(),
     };
     for entry in decoded.iter_mut() {

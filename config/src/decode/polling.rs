@@ -31,10 +31,10 @@
 
 use shmfusion_analysis::rates::PollingProgram;
 
-use crate::fields::{Result, Section};
+use crate::decode::fields::{Result, Section};
+use crate::decode::process::Decoded;
+use crate::decode::sim_source::GNSS_RATE_HZ;
 use crate::model::{Polled, PollingSettings, Role, Source};
-use crate::process::Decoded;
-use crate::sim_source::GNSS_RATE_HZ;
 
 pub(crate) const KEY: &str = "polling_program";
 
