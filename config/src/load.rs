@@ -2,26 +2,24 @@
 //!
 //! Reading stops at the first problem. One precise error is more useful than a cascade of
 //! follow-on errors, and the file is short enough that fixing problems one at a time is quick.
+//!
+//! Loading is the top layer of the crate: `decode` builds the configuration's types from the
+//! tables, `validate` checks them across fields, and this module runs the two in the order
+//! below, so that the first problem of the file is the one reported.
 
 use std::path::Path;
 
-use toml::de::{DeTable, DeValue};
+use toml::de::DeTable;
 
-use crate::decode::document::Document;
-use crate::decode::fields::{with_article, Result, Section};
-use crate::decode::process::{self, Decoded};
+use crate::decode::document::{syntax_error, Document};
+use crate::decode::fields::{Result, Section};
+use crate::decode::process::Decoded;
 use crate::error::ConfigError;
-use crate::model::Config;
+use crate::model::{Config, Role, Site};
 use crate::validate::{
     check_estimators, check_publisher_count, check_unique_estimators, check_unique_names,
-    is_valid_name, NAME_RULE,
 };
 use crate::{DEFAULT_TOML, EMBEDDED_ORIGIN};
-
-const TOP_LEVEL_KEYS: &[&str] = &["prefix", "log_dir", "polling_program", "site", "process"];
-
-/// Message when the file defines no process at all.
-const NO_PROCESS: &str = "at least one [[process]] table is required";
 
 impl Config {
     /// Reads and validates the file at `path`, or the embedded default when `path` is `None`.
@@ -51,37 +49,9 @@ impl Config {
     }
 }
 
-/// A TOML syntax error, located by the parser's span.
-///
-/// The value shown is the whole offending line: the parser's span is often a fragment (`.0` of
-/// `200.0.0`), which is hard to recognise on its own.
-pub(crate) fn syntax_error(doc: &Document<'_>, err: &toml::de::Error) -> ConfigError {
-    let message = err.message().lines().next().unwrap_or("invalid TOML");
-    // toml says "..., expected nothing" when nothing may follow; that adds no information.
-    let message = message
-        .strip_suffix(", expected nothing")
-        .unwrap_or(message);
-    let Some(span) = err.span() else {
-        return doc.error(None, "(syntax)", "(unknown)", message);
-    };
-    let mut value = doc.line_text(span.start);
-    if value.is_empty() {
-        value = "(empty line)".to_string();
-    }
-    doc.error(Some(doc.line_of(span.start)), "(syntax)", value, message)
-}
-
 fn decode_root(root: &Section<'_>) -> Result<Config> {
-    root.deny_unknown(TOP_LEVEL_KEYS, "the top-level table")?;
-    let (field, prefix) = root.required_string("prefix", "at the top level")?;
-    if !is_valid_name(prefix) {
-        return Err(field.error(&root.doc, format!("prefix must be {NAME_RULE}")));
-    }
-    let (field, log_dir) = root.required_string("log_dir", "at the top level")?;
-    if log_dir.is_empty() {
-        return Err(field.error(&root.doc, "log_dir must not be empty"));
-    }
-    let mut decoded = decode_processes(root)?;
+    let top = crate::decode::root::decode(root)?;
+    let (prefix, log_dir, mut decoded) = (top.prefix, top.log_dir, top.processes);
     check_unique_names(&root.doc, &decoded)?;
     check_unique_estimators(&root.doc, &decoded)?;
     check_estimators(&root.doc, &decoded)?;
@@ -89,11 +59,11 @@ fn decode_root(root: &Section<'_>) -> Result<Config> {
     let site = crate::decode::site::decode(root)?;
     // One gravity: every simulated sensor's is the site's.
     for entry in &mut decoded {
-        if let crate::model::Role::Sensor(sensor) = &mut entry.process.role {
+        if let Role::Sensor(sensor) = &mut entry.process.role {
             sensor.sim.gravity_m_s2 = site.gravity_m_s2();
         }
     }
-    crate::decode::bridge::check_bridges(&root.doc, &mut decoded, prefix, log_dir.as_ref())?;
+    check_bridges(&root.doc, &mut decoded, prefix, log_dir.as_ref())?;
     check_publisher_count(&root.doc, &decoded)?;
     Ok(Config {
         polling,
@@ -105,23 +75,57 @@ fn decode_root(root: &Section<'_>) -> Result<Config> {
     })
 }
 
-fn decode_processes<'a>(root: &Section<'a>) -> Result<Vec<Decoded<'a>>> {
-    let Some(field) = root.get("process") else {
-        return Err(root.missing("process", NO_PROCESS));
+/// Resolves every bridge's imports and checks its exports against the whole configuration.
+///
+/// Here rather than in `validate` because it loads another file, the remote pipeline's
+/// configuration (with [`Config::load`]): the checks themselves are `BridgeSettings::check`.
+fn check_bridges(
+    doc: &Document<'_>,
+    decoded: &mut [Decoded<'_>],
+    prefix: &str,
+    log_dir: &std::path::Path,
+) -> Result<()> {
+    // The local channels, as a configuration of the processes read so far.
+    let local = Config {
+        prefix: prefix.to_string(),
+        log_dir: log_dir.to_path_buf(),
+        processes: decoded.iter().map(|d| d.process.clone()).collect(),
+        polling: None,
+        site: Site::default(),
+        origin: doc.origin.to_string(),
     };
-    let DeValue::Array(entries) = field.value.get_ref() else {
-        let found = with_article(field.value.get_ref().type_str());
-        return Err(field.error(
-            &root.doc,
-            format!("expected an array of tables ([[process]]), found {found}"),
-        ));
-    };
-    if entries.is_empty() {
-        return Err(field.error(&root.doc, NO_PROCESS));
+    for entry in decoded.iter_mut() {
+        let Role::Bridge(bridge) = &mut entry.process.role else {
+            continue;
+        };
+        let located = entry.bridge.as_ref();
+        let line = located.and_then(|l| l.line);
+        let remote = if bridge.import.is_empty() {
+            None
+        } else {
+            Some(Config::load(bridge.remote_config.as_deref()).map_err(|e| {
+                doc.error(
+                    line,
+                    located.map_or("remote_config".to_string(), |l| l.remote_key.clone()),
+                    bridge
+                        .remote_config
+                        .as_ref()
+                        .map_or("(embedded default)".to_string(), |p| {
+                            p.display().to_string()
+                        }),
+                    format!("cannot load the remote pipeline's configuration: {e}"),
+                )
+            })?)
+        };
+        let remote = remote.as_ref().unwrap_or(&local);
+        bridge.check(&local, remote).map_err(|e| {
+            doc.error(
+                line,
+                located.map_or("bridge".to_string(), |l| l.key.clone()),
+                bridge.import.join(", "),
+                e,
+            )
+        })?;
     }
-    entries
-        .iter()
-        .enumerate()
-        .map(|(index, entry)| process::decode(root.doc, index, entry))
-        .collect()
+    Ok(())
 }

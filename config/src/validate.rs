@@ -1,40 +1,16 @@
-//! The rules a value must satisfy beyond its TOML type.
-//!
-//! Single-value rules are plain predicates so they read like the specification; the cross-process
-//! rules (unique names, resolvable references) run after every process was read, because a
-//! reference may point forward in the file.
+//! The cross-field rules, on the processes as decoded: unique names, resolvable references, a
+//! health report that holds every publisher, and (`bridge`) a bridge's imports resolved against
+//! the remote pipeline. They run after every process was read, because a reference may point
+//! forward in the file. The rules of single values are in [`crate::rules`].
+
+mod bridge;
 
 use std::collections::HashMap;
 
 use crate::decode::document::Document;
 use crate::decode::fields::Result;
 use crate::decode::process::Decoded;
-use crate::model::{Role, MIN_CHUNK_SIZE_BYTES};
-
-/// What a prefix or process name may look like: both end up inside iceoryx2 service names and
-/// file names, so they stay short and free of separators.
-pub(crate) const NAME_RULE: &str = "1 to 32 characters of A-Z, a-z, 0-9, '_' or '-'";
-
-/// Whether `name` follows [`NAME_RULE`].
-pub(crate) fn is_valid_name(name: &str) -> bool {
-    (1..=32).contains(&name.len())
-        && name
-            .bytes()
-            .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-')
-}
-
-/// Positive and finite: rates, time constants, noise figures, periods. Zero, negative, NaN and
-/// infinity would each turn into a division by zero or a loop that never sleeps.
-pub(crate) fn is_positive(x: f64) -> bool {
-    x.is_finite() && x > 0.0
-}
-
-/// Whether a logger chunk size is acceptable: at least the minimum, and no more than the
-/// log reader accepts.
-pub(crate) fn is_valid_chunk_size(bytes: i64) -> bool {
-    bytes >= MIN_CHUNK_SIZE_BYTES as i64
-        && bytes <= shmfusion_formats::mcap_log::MAX_CHUNK_BYTES as i64
-}
+use crate::model::Role;
 
 /// Process names are unique: they name services and appear in the health table.
 pub(crate) fn check_unique_names(doc: &Document<'_>, decoded: &[Decoded<'_>]) -> Result<()> {
@@ -125,36 +101,4 @@ pub(crate) fn check_estimators(doc: &Document<'_>, decoded: &[Decoded<'_>]) -> R
         }
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn names() {
-        assert!(is_valid_name("imu"));
-        assert!(is_valid_name("a-B_9"));
-        assert!(is_valid_name(&"x".repeat(32)));
-        assert!(!is_valid_name(&"x".repeat(33)));
-        assert!(!is_valid_name(""));
-        assert!(!is_valid_name("a b"));
-        assert!(!is_valid_name("a/b"));
-        assert!(!is_valid_name("é"));
-    }
-
-    #[test]
-    fn positive_numbers() {
-        assert!(is_positive(1e-9));
-        for bad in [0.0, -0.0, -1.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
-            assert!(!is_positive(bad), "{bad}");
-        }
-    }
-
-    #[test]
-    fn chunk_sizes() {
-        assert!(is_valid_chunk_size(1024));
-        assert!(!is_valid_chunk_size(1023));
-        assert!(!is_valid_chunk_size(-1));
-    }
 }

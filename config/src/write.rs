@@ -4,14 +4,19 @@
 //! child process. The output is the same schema the parser reads, so `parse(to_toml())` gives back
 //! an equal `Config`.
 
+mod calibration_table;
+mod source_table;
+
 use serde::Serialize;
 
-use crate::decode::calibration::CalibrationTable;
-use crate::decode::device_source::{DeviceSource, SourceTable};
+use crate::model::device_source::DeviceSource;
 use crate::model::{
-    ComplementarySettings, Compression, Config, ErrorStateSettings, EstimatorMethod, LnsSettings,
-    NoiseSettings, Role, Source, Trigger,
+    BridgeSettings, ComplementarySettings, Compression, Config, ErrorStateSettings,
+    EstimatorMethod, LnsSettings, NoiseSettings, PrefilterConfig, Role, Site, Source, Trigger,
+    WireEncoding, ZenohMode,
 };
+use calibration_table::CalibrationTable;
+use source_table::SourceTable;
 
 /// The file's top level, in the order people expect to read it.
 #[derive(Serialize)]
@@ -21,28 +26,28 @@ struct File<'a> {
     /// As resolved, so that the written file finds the program from wherever it is read.
     #[serde(skip_serializing_if = "Option::is_none")]
     polling_program: Option<String>,
-    site: &'a crate::decode::site::Site,
+    site: &'a Site,
     process: Vec<ProcessTable<'a>>,
 }
 
 /// A `[process.bridge]` table as written: the imports as patterns, not as resolved.
 #[derive(Serialize)]
 struct BridgeTable<'a> {
-    mode: crate::ZenohMode,
+    mode: ZenohMode,
     listen: &'a [String],
     connect: &'a [String],
     export: &'a [String],
     import: &'a [String],
     #[serde(skip_serializing_if = "Option::is_none")]
     remote_config: Option<String>,
-    encoding: crate::WireEncoding,
+    encoding: WireEncoding,
     #[serde(skip_serializing_if = "Option::is_none")]
     zenoh_config: Option<String>,
     queue_samples: i64,
 }
 
 impl<'a> BridgeTable<'a> {
-    fn new(b: &'a crate::BridgeSettings) -> Self {
+    fn new(b: &'a BridgeSettings) -> Self {
         let path =
             |p: &Option<std::path::PathBuf>| p.as_ref().map(|p| p.to_string_lossy().into_owned());
         BridgeTable {
@@ -99,7 +104,7 @@ struct ProcessTable<'a> {
     #[serde(skip_serializing_if = "Option::is_none")]
     calibration: Option<CalibrationTable<'a>>,
     #[serde(skip_serializing_if = "Option::is_none")]
-    prefilter: Option<&'a crate::PrefilterConfig>,
+    prefilter: Option<&'a PrefilterConfig>,
     #[serde(skip_serializing_if = "Option::is_none")]
     bridge: Option<BridgeTable<'a>>,
 }

@@ -16,11 +16,11 @@
 //! already calibrated). The numbers stay plain here; the fusion daemon builds its models from
 //! them. A K that cannot be inverted is refused here, with its file, line and key.
 
-use serde::Serialize;
 use toml::de::DeValue;
 use toml::Spanned;
 
 use crate::decode::fields::{value_number, Field, Result, Section};
+use crate::model::{CalibrationSettings, LinearCalibration, SensorCalibration};
 
 /// The sensors a calibration table can name, with the units of their K.
 const SENSORS: [(&str, &str); 3] = [
@@ -34,76 +34,6 @@ const PRESETS: [&str; 1] = ["seed"];
 
 /// Relative determinant below which K counts as singular: |det K| / Π‖row‖.
 const SINGULAR_RELATIVE_DETERMINANT: f64 = 1e-9;
-
-/// Calibration of the fusion process's inputs; `None` means no correction.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct CalibrationSettings {
-    pub accel: Option<SensorCalibration>,
-    pub gyro: Option<SensorCalibration>,
-    pub mag: Option<SensorCalibration>,
-}
-
-impl CalibrationSettings {
-    pub fn is_empty(&self) -> bool {
-        self.accel.is_none() && self.gyro.is_none() && self.mag.is_none()
-    }
-}
-
-/// One sensor's calibration.
-#[derive(Debug, Clone, PartialEq)]
-pub enum SensorCalibration {
-    /// The dissertation's tables for this sensor (`preset = "seed"`).
-    Seed,
-    Linear(LinearCalibration),
-}
-
-/// `U = K·x + U0 + B·a`, in codes (LSB); x in SI units.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct LinearCalibration {
-    /// The nominal scale the driver divided the codes by, LSB per SI unit.
-    pub lsb_per_unit: f64,
-    /// Rows are output axes: `k[0] = [kx, kxy, kxz]`.
-    pub k: [[f64; 3]; 3],
-    pub u0: [f64; 3],
-    /// Sensitivity to specific force, LSB per m/s² (gyro only).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub b: Option<[[f64; 3]; 3]>,
-}
-
-/// How a table is written back: the preset or the numbers.
-#[derive(Serialize)]
-#[serde(untagged)]
-pub(crate) enum SensorTable<'a> {
-    Preset { preset: &'static str },
-    Linear(&'a LinearCalibration),
-}
-
-/// The `calibration` table as written back; absent sensors left out.
-#[derive(Serialize)]
-pub(crate) struct CalibrationTable<'a> {
-    #[serde(skip_serializing_if = "Option::is_none")]
-    accel: Option<SensorTable<'a>>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    gyro: Option<SensorTable<'a>>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    mag: Option<SensorTable<'a>>,
-}
-
-impl<'a> CalibrationTable<'a> {
-    pub fn new(settings: &'a CalibrationSettings) -> Option<Self> {
-        let table = |c: &'a Option<SensorCalibration>| {
-            c.as_ref().map(|c| match c {
-                SensorCalibration::Seed => SensorTable::Preset { preset: "seed" },
-                SensorCalibration::Linear(linear) => SensorTable::Linear(linear),
-            })
-        };
-        (!settings.is_empty()).then(|| CalibrationTable {
-            accel: table(&settings.accel),
-            gyro: table(&settings.gyro),
-            mag: table(&settings.mag),
-        })
-    }
-}
 
 /// Reads the fusion process's `calibration` table.
 pub(crate) fn calibration_settings(table: &Section<'_>) -> Result<CalibrationSettings> {

@@ -1,167 +1,16 @@
-//! The settings of the non-simulated sources of a sensor driver: `[process.replay]`,
-//! `[process.serial]` and `[process.i2c]`, one table per source, required when `source` names
-//! it and refused when it does not (a `[process.serial]` under `source = "replay"` would be a
-//! setting that does nothing).
-//!
-//! Each source accepts only the sensors it can feed: an x-io recording holds gyro, accelerometer
-//! and magnetometer, so an `imu` or a `magnetometer` process may replay it (each process opens
-//! the file and publishes its own part); an MCAP log holds every kind; a serial device line feeds
-//! `imu` and `magnetometer`, NMEA feeds `gnss`; each I2C device is one kind of sensor.
+//! Reading a sensor process's source table (`[process.replay]`, `[process.serial]`,
+//! `[process.i2c]`) into its [`DeviceSource`]; which table and which sensors each source
+//! accepts: [`crate::device_source`].
 
 use std::path::PathBuf;
 
-use serde::Serialize;
-pub use shmfusion_formats::DeviceScale;
-
 use crate::decode::fields::{Field, Result, Section};
+use crate::model::device_source::{
+    DeviceScale, DeviceSource, I2cDevice, I2cSettings, ReplayFormat, ReplaySettings, ReplayTiming,
+    SerialFormat, SerialSettings, BAUD_RATES, DEFAULT_BAUD, DEFAULT_FAST_RATE_HZ,
+};
 use crate::model::{SensorKind, Source};
-use crate::validate::is_positive;
-
-/// Pace of "fast" replay when `fast_rate_hz` is absent: 20 times the x-io recording's 100 Hz,
-/// which every subscriber drains without loss (its 512-sample queue holds a quarter second).
-pub const DEFAULT_FAST_RATE_HZ: f64 = 2000.0;
-
-/// Baud rate of a serial source when `baud` is absent.
-pub const DEFAULT_BAUD: u32 = 115_200;
-
-/// Baud rates a tty accepts (termios has a constant for each).
-pub const BAUD_RATES: [u32; 13] = [
-    1200, 2400, 4800, 9600, 19_200, 38_400, 57_600, 115_200, 230_400, 460_800, 500_000, 921_600,
-    1_000_000,
-];
-
-/// A non-simulated source with its settings.
-#[derive(Debug, Clone, PartialEq)]
-pub enum DeviceSource {
-    Replay(ReplaySettings),
-    Serial(SerialSettings),
-    I2c(I2cSettings),
-}
-
-/// `[process.replay]`: publish a recording.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ReplaySettings {
-    /// The file, absolute: a relative path in the configuration is taken from the
-    /// configuration file's directory (like `polling_program`), and the file must exist when
-    /// the configuration is read.
-    pub path: PathBuf,
-    pub format: ReplayFormat,
-    pub timing: ReplayTiming,
-    /// For MCAP logs: replay only the samples this logged process published (its name). All
-    /// samples of the sensor kind when absent.
-    pub process: Option<String>,
-    /// Subscribers to wait for before the first sample, so that none of them misses the start.
-    pub wait_for_subscribers: u32,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum ReplayFormat {
-    Xio,
-    Device(DeviceScale),
-    Mcap,
-}
-
-impl ReplayFormat {
-    pub fn name(&self) -> &'static str {
-        match self {
-            ReplayFormat::Xio => "xio",
-            ReplayFormat::Device(_) => "device",
-            ReplayFormat::Mcap => "mcap",
-        }
-    }
-}
-
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum ReplayTiming {
-    /// Each sample at its recorded time relative to the first.
-    Original,
-    /// One sample after the other at `rate_hz`, regardless of the recorded times (which the
-    /// samples keep).
-    Fast { rate_hz: f64 },
-}
-
-/// `[process.serial]`: a device on a tty.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SerialSettings {
-    /// The tty, e.g. `/dev/ttyUSB0`.
-    pub path: PathBuf,
-    pub baud: u32,
-    pub format: SerialFormat,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum SerialFormat {
-    /// The dissertation's device line.
-    Device(DeviceScale),
-    /// NMEA 0183 from a GNSS receiver.
-    Nmea,
-    /// A wheel-encoder board's `$ODO,<t_ms>,<left>,<right>` lines, read with the sensor's
-    /// wheel geometry.
-    Encoders,
-}
-
-impl SerialFormat {
-    pub fn name(&self) -> &'static str {
-        match self {
-            SerialFormat::Device(_) => "device",
-            SerialFormat::Nmea => "nmea",
-            SerialFormat::Encoders => "encoders",
-        }
-    }
-}
-
-/// `[process.i2c]`: a chip on a Linux i2c-dev bus.
-#[derive(Debug, Clone, PartialEq)]
-pub struct I2cSettings {
-    /// The bus, e.g. `/dev/i2c-1`.
-    pub bus: PathBuf,
-    pub device: I2cDevice,
-    /// 7-bit address.
-    pub address: u8,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum I2cDevice {
-    /// InvenSense MPU-6050: accelerometer, gyro, temperature (kind imu).
-    Mpu6050,
-    /// Honeywell HMC5883L magnetometer (kind magnetometer).
-    Hmc5883l,
-    /// Bosch BME280: temperature, pressure, humidity (kind climate).
-    Bme280,
-}
-
-impl I2cDevice {
-    pub fn name(&self) -> &'static str {
-        match self {
-            I2cDevice::Mpu6050 => "mpu6050",
-            I2cDevice::Hmc5883l => "hmc5883l",
-            I2cDevice::Bme280 => "bme280",
-        }
-    }
-
-    pub fn all() -> [I2cDevice; 3] {
-        [I2cDevice::Mpu6050, I2cDevice::Hmc5883l, I2cDevice::Bme280]
-    }
-
-    /// The sensor kind the chip is.
-    pub fn kind(&self) -> SensorKind {
-        match self {
-            I2cDevice::Mpu6050 => SensorKind::Imu,
-            I2cDevice::Hmc5883l => SensorKind::Magnetometer,
-            I2cDevice::Bme280 => SensorKind::Climate,
-        }
-    }
-
-    /// The chip's address with its address pin low (MPU-6050 AD0, BME280 SDO); HMC5883L has one.
-    pub fn default_address(&self) -> u8 {
-        match self {
-            I2cDevice::Mpu6050 => 0x68,
-            I2cDevice::Hmc5883l => 0x1e,
-            I2cDevice::Bme280 => 0x76,
-        }
-    }
-}
+use crate::rules::is_positive;
 
 /// The table name of every non-simulated source.
 pub(crate) const SOURCE_TABLES: [&str; 3] = ["replay", "serial", "i2c"];
@@ -362,10 +211,10 @@ fn replay(table: &Section<'_>, kind: SensorKind) -> Result<ReplaySettings> {
         Some((field, _)) if !matches!(format, ReplayFormat::Mcap) => {
             return Err(field.error(&table.doc, "process applies to format = \"mcap\" only"))
         }
-        Some((field, name)) if !crate::validate::is_valid_name(name) => {
+        Some((field, name)) if !crate::rules::is_valid_name(name) => {
             return Err(field.error(
                 &table.doc,
-                format!("process name must be {}", crate::validate::NAME_RULE),
+                format!("process name must be {}", crate::rules::NAME_RULE),
             ))
         }
         found => found.map(|(_, name)| name.to_string()),
@@ -492,111 +341,4 @@ fn i2c(table: &Section<'_>, kind: SensorKind) -> Result<I2cSettings> {
         device,
         address,
     })
-}
-
-/// How a source table is written back by [`crate::Config::to_toml`]: every default spelt out.
-#[derive(Serialize)]
-pub(crate) struct SourceTable {
-    #[serde(skip_serializing_if = "Option::is_none")]
-    path: Option<String>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    bus: Option<String>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    device: Option<I2cDevice>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    address: Option<i64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    baud: Option<i64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    format: Option<&'static str>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    timing: Option<&'static str>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    fast_rate_hz: Option<f64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    process: Option<String>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    wait_for_subscribers: Option<i64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    accel_lsb_per_m_s2: Option<f64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    gyro_lsb_per_deg_s: Option<f64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    mag_lsb_per_ut: Option<f64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    time_unit_s: Option<f64>,
-}
-
-impl SourceTable {
-    fn empty() -> Self {
-        SourceTable {
-            path: None,
-            bus: None,
-            device: None,
-            address: None,
-            baud: None,
-            format: None,
-            timing: None,
-            fast_rate_hz: None,
-            process: None,
-            wait_for_subscribers: None,
-            accel_lsb_per_m_s2: None,
-            gyro_lsb_per_deg_s: None,
-            mag_lsb_per_ut: None,
-            time_unit_s: None,
-        }
-    }
-
-    fn with_scale(mut self, scale: &DeviceScale) -> Self {
-        self.accel_lsb_per_m_s2 = Some(scale.accel_lsb_per_m_s2);
-        self.gyro_lsb_per_deg_s = Some(scale.gyro_lsb_per_deg_s);
-        self.mag_lsb_per_ut = Some(scale.mag_lsb_per_ut);
-        self.time_unit_s = Some(scale.time_unit_s);
-        self
-    }
-
-    /// The table of `source`.
-    pub fn new(source: &DeviceSource) -> Self {
-        let lossy = |p: &PathBuf| Some(p.to_string_lossy().into_owned());
-        match source {
-            DeviceSource::Replay(r) => {
-                let mut table = SourceTable {
-                    path: lossy(&r.path),
-                    format: Some(r.format.name()),
-                    process: r.process.clone(),
-                    wait_for_subscribers: Some(r.wait_for_subscribers.into()),
-                    ..SourceTable::empty()
-                };
-                match r.timing {
-                    ReplayTiming::Original => table.timing = Some("original"),
-                    ReplayTiming::Fast { rate_hz } => {
-                        table.timing = Some("fast");
-                        table.fast_rate_hz = Some(rate_hz);
-                    }
-                }
-                match &r.format {
-                    ReplayFormat::Device(scale) => table.with_scale(scale),
-                    _ => table,
-                }
-            }
-            DeviceSource::Serial(s) => {
-                let table = SourceTable {
-                    path: lossy(&s.path),
-                    baud: Some(s.baud.into()),
-                    format: Some(s.format.name()),
-                    ..SourceTable::empty()
-                };
-                match &s.format {
-                    SerialFormat::Device(scale) => table.with_scale(scale),
-                    SerialFormat::Nmea | SerialFormat::Encoders => table,
-                }
-            }
-            DeviceSource::I2c(i) => SourceTable {
-                bus: lossy(&i.bus),
-                device: Some(i.device),
-                address: Some(i.address.into()),
-                ..SourceTable::empty()
-            },
-        }
-    }
 }

@@ -94,6 +94,26 @@ fn shorten(text: &str) -> String {
     out
 }
 
+/// A TOML syntax error, located by the parser's span.
+///
+/// The value shown is the whole offending line: the parser's span is often a fragment (`.0` of
+/// `200.0.0`), which is hard to recognise on its own.
+pub(crate) fn syntax_error(doc: &Document<'_>, err: &toml::de::Error) -> ConfigError {
+    let message = err.message().lines().next().unwrap_or("invalid TOML");
+    // toml says "..., expected nothing" when nothing may follow; that adds no information.
+    let message = message
+        .strip_suffix(", expected nothing")
+        .unwrap_or(message);
+    let Some(span) = err.span() else {
+        return doc.error(None, "(syntax)", "(unknown)", message);
+    };
+    let mut value = doc.line_text(span.start);
+    if value.is_empty() {
+        value = "(empty line)".to_string();
+    }
+    doc.error(Some(doc.line_of(span.start)), "(syntax)", value, message)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

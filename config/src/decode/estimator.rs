@@ -8,7 +8,7 @@ use crate::model::{
     ComplementarySettings, ErrorStateSettings, EstimatorMethod, EstimatorSettings, LnsModel,
     LnsSettings, NoiseSettings,
 };
-use crate::validate::{is_positive, is_valid_name, NAME_RULE};
+use crate::rules::{is_positive, is_valid_name, NAME_RULE};
 
 /// Every accepted estimator `kind`, in the order error messages list them.
 pub(crate) const ESTIMATOR_KINDS: [&str; 5] =

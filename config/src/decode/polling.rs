@@ -134,7 +134,7 @@ pub(crate) fn decode<'a>(
             ));
         }
         let simulated_gnss = sensor_settings.source == Source::Sim
-            && sensor_settings.kind == crate::SensorKind::Gnss;
+            && sensor_settings.kind == crate::model::SensorKind::Gnss;
         if simulated_gnss && !GNSS_RATE_HZ.contains(&mean_rate) {
             return Err(field.error(
                 &root.doc,

@@ -17,7 +17,7 @@ use crate::model::{
     LoggerSettings, Process, Role, SensorKind, SensorSettings, Source, Trigger,
     DEFAULT_STALE_AFTER_PERIODS, MIN_CHUNK_SIZE_BYTES,
 };
-use crate::validate::{is_valid_chunk_size, is_valid_name, NAME_RULE};
+use crate::rules::{is_valid_chunk_size, is_valid_name, NAME_RULE};
 
 /// Most periods a publisher may be silent before it is stale: with the slowest rate that is
 /// 1e15 s, and its nanoseconds still fit the clock's integers.

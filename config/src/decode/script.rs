@@ -31,10 +31,9 @@ use std::path::Path;
 use shmfusion_sim::{Segment, Trajectory, TrajectoryError, Vibration};
 use toml::de::DeTable;
 
-use crate::decode::document::Document;
+use crate::decode::document::{syntax_error, Document};
 use crate::decode::fields::{Result, Section};
 use crate::error::ConfigError;
-use crate::load::syntax_error;
 
 const TOP_KEYS: &[&str] = &["initial_yaw_deg", "repeat", "segment", "vibration"];
 const SEGMENT_KEYS: &[&str] = &[

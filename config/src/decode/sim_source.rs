@@ -19,7 +19,7 @@ use shmfusion_sim::{Preset, Scenario};
 
 use crate::decode::fields::{Result, Section};
 use crate::decode::script::load_script;
-use crate::model::{SensorKind, SimScenario, SimSettings, DEFAULT_SIM_SCENARIO, DEFAULT_SIM_SEED};
+use crate::model::{SensorKind, SimScenario, SimSettings};
 
 const SIM_KEYS: &[&str] = &["scenario", "preset", "seed", "device_errors"];
 
@@ -76,18 +76,4 @@ pub(crate) fn sim_settings(section: &Section<'_>, kind: SensorKind) -> Result<Si
         settings.device_errors = device_errors;
     }
     Ok(settings)
-}
-
-impl SimSettings {
-    /// What a sensor of `kind` simulates without a `sim` table.
-    pub fn default_for(kind: SensorKind) -> Self {
-        SimSettings {
-            scenario: SimScenario::Builtin(DEFAULT_SIM_SCENARIO),
-            preset: Preset::default_for(crate::model::sensor_channel(kind))
-                .expect("every sensor kind has a preset"),
-            seed: DEFAULT_SIM_SEED,
-            device_errors: false,
-            gravity_m_s2: shmfusion_estimators::gravity::default_gravity(),
-        }
-    }
 }

@@ -11,45 +11,13 @@
 //! Without the table (or a key) the dissertation's site is taken. Gravity is the WGS-84 normal
 //! gravity at latitude and height (`shmfusion_estimators::gravity`) unless given.
 
-use serde::Serialize;
-use shmfusion_estimators::gravity::{
-    normal_gravity, DEFAULT_SITE_HEIGHT_M, DEFAULT_SITE_LATITUDE_DEG,
-};
-
 use crate::decode::fields::{Result, Section};
+use crate::model::Site;
 
 const SITE_KEYS: &[&str] = &["latitude_deg", "height_m", "gravity_m_s2"];
 /// Gravity anywhere on or near the Earth's surface lies well inside this, m/s².
 const GRAVITY_RANGE: std::ops::RangeInclusive<f64> = 9.7..=9.9;
 const HEIGHT_RANGE: std::ops::RangeInclusive<f64> = -1000.0..=10_000.0;
-
-/// The site.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Site {
-    pub latitude_deg: f64,
-    pub height_m: f64,
-    /// A measured gravity, m/s², used instead of the normal gravity.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub gravity_m_s2: Option<f64>,
-}
-
-impl Default for Site {
-    fn default() -> Self {
-        Self {
-            latitude_deg: DEFAULT_SITE_LATITUDE_DEG,
-            height_m: DEFAULT_SITE_HEIGHT_M,
-            gravity_m_s2: None,
-        }
-    }
-}
-
-impl Site {
-    /// The local gravity, m/s².
-    pub fn gravity_m_s2(&self) -> f64 {
-        self.gravity_m_s2
-            .unwrap_or_else(|| normal_gravity(self.latitude_deg, self.height_m))
-    }
-}
 
 /// Reads the top-level `[site]` table, or the default site without one.
 pub(crate) fn decode(root: &Section<'_>) -> Result<Site> {

@@ -1,9 +1,17 @@
 //! Which channels a configuration's processes publish: what the logger records, the health
 //! monitor watches and a bridge may export. (The runtime re-exports this as its `topology`.)
+//!
+//! [`BridgeSettings::exported`] is defined here, with the channels it picks from, so that the
+//! bridge's settings stay below the configuration that holds them.
 
 use shm_types::Channel;
 
-use crate::model::{sensor_channel, Config, Process, Role, SensorKind, Source, Trigger};
+use super::bridge::{pattern_matches, BridgeSettings};
+use super::config::{Config, Process};
+use super::controller::Trigger;
+use super::kind::{sensor_channel, SensorKind};
+use super::role::Role;
+use super::sensor::Source;
 
 /// One channel published by one process.
 #[derive(Debug, Clone, PartialEq)]
@@ -79,6 +87,16 @@ pub fn own_channels(config: &Config) -> Vec<PublishedChannel> {
         .into_iter()
         .filter(|c| c.imported_from.is_none())
         .collect()
+}
+
+impl BridgeSettings {
+    /// The channels of `config` that [`BridgeSettings::export`] names.
+    pub fn exported(&self, config: &Config) -> Vec<PublishedChannel> {
+        own_channels(config)
+            .into_iter()
+            .filter(|c| self.export.iter().any(|p| pattern_matches(p, &c.path())))
+            .collect()
+    }
 }
 
 /// The channels one process publishes (what a health monitor counts it as).
