@@ -31,10 +31,10 @@
 
 use shmfusion_analysis::rates::PollingProgram;
 
-use crate::fields::{Result, Section};
+use crate::decode::fields::{Result, Section};
+use crate::decode::process::Decoded;
+use crate::decode::sim_source::GNSS_RATE_HZ;
 use crate::model::{Polled, PollingSettings, Role, Source};
-use crate::process::Decoded;
-use crate::sim_source::GNSS_RATE_HZ;
 
 pub(crate) const KEY: &str = "polling_program";
 
@@ -134,7 +134,7 @@ pub(crate) fn decode<'a>(
             ));
         }
         let simulated_gnss = sensor_settings.source == Source::Sim
-            && sensor_settings.kind == crate::SensorKind::Gnss;
+            && sensor_settings.kind == crate::model::SensorKind::Gnss;
         if simulated_gnss && !GNSS_RATE_HZ.contains(&mean_rate) {
             return Err(field.error(
                 &root.doc,

@@ -3,12 +3,12 @@
 
 use toml::de::DeValue;
 
-use crate::fields::{with_article, Field, Result, Section};
+use crate::decode::fields::{with_article, Field, Result, Section};
 use crate::model::{
     ComplementarySettings, ErrorStateSettings, EstimatorMethod, EstimatorSettings, LnsModel,
     LnsSettings, NoiseSettings,
 };
-use crate::validate::{is_positive, is_valid_name, NAME_RULE};
+use crate::rules::{is_positive, is_valid_name, NAME_RULE};
 
 /// Every accepted estimator `kind`, in the order error messages list them.
 pub(crate) const ESTIMATOR_KINDS: [&str; 5] =
