@@ -62,7 +62,7 @@ pub mod rules;
 mod sensors;
 mod truth;
 
-pub use channel::{service_name, Channel, Payload, LAYOUT_VERSION};
+pub use channel::{service_name, Channel, Payload, PublishedChannel, LAYOUT_VERSION};
 pub use fixed_name::FixedName;
 pub use fused::{
     sensor_status, ControllerCommand, FusedState, COVARIANCE_STATES, STATUS_DIVERGED_RESET,

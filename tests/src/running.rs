@@ -168,7 +168,7 @@ impl Pipeline {
 
     /// `up`'s state file.
     fn state(&self) -> serde_json::Value {
-        let dir = shmfusion_runtime::process::state_dir();
+        let dir = shmfusion_runtime::bus::state_dir();
         let text = std::fs::read_to_string(dir.join(format!("{}.json", self.prefix))).unwrap();
         serde_json::from_str(&text).unwrap()
     }

@@ -5,10 +5,10 @@ use std::process::ExitCode;
 
 use shmfusion_bridge::{run, Bridge};
 use shmfusion_config::Role;
-use shmfusion_runtime::ProcessContext;
+use shmfusion_process::ProcessContext;
 
 fn main() -> ExitCode {
-    shmfusion_runtime::run("bridge", body)
+    shmfusion_process::run("bridge", body)
 }
 
 fn body(context: ProcessContext) -> anyhow::Result<()> {

@@ -14,13 +14,14 @@ use std::process::ExitCode;
 
 use shm_types::{ControllerCommand, FusedState};
 use shmfusion_config::{Role, Trigger};
+use shmfusion_process::ProcessContext;
 use shmfusion_runtime::bench::Series;
 use shmfusion_runtime::clock::monotonic_ns;
 use shmfusion_runtime::schedule::Due;
-use shmfusion_runtime::{Inbox, ProcessContext, Publisher, Schedule, Subscriber, WaitParts};
+use shmfusion_runtime::{Inbox, Publisher, Schedule, Subscriber, WaitParts};
 
 fn main() -> ExitCode {
-    shmfusion_runtime::run("controller", run)
+    shmfusion_process::run("controller", run)
 }
 
 /// What the controller keeps between commands.

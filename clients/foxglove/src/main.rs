@@ -9,20 +9,21 @@ use std::process::ExitCode;
 use std::sync::Arc;
 
 use foxglove::{PartialMetadata, RawChannel};
+use shmfusion_config::channels::published_channels;
 use shmfusion_config::Role;
+use shmfusion_process::context::StartError;
+use shmfusion_process::ProcessContext;
 use shmfusion_record::{outputs, Encoder, UnixClock};
 use shmfusion_runtime::any_subscriber::{self, AnySubscriber};
 use shmfusion_runtime::clock::monotonic_ns;
-use shmfusion_runtime::process::StartError;
 use shmfusion_runtime::schedule::Due;
-use shmfusion_runtime::topology::published_channels;
-use shmfusion_runtime::{ProcessContext, Schedule};
+use shmfusion_runtime::Schedule;
 
 /// How often the queues are drained and sent: 50 Hz, smoother than a screen needs and cheap.
 const DRAIN_PERIOD_NS: u64 = 20_000_000;
 
 fn main() -> ExitCode {
-    shmfusion_runtime::run("foxglove", run)
+    shmfusion_process::run("foxglove", run)
 }
 
 fn run(context: ProcessContext) -> anyhow::Result<()> {

@@ -14,12 +14,13 @@ mod rate_window;
 use std::process::ExitCode;
 
 use shm_types::{HealthReport, ReportTrigger};
+use shmfusion_config::channels::published_channels;
 use shmfusion_config::Role;
+use shmfusion_process::ProcessContext;
 use shmfusion_runtime::any_subscriber::{self, AnySubscriber};
 use shmfusion_runtime::clock::monotonic_ns;
 use shmfusion_runtime::screen::OrderCheck;
-use shmfusion_runtime::topology::published_channels;
-use shmfusion_runtime::{Inbox, ProcessContext, Publisher, WaitParts};
+use shmfusion_runtime::{Inbox, Publisher, WaitParts};
 
 use monitor::Monitor;
 
@@ -39,7 +40,7 @@ pub const DETECTION_PERIOD_NS: u64 = 10_000_000;
 pub const LISTING_REFRESH_NS: u64 = 5_000_000_000;
 
 fn main() -> ExitCode {
-    shmfusion_runtime::run("health", run)
+    shmfusion_process::run("health", run)
 }
 
 fn run(context: ProcessContext) -> anyhow::Result<()> {

@@ -6,12 +6,12 @@
 
 use std::collections::HashMap;
 
+use shm_types::PublishedChannel;
 use shm_types::{
     CorruptCounts, FixedName, Header, HealthEntry, HealthReport, HealthState, ReportTrigger,
     MAX_HEALTH_ENTRIES,
 };
 use shmfusion_runtime::screen::{self, Fault};
-use shmfusion_runtime::topology::PublishedChannel;
 
 use crate::liveness::NodeLiveness;
 use crate::rate_window::RateWindow;

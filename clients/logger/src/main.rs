@@ -24,13 +24,14 @@ use std::process::ExitCode;
 use std::time::Duration;
 
 use crossbeam_channel::TrySendError;
+use shmfusion_config::channels::published_channels;
 use shmfusion_config::Role;
+use shmfusion_process::ProcessContext;
 use shmfusion_record::UnixClock;
 use shmfusion_runtime::any_subscriber::{self, AnySubscriber};
 use shmfusion_runtime::clock::monotonic_ns;
 use shmfusion_runtime::schedule::Due;
-use shmfusion_runtime::topology::published_channels;
-use shmfusion_runtime::{ProcessContext, Schedule};
+use shmfusion_runtime::Schedule;
 
 use loss::Losses;
 use recorder::{Recorder, RunInfo};
@@ -45,7 +46,7 @@ const DRAIN_PERIOD_NS: u64 = 20_000_000;
 const WRITER_QUEUE_BATCHES: usize = 128;
 
 fn main() -> ExitCode {
-    shmfusion_runtime::run("logger", run)
+    shmfusion_process::run("logger", run)
 }
 
 fn run(context: ProcessContext) -> anyhow::Result<()> {

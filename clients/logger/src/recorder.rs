@@ -8,13 +8,13 @@ use std::path::{Path, PathBuf};
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression as McapCompression, WriteOptions, Writer};
 use shm_types::AnySample;
+use shm_types::PublishedChannel;
 use shm_types::LAYOUT_VERSION;
 use shmfusion_config::{Compression, LoggerSettings};
+use shmfusion_process::ProcessContext;
 use shmfusion_record::loss::LossRecord;
 use shmfusion_record::{outputs, schema, Encoder, UnixClock};
 use shmfusion_runtime::clock::monotonic_ns;
-use shmfusion_runtime::topology::PublishedChannel;
-use shmfusion_runtime::ProcessContext;
 
 /// The topic of the logger's own account of what it lost.
 pub const LOSS_TOPIC: &str = "/logger/loss";

@@ -26,10 +26,10 @@ use foxglove::messages::{FrameTransform, LocationFix, Log, PoseInFrame};
 use foxglove::{Encode, Schema};
 use sensors::SensorRecord;
 use serde::Serialize;
+use shm_types::PublishedChannel;
 use shm_types::{
     with_sensor_sample, with_sensor_type, AnySample, Channel, SensorKind, SensorSample,
 };
-use shmfusion_runtime::topology::PublishedChannel;
 
 pub use header::UnixClock;
 

@@ -4,9 +4,9 @@
 
 use std::collections::BTreeSet;
 
+use shmfusion_config::channels::published_channels;
 use shmfusion_config::Config;
 use shmfusion_record::{log_channel, outputs};
-use shmfusion_runtime::topology::published_channels;
 
 fn layout() -> serde_json::Value {
     let path = concat!(

@@ -6,10 +6,10 @@ use std::collections::BTreeMap;
 
 use mcap::records::MessageHeader;
 use shm_types::AnySample;
+use shm_types::PublishedChannel;
 use shm_types::{FixKind, GnssFix, Header, ImuSample, RangeSample};
 use shmfusion_formats::{open, Format, SensorSample};
 use shmfusion_record::{outputs, Encoder, UnixClock};
-use shmfusion_runtime::topology::PublishedChannel;
 
 fn header(seq: u64) -> Header {
     Header {

@@ -13,34 +13,7 @@ use super::kind::{sensor_channel, SensorKind};
 use super::role::Role;
 use super::sensor::Source;
 
-/// One channel published by one process.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PublishedChannel {
-    pub channel: Channel,
-    /// The owner segment of the service name: the publishing process, or for fused states the
-    /// estimator (a fusion process publishes one fused-state service per estimator).
-    pub owner: String,
-    /// The publishing process (its iceoryx2 node name).
-    pub process: String,
-    /// Its nominal rate, Hz.
-    pub rate_hz: f64,
-    /// For a channel a bridge imports from another pipeline, that pipeline's prefix: its
-    /// headers carry the other host's `CLOCK_MONOTONIC` times, so a reader judges its age by
-    /// when the sample reached it, not by the header (README, "Two machines").
-    pub imported_from: Option<String>,
-}
-
-impl PublishedChannel {
-    /// The log topic and table label: `/{channel}/{owner}`.
-    pub fn topic(&self) -> String {
-        format!("/{}/{}", self.channel.name(), self.owner)
-    }
-
-    /// `{channel}/{owner}`: what bridge patterns and `shmfusion echo` name a channel by.
-    pub fn path(&self) -> String {
-        format!("{}/{}", self.channel.name(), self.owner)
-    }
-}
+pub use shm_types::PublishedChannel;
 
 /// Whether a sensor process also publishes the simulated truth: a simulated IMU does, at the
 /// instant of each of its samples.

@@ -2,9 +2,10 @@
 //! the publish.
 
 use shm_types::Payload;
+use shmfusion_process::ProcessContext;
 use shmfusion_runtime::clock::monotonic_ns;
 use shmfusion_runtime::schedule::Due;
-use shmfusion_runtime::{ProcessContext, Publisher, Schedule};
+use shmfusion_runtime::{Publisher, Schedule};
 
 use crate::stall::StallSwitch;
 

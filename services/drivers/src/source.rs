@@ -3,7 +3,8 @@
 //! serial lines that carry several kinds, its own [`crate::sensor_publisher::SensorPublisher`].
 
 use shm_types::{SensorPayload, TruthSample};
-use shmfusion_runtime::{ProcessContext, Publisher};
+use shmfusion_process::ProcessContext;
+use shmfusion_runtime::Publisher;
 
 use crate::publish_loop::run;
 use crate::sim::{truth_sample, SimSource};
@@ -12,7 +13,7 @@ use crate::sim::{truth_sample, SimSource};
 pub fn main(kind: shmfusion_config::SensorKind) -> std::process::ExitCode {
     use shmfusion_config::{DeviceSource, Role};
 
-    shmfusion_runtime::run(kind.name(), move |context| {
+    shmfusion_process::run(kind.name(), move |context| {
         let Role::Sensor(settings) = &context.process.role else {
             anyhow::bail!("process `{}` is not a sensor", context.name());
         };

@@ -24,16 +24,17 @@ use shmfusion_config::Role;
 use shmfusion_estimators::engine::{Engine, Output};
 use shmfusion_fusion::samples::{self, EngineSample};
 use shmfusion_fusion::{fused, setup};
+use shmfusion_process::ProcessContext;
 use shmfusion_runtime::clock::monotonic_ns;
 use shmfusion_runtime::inbox::Wake;
-use shmfusion_runtime::{Inbox, ProcessContext, Publisher, WaitParts};
+use shmfusion_runtime::{Inbox, Publisher, WaitParts};
 
 use cadence::{Cadence, Step};
 use inputs::{Admitted, Inputs};
 use pending::PendingImu;
 
 fn main() -> ExitCode {
-    shmfusion_runtime::run("fusion", run)
+    shmfusion_process::run("fusion", run)
 }
 
 /// One estimator's output service.

@@ -8,7 +8,7 @@ use shm_types::{Header, Payload};
 
 use crate::bus::{Bus, BusError};
 use crate::publisher::Publisher;
-use crate::topology::PublishedChannel;
+use shm_types::PublishedChannel;
 
 /// Why bytes were not republished.
 #[derive(Debug, thiserror::Error)]

@@ -14,7 +14,7 @@ use crate::bus::{Bus, BusError};
 use crate::clock::monotonic_ns;
 use crate::screen::{screen, Fault, OrderCheck, Plausible};
 use crate::subscriber::Subscriber;
-use crate::topology::PublishedChannel;
+use shm_types::PublishedChannel;
 
 /// A subscriber whose payload type is known only at run time.
 pub trait AnySubscriber {

@@ -96,10 +96,19 @@ fn current_uid() -> u32 {
     unsafe { libc::getuid() }
 }
 
-/// The directory of this user's iceoryx2 static files: `{state_dir}/iceoryx2/`
-/// ([`crate::process::state_dir`]).
+/// The directory of this user's run-time state files (`shmfusion up` keeps one per prefix
+/// there): `$XDG_RUNTIME_DIR/shmfusion`, or `/tmp/shmfusion-{uid}` where there is none.
+pub fn state_dir() -> std::path::PathBuf {
+    match std::env::var_os("XDG_RUNTIME_DIR").filter(|d| !d.is_empty()) {
+        Some(dir) => std::path::PathBuf::from(dir).join("shmfusion"),
+        // SAFETY: getuid cannot fail.
+        None => std::path::PathBuf::from(format!("/tmp/shmfusion-{}", unsafe { libc::getuid() })),
+    }
+}
+
+/// The directory of this user's iceoryx2 static files: `{state_dir}/iceoryx2/`.
 pub fn iceoryx_root() -> std::path::PathBuf {
-    crate::process::state_dir().join("iceoryx2")
+    state_dir().join("iceoryx2")
 }
 
 /// The iceoryx2 configuration of pipeline `prefix`, for this user. Its root directory is

@@ -40,7 +40,7 @@ pub fn sleep_until_ns(deadline_ns: u64) -> bool {
 /// jitter in a fixed-rate loop (it was half of the fusion daemon's jitter budget). One
 /// nanosecond is the smallest slack a normal task can have; it costs no extra wake-ups, since
 /// each deadline is one wake-up either way. Every process sets it at start-up
-/// ([`crate::process::run`]), before it starts any thread.
+/// (`shmfusion_process::run`), before it starts any thread.
 pub fn use_fine_timer_slack() {
     // SAFETY: PR_SET_TIMERSLACK takes a plain integer and affects only the calling thread (and
     // the threads it creates afterwards).

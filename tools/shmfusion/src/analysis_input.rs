@@ -7,7 +7,7 @@ use std::path::Path;
 use std::process::ExitCode;
 
 use indicatif::{ProgressBar, ProgressStyle};
-use shmfusion_runtime::process::EXIT_CONFIG;
+use shmfusion_process::context::EXIT_CONFIG;
 
 /// Inputs smaller than this are read without a progress bar (they take no noticeable time).
 const PROGRESS_FROM_BYTES: u64 = 8 << 20;

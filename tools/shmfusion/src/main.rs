@@ -131,7 +131,7 @@ fn positive_seconds(text: &str) -> Result<f64, String> {
 /// Prints a command-line or configuration error as clap prints its own: `error: …` and a
 /// pointer to `--help`, with nothing else on the line.
 pub fn usage_error(message: &str) {
-    let label = if shmfusion_runtime::process::colour_stderr() {
+    let label = if shmfusion_process::context::colour_stderr() {
         "\x1b[1;31merror:\x1b[0m"
     } else {
         "error:"
@@ -144,13 +144,13 @@ pub fn usage_error(message: &str) {
 fn main() -> ExitCode {
     // Human lines are printed by OwnEvents in the children's form; JSON lines by tracing's own
     // formatter. Both go through the console, which keeps the health table in place.
-    let json = shmfusion_runtime::process::json_logs();
-    shmfusion_runtime::process::init_logging_with(
+    let json = shmfusion_process::context::json_logs();
+    shmfusion_process::context::init_logging_with(
         json.then(up::console::make_writer),
         Some(Box::new(up::relay::OwnEvents { print: !json })),
     );
-    shmfusion_runtime::process::private_files();
-    let cli = match shmfusion_runtime::process::parse_args::<Cli>() {
+    shmfusion_process::context::private_files();
+    let cli = match shmfusion_process::context::parse_args::<Cli>() {
         Ok(cli) => cli,
         Err(code) => return code,
     };

@@ -10,7 +10,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 use shmfusion_config::{load_script, Config, Source};
 use shmfusion_formats::xio;
-use shmfusion_runtime::process::EXIT_CONFIG;
+use shmfusion_process::context::EXIT_CONFIG;
 use shmfusion_sim::csv::SimCsvWriter;
 use shmfusion_sim::{RigSensor, Scenario, SensorSample, Simulation};
 

@@ -16,7 +16,7 @@ use linux_embedded_hal::{Delay, I2cdev};
 use shm_types::Payload;
 use shmfusion_config::{I2cDevice, I2cSettings};
 use shmfusion_formats::Problem;
-use shmfusion_runtime::ProcessContext;
+use shmfusion_process::ProcessContext;
 
 use crate::bad_input::BadInput;
 

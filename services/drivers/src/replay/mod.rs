@@ -29,8 +29,9 @@ use std::time::Duration;
 
 use shmfusion_config::{ReplayFormat, ReplaySettings, ReplayTiming, SensorKind};
 use shmfusion_formats::Format;
+use shmfusion_process::ProcessContext;
 use shmfusion_runtime::clock::monotonic_ns;
-use shmfusion_runtime::{BusError, ProcessContext};
+use shmfusion_runtime::BusError;
 
 use crate::bad_input::BadInput;
 use crate::sensor_publisher::SensorPublisher;

@@ -22,8 +22,8 @@ use shmfusion_formats::lines::{Line, LineSplitter};
 use shmfusion_formats::nmea::{parse_sentence, FixAssembler, MAX_SENTENCE_BYTES};
 use shmfusion_formats::odometry::{parse_encoder_line, EncoderLines, MAX_ENCODER_LINE_BYTES};
 use shmfusion_formats::{LineError, NmeaSettings, Problem, SensorSample, Wheels};
+use shmfusion_process::ProcessContext;
 use shmfusion_runtime::clock::monotonic_ns;
-use shmfusion_runtime::ProcessContext;
 
 use crate::bad_input::BadInput;
 use crate::sensor_publisher::SensorPublisher;

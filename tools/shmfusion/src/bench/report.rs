@@ -5,9 +5,9 @@ use std::fmt::Write;
 
 use hdrhistogram::Histogram;
 use serde_json::{json, Map, Value};
+use shmfusion_config::channels::published_channels;
 use shmfusion_config::{Role, Trigger};
 use shmfusion_runtime::bench::RecordedSeries;
-use shmfusion_runtime::topology::published_channels;
 use shmfusion_runtime::WaitMode;
 
 use super::baseline::Baseline;

@@ -78,15 +78,15 @@ const CONNECT_TIMEOUT: Duration = Duration::from_secs(10);
 const ANSWER_TIMEOUT: Duration = Duration::from_millis(500);
 
 fn main() -> ExitCode {
-    shmfusion_runtime::process::init_logging();
-    let args = match shmfusion_runtime::process::parse_args::<Args>() {
+    shmfusion_process::context::init_logging();
+    let args = match shmfusion_process::context::parse_args::<Args>() {
         Ok(args) => args,
         Err(code) => return code,
     };
     use shmfusion_config::limits::{is_duration, is_rate};
     if !(is_rate(args.rate) && is_duration(args.duration)) {
         eprintln!("--rate and --duration must be positive numbers within shmfusion_config::limits");
-        return ExitCode::from(shmfusion_runtime::process::EXIT_CONFIG);
+        return ExitCode::from(shmfusion_process::context::EXIT_CONFIG);
     }
     if let Some(dir) = &args.bench_out {
         bench::enable(dir, &args.name);

@@ -59,8 +59,8 @@ struct Args {
 const CONNECT_TIMEOUT: Duration = Duration::from_secs(90);
 
 fn main() -> ExitCode {
-    shmfusion_runtime::process::init_logging();
-    let args = match shmfusion_runtime::process::parse_args::<Args>() {
+    shmfusion_process::context::init_logging();
+    let args = match shmfusion_process::context::parse_args::<Args>() {
         Ok(args) => args,
         Err(code) => return code,
     };
@@ -71,7 +71,7 @@ fn main() -> ExitCode {
             "--publishers, --rate and --duration must be positive (rate and duration within \
              shmfusion_config::limits)"
         );
-        return ExitCode::from(shmfusion_runtime::process::EXIT_CONFIG);
+        return ExitCode::from(shmfusion_process::context::EXIT_CONFIG);
     }
     wait_mode::set(args.wait_mode);
     if let Some(dir) = &args.bench_out {

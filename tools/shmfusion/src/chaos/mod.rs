@@ -18,7 +18,7 @@ mod signal;
 use std::process::ExitCode;
 
 use shmfusion_config::{Config, Role};
-use shmfusion_runtime::process::EXIT_CONFIG;
+use shmfusion_process::context::EXIT_CONFIG;
 
 use crate::up::state::{parent_pid, UpState};
 

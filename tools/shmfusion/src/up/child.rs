@@ -9,8 +9,8 @@ use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+use shmfusion_process::readiness::{self, Pipe};
 use shmfusion_runtime::clock::monotonic_ns;
-use shmfusion_runtime::readiness::{self, Pipe};
 
 use super::plan::ChildSpec;
 
@@ -134,7 +134,7 @@ impl Supervised {
             .stderr(Stdio::piped());
         if self.spec.relay.is_some() {
             // JSON lines, which the relay reads level, file and line from.
-            command.env(shmfusion_runtime::process::LOG_FORMAT_ENV, "json");
+            command.env(shmfusion_process::context::LOG_FORMAT_ENV, "json");
             if self.spec.stdout.is_none() {
                 command.stdout(Stdio::piped());
             }

@@ -42,7 +42,7 @@ impl Console {
         use std::io::IsTerminal;
         Self {
             terminal: std::io::stderr().is_terminal(),
-            colour: shmfusion_runtime::process::colour_stderr(),
+            colour: shmfusion_process::context::colour_stderr(),
             screen: Arc::default(),
         }
     }
@@ -109,7 +109,7 @@ fn write_all(text: &str) {
     let _ = lock.flush();
 }
 
-/// `up`'s own log output, through the console (see [`shmfusion_runtime::process::init_logging_with`]).
+/// `up`'s own log output, through the console (see [`shmfusion_process::context::init_logging_with`]).
 pub struct ConsoleWriter {
     console: Console,
     buffer: Vec<u8>,

@@ -21,7 +21,7 @@ pub struct PrefixLock {
 
 /// The lock file of pipeline `prefix`.
 pub fn lock_path(prefix: &str) -> PathBuf {
-    shmfusion_runtime::process::state_dir().join(format!("{prefix}.lock"))
+    shmfusion_runtime::bus::state_dir().join(format!("{prefix}.lock"))
 }
 
 impl PrefixLock {

@@ -17,8 +17,8 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use shmfusion_config::{Config, Role};
+use shmfusion_process::context::EXIT_CONFIG;
 use shmfusion_runtime::clock::monotonic_ns;
-use shmfusion_runtime::process::EXIT_CONFIG;
 use shmfusion_runtime::Shutdown;
 
 use crate::UpArgs;
@@ -371,7 +371,7 @@ fn up(args: UpArgs) -> Result<ExitCode, Failure> {
 }
 
 /// Starts the children one by one in [`plan`]'s order, each after the previous reported ready
-/// (subscribed and inside its loop, [`shmfusion_runtime::readiness`]): every reader waits
+/// (subscribed and inside its loop, [`shmfusion_process::readiness`]): every reader waits
 /// before its publishers start.
 fn start_all(
     specs: Vec<plan::ChildSpec>,

@@ -35,7 +35,7 @@ impl Relay {
         Self {
             console,
             lines,
-            json: shmfusion_runtime::process::json_logs(),
+            json: shmfusion_process::context::json_logs(),
         }
     }
 

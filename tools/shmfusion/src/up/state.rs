@@ -38,7 +38,7 @@ pub struct UpState {
 
 /// The state file of pipeline `prefix`.
 pub fn state_path(prefix: &str) -> PathBuf {
-    shmfusion_runtime::process::state_dir().join(format!("{prefix}.json"))
+    shmfusion_runtime::bus::state_dir().join(format!("{prefix}.json"))
 }
 
 impl UpState {

@@ -1,6 +1,6 @@
 //! Start-up and exit of every shmfusion process.
 //!
-//! Each binary is `fn main() -> ExitCode { shmfusion_runtime::run("imu", |ctx| ...) }`: this module
+//! Each binary is `fn main() -> ExitCode { shmfusion_process::run("imu", |ctx| ...) }`: this module
 //! parses the shared command line, sets up logging, loads and checks the configuration, finds the
 //! process's own entry, opens the bus and maps failures to exit codes (2 for bad configuration or
 //! command line, 3 for a payload-layout mismatch, 1 for anything else).
@@ -11,10 +11,10 @@ use std::process::ExitCode;
 use clap::Parser;
 use shmfusion_config::{Config, ConfigError, Process};
 
-use crate::bus::{Bus, BusError};
-use crate::clock::monotonic_ns;
-use crate::shutdown::Shutdown;
-use crate::wait_mode::{self, WaitMode};
+use shmfusion_runtime::bus::{Bus, BusError};
+use shmfusion_runtime::clock::monotonic_ns;
+use shmfusion_runtime::shutdown::Shutdown;
+use shmfusion_runtime::wait_mode::{self, WaitMode};
 
 /// Exit status for bad configuration or command line.
 pub const EXIT_CONFIG: u8 = 2;
@@ -110,7 +110,7 @@ impl ProcessContext {
     /// cuts it short too; the loop's [`Self::should_stop`] then sees it): the one stop-bounded
     /// sleep of every loop.
     pub fn sleep_until(&self, deadline_ns: u64) {
-        crate::clock::sleep_until_ns(self.bounded(deadline_ns));
+        shmfusion_runtime::clock::sleep_until_ns(self.bounded(deadline_ns));
     }
 
     /// Whether the loop should end: a signal came, or `--duration` is over.
@@ -211,15 +211,7 @@ pub fn private_files() {
     unsafe { libc::umask(0o077) };
 }
 
-/// The directory of this user's run-time state files (`shmfusion up` keeps one per prefix
-/// there): `$XDG_RUNTIME_DIR/shmfusion`, or `/tmp/shmfusion-{uid}` where there is none.
-pub fn state_dir() -> PathBuf {
-    match std::env::var_os("XDG_RUNTIME_DIR").filter(|d| !d.is_empty()) {
-        Some(dir) => PathBuf::from(dir).join("shmfusion"),
-        // SAFETY: getuid cannot fail.
-        None => PathBuf::from(format!("/tmp/shmfusion-{}", unsafe { libc::getuid() })),
-    }
-}
+pub use shmfusion_runtime::bus::state_dir;
 
 /// Parses the command line into `T`. On `--help` or `--version` it prints them and gives
 /// `Err(success)`; on a usage error it prints clap's message and gives `Err(2)`.
@@ -239,7 +231,7 @@ pub fn parse_args<T: Parser>() -> Result<T, ExitCode> {
 pub fn run(kind: &str, body: impl FnOnce(ProcessContext) -> anyhow::Result<()>) -> ExitCode {
     init_logging();
     private_files();
-    crate::clock::use_fine_timer_slack();
+    shmfusion_runtime::clock::use_fine_timer_slack();
     let args = match parse_args::<ProcessArgs>() {
         Ok(args) => args,
         Err(code) => return code,
@@ -252,12 +244,12 @@ pub fn run(kind: &str, body: impl FnOnce(ProcessContext) -> anyhow::Result<()>) 
     let config = context.bus.config().clone();
     tracing::info!(process = %name, kind, prefix = %context.prefix, "started");
     let result = body(context);
-    if let Err(e) = crate::bench::write() {
+    if let Err(e) = shmfusion_runtime::bench::write() {
         tracing::error!("{e:#}");
     }
     // The body owned the bus; its node is gone now. The last process of a pipeline also
     // removes the domain's management segment.
-    crate::bus::remove_unused_domain_segment(&config);
+    shmfusion_runtime::bus::remove_unused_domain_segment(&config);
     match result {
         Ok(()) => {
             tracing::info!(process = %name, "stopped");
@@ -299,7 +291,7 @@ fn start(kind: &str, args: ProcessArgs) -> anyhow::Result<ProcessContext> {
     // Publishers, subscribers and inboxes read the mode when they are made.
     wait_mode::set(args.wait_mode);
     if let Some(dir) = &args.bench_out {
-        crate::bench::enable(dir, &process.name);
+        shmfusion_runtime::bench::enable(dir, &process.name);
     }
     let shutdown = Shutdown::install()?;
     let bus = Bus::open(&prefix, &process.name)?;
