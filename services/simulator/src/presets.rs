@@ -151,7 +151,7 @@ pub fn mpu6050() -> ImuSettings {
     let gemini = gemini_figures();
     let accel_noise = gemini.map(|g| NoiseFigures {
         white_density: accel_density,
-        turn_on_bias_sigma: 0.005,
+        turn_on_bias_sigma: seed::ACCEL_RESIDUAL_BIAS_M_S2,
         ..g
     });
     let gyro_n = [0.009145, 0.009997, 0.009533];

@@ -15,6 +15,15 @@ pub const GYRO_LSB_PER_RAD_S: f64 = 131.0 * 180.0 / std::f64::consts::PI;
 /// HMC5883L at gain 1 (±1.3 Ga): 1090 LSB per gauss = 10.9 LSB per µT.
 pub const MAG_LSB_PER_UT: f64 = 10.9;
 
+/// Accelerometer bias left after the Table 6.4 calibration, one sigma per axis, m/s²: the RMS of
+/// the three residuals the check of Table 6.5 found level (a_x 0.0042, a_y −0.0018 and
+/// a_z − g = 9.818 − 9.8106 = 0.0074 m/s², L5753). The simulator draws its MPU-6050's turn-on
+/// bias with it and the error-state filter starts its bias uncertainty from it: a filter that
+/// believes the bias ten times larger than the sensor's reads the weak tilt information of a
+/// straight drive (GNSS height and climb rate under acceleration, `error_state/settings.rs`)
+/// as a reason to trade tilt for bias, which the gravity update at rest cannot undo.
+pub const ACCEL_RESIDUAL_BIAS_M_S2: f64 = 0.005;
+
 /// LSB per °/s → LSB per rad/s.
 const PER_DEGREE_TO_PER_RADIAN: f64 = 180.0 / std::f64::consts::PI;
 

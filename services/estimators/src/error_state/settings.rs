@@ -55,7 +55,17 @@ pub struct InitialSigma {
     pub position_m: f64,
     /// Residual gyro bias after the driver's start-up calibration, rad/s.
     pub gyro_bias_rad_s: f64,
-    /// Residual accelerometer bias after the §6.3 calibration, m/s².
+    /// Residual accelerometer bias after the §6.3 calibration, m/s²: by default the seed
+    /// calibration's ([`ACCEL_RESIDUAL_BIAS_M_S2`](crate::calibration::seed::ACCEL_RESIDUAL_BIAS_M_S2)).
+    ///
+    /// At rest a horizontal bias and a tilt are one measurement (the gravity update sees
+    /// `g·δθ + δb_a`); only a turn, or the climb that a tilt error adds to a forward acceleration
+    /// (`a·δθ`, seen by GNSS height and vertical velocity), tells them apart. On a straight drive
+    /// that is weak, and the filter moves its tilt by about as much as it thinks the bias may be:
+    /// with 0.05 m/s² (ten times the calibration's residual) the simulator's straight drive had
+    /// 0.09° pitch RMS with GNSS against 0.02° without, whose tilt is off by the true bias only.
+    /// With a bias as large as the prior (0.05 m/s² simulated), GNSS halved the pitch error: the
+    /// updates were right, the prior was not.
     pub accel_bias_m_s2: f64,
 }
 
@@ -67,7 +77,7 @@ impl Default for InitialSigma {
             velocity_m_s: 1.0,
             position_m: 10.0,
             gyro_bias_rad_s: 0.5f64.to_radians(),
-            accel_bias_m_s2: 0.05,
+            accel_bias_m_s2: crate::calibration::seed::ACCEL_RESIDUAL_BIAS_M_S2,
         }
     }
 }

@@ -288,9 +288,13 @@ fn a_heading_update_turns_about_the_vertical_and_never_tilts() {
 fn accelerometer_bias_is_learnt_from_rests_at_two_headings() {
     // At one attitude a horizontal bias is indistinguishable from tilt; turning 180° about the
     // vertical reverses the tilt it mimics, which separates the two.
+    // An uncalibrated accelerometer's bias, and a prior that admits it (the default is the seed
+    // calibration's 0.005 m/s², a sixteenth of this).
     let bias = Vector3::new(0.08, -0.06, 0.04);
     let mut attitude = quaternion_from_euler(0.02, -0.01, 0.3);
-    let mut f = filter();
+    let mut settings = ErrorStateSettings::default();
+    settings.initial_sigma.accel_bias_m_s2 = 0.05;
+    let mut f = ErrorStateEkf::new(settings);
     f.align(&(at_rest(&attitude) + bias), Some(&field(&attitude)))
         .unwrap();
     let rate = Vector3::new(0.0, 0.0, 0.5);
