@@ -11,7 +11,8 @@
 //! acceleration), and the filter moves its pitch by about as much as it believes the bias can be:
 //! with a bias prior of 0.05 m/s², ten times the seed calibration's residual that the simulator
 //! draws, the median ratio over these seeds was 2.6 on `straight` (worst 8.4), 0.09° against
-//! 0.02°. See `InitialSigma::accel_bias_m_s2`.
+//! 0.02°. See `InitialSigma::accel_bias_m_s2`, and `error_state/gnss.rs` for why a fix at rest
+//! leaves the bias alone.
 
 use nalgebra::Vector3;
 use shm_types::FixKind;
@@ -25,13 +26,11 @@ const DURATION_S: f64 = 300.0;
 /// The configuration's default site (50.21° N, 180 m); the simulator and the filter share it.
 const GRAVITY_M_S2: f64 = 9.8106;
 const SEEDS: std::ops::RangeInclusive<u64> = 1..=8;
-/// The done-when: pitch RMS with GNSS at most this many times the figure without, median over
-/// the seeds.
-const MEDIAN_RATIO: f64 = 1.5;
-/// Any single seed. A seed whose true bias happens to be near zero has a tiny figure without
-/// GNSS (straight seed 3: 0.015°), which the GNSS's weak, noisy tilt information can only make
-/// larger: 1.65× (0.025°) is the worst of these.
-const WORST_RATIO: f64 = 2.0;
+/// The done-when: pitch RMS with GNSS at most this many times the figure without, for every
+/// seed (and so for the median). The worst of these is straight seed 3, whose true bias happens
+/// to be near zero (0.015° without GNSS): 1.65× (0.025°) while the fixes at rest could move the
+/// accelerometer bias, 1.30× since (`error_state/gnss.rs`).
+const MAX_RATIO: f64 = 1.5;
 
 fn engine() -> Engine {
     let settings = EngineSettings {
@@ -184,16 +183,11 @@ fn gnss_does_not_make_the_pitch_worse_on_straight_and_manoeuvre_drives() {
                 "{name} seed {seed}: pitch RMS {gnss:.4}° with GNSS, {imu:.4}° without: {ratio:.2}"
             );
             assert!(
-                ratio <= WORST_RATIO,
+                ratio <= MAX_RATIO,
                 "{name} seed {seed}: pitch RMS {gnss:.4}° with GNSS against {imu:.4}° without"
             );
             ratios.push(ratio);
         }
-        let median = median(ratios);
-        eprintln!("{name}: median ratio {median:.2}");
-        assert!(
-            median <= MEDIAN_RATIO,
-            "{name}: median pitch RMS ratio with/without GNSS {median:.2}"
-        );
+        eprintln!("{name}: median ratio {:.2}", median(ratios));
     }
 }

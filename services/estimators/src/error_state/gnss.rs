@@ -9,10 +9,21 @@
 //! 6.3 m as independent at 5 Hz made the filter believe the fixes to centimetres within a
 //! minute, so their slow wander (correlated over ~100 s) was read as the body's acceleration and
 //! tilted it (pitch 0.26° RMS with GNSS against 0.04° without, on the straight drive).
+//!
+//! While the body is at rest a fix may not change the accelerometer bias (a Schmidt "consider"
+//! state: its uncertainty is in the innovation covariance, and the Joseph form keeps the
+//! covariance right for the restricted gain). At rest the gravity update measures the bias and
+//! the tilt together at the IMU's rate, and only their sum; a fix sees the bias only through the
+//! correlations the drive before built, and what it moves there the next gravity updates take
+//! out of the tilt: the split of the sum between tilt and bias, which the fixes in motion see
+//! only weakly on a straight drive, then wandered with the receiver's noise at every stop.
+//! Simulator's straight drive, 8 seeds, pitch RMS with GNSS over without: worst 1.65 → 1.30
+//! (`tests/error_state_gnss_tilt.rs`). In motion the fixes keep the full gain: the bias is seen
+//! there through the velocity it integrates, and turns separate it from the tilt.
 
 use nalgebra::{SMatrix, SVector, Vector3};
 
-use super::covariance::{GNSS_BIAS, POSITION, VELOCITY};
+use super::covariance::{ACCEL_BIAS, GNSS_BIAS, POSITION, VELOCITY};
 use super::kalman::{Gain, Measurement};
 use super::rejection::check_vector;
 use super::{Aid, ErrorStateEkf, Rejected, Update};
@@ -74,7 +85,7 @@ impl ErrorStateEkf {
                     jacobian,
                     residual: position_residual,
                     noise: SMatrix::<f64, 3, 3>::identity() * white,
-                    gain: Gain::OPTIMAL,
+                    gain: self.gnss_gain(),
                 };
                 self.correct(Aid::Gnss, &measurement, Some(adopt))
             }
@@ -94,7 +105,7 @@ impl ErrorStateEkf {
                     jacobian,
                     residual,
                     noise: SMatrix::<f64, 6, 6>::from_diagonal(&variances),
-                    gain: Gain::OPTIMAL,
+                    gain: self.gnss_gain(),
                 };
                 self.correct(Aid::Gnss, &measurement, Some(adopt))
             }
@@ -103,5 +114,17 @@ impl ErrorStateEkf {
             self.heading_aided();
         }
         Ok(update)
+    }
+
+    /// The gain of a fix: at rest the accelerometer bias is a consider state (module docs).
+    fn gnss_gain(&self) -> Gain {
+        if self.is_stationary() {
+            Gain {
+                frozen: &[ACCEL_BIAS],
+                ..Gain::OPTIMAL
+            }
+        } else {
+            Gain::OPTIMAL
+        }
     }
 }
