@@ -100,14 +100,16 @@ def figures(duration):
                      scenario,
                      lambda r: r["error_state"]["yaw_rms_deg"] / r["gravity_kf"]["yaw_rms_deg"],
                      "≤ 1.2"))
-    rows.append(("straight with GNSS: error_state pitch RMS / IMU-only pitch RMS",
-                 ("nav-gnss.toml", imu), "straight",
-                 lambda r, s: r["error_state"]["pitch_rms_deg"] / s["error_state"]["pitch_rms_deg"],
-                 "≤ 1.5"))
-    rows.append(("straight with GNSS: error_state pitch RMS, °", "nav-gnss.toml", "straight",
-                 lambda r: r["error_state"]["pitch_rms_deg"], "—"))
-    rows.append(("straight IMU only: error_state pitch RMS, °", imu, "straight",
-                 lambda r: r["error_state"]["pitch_rms_deg"], "—"))
+    for scenario in ("straight", "manoeuvre"):
+        rows.append((f"{scenario} with GNSS: error_state pitch RMS / IMU-only pitch RMS",
+                     ("nav-gnss.toml", imu), scenario,
+                     lambda r, s: r["error_state"]["pitch_rms_deg"]
+                     / s["error_state"]["pitch_rms_deg"],
+                     "≤ 1.5"))
+        rows.append((f"{scenario} with GNSS: error_state pitch RMS, °", "nav-gnss.toml", scenario,
+                     lambda r: r["error_state"]["pitch_rms_deg"], "—"))
+        rows.append((f"{scenario} IMU only: error_state pitch RMS, °", imu, scenario,
+                     lambda r: r["error_state"]["pitch_rms_deg"], "—"))
     for scenario in ("straight", "manoeuvre"):
         rows.append((f"{scenario} with magnetometer: complementary yaw RMS, °", "nav-mag.toml",
                      scenario, lambda r: r["complementary"]["yaw_rms_deg"], "≤ 2"))
