@@ -33,13 +33,23 @@ def seeds_of(text):
     return list(range(int(lo), int(hi or lo) + 1))
 
 
+class Fit:
+    """A rig evaluated with `--fit-window SECONDS` instead of eval's default (60 s)."""
+
+    def __init__(self, config, seconds):
+        self.config, self.seconds = config, seconds
+
+
 class Runner:
     def __init__(self, binary, work, duration):
         self.binary, self.work, self.duration = binary, work, duration
         self.reports = {}
 
     def report(self, config, scenario, seed):
-        key = (config, scenario, seed)
+        extra = []
+        if isinstance(config, Fit):
+            config, extra = config.config, ["--fit-window", f"{config.seconds:g}"]
+        key = (config, scenario, seed, tuple(extra))
         if key in self.reports:
             return self.reports[key]
         stem = f"{os.path.splitext(config)[0]}-{scenario}-{seed}-{self.duration:g}"
@@ -52,7 +62,7 @@ class Runner:
                 check=True, env=env)
             os.replace(csv + ".part", csv)
         out = subprocess.run(
-            [self.binary, "eval", "--config", example(config), "--input", csv, "--json"],
+            [self.binary, "eval", "--config", example(config), "--input", csv, "--json", *extra],
             check=True, env=env, capture_output=True, text=True).stdout
         report = {e["estimator"]: e for e in json.loads(out)["estimators"]}
         self.reports[key] = report
@@ -116,6 +126,12 @@ def figures(duration):
     for scenario, printed in (("straight", 0.012), ("manoeuvre", 0.022)):
         rows.append((f"mpu6050-seed {scenario}: lns_dissertation c over 60 s, m/s²",
                      "dissertation.toml", scenario,
+                     lambda r: r["lns_dissertation"]["growth_c_m_s2"],
+                     f"{printed} ± 30 %"))
+        # The printed figure is read at 10 s ("1.2 m in 10 s", digest fusion-lns.md §1.5,
+        # L6276-6278); the printed model's error grows faster than t², so the 60 s fit is not it.
+        rows.append((f"mpu6050-seed {scenario}: lns_dissertation c over the first 10 s, m/s²",
+                     Fit("dissertation.toml", 10), scenario,
                      lambda r: r["lns_dissertation"]["growth_c_m_s2"],
                      f"{printed} ± 30 %"))
         rows.append((f"mpu6050-seed {scenario}: lns c / lns_dissertation c",
