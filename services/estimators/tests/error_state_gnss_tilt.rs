@@ -20,7 +20,7 @@ use shmfusion_estimators::engine::{
     Engine, EngineSettings, EstimatorSpec, GnssSample, ImuSample, Method, Output, Sample,
 };
 use shmfusion_estimators::error_state::ErrorStateSettings;
-use shmfusion_sim::{Measurement, Preset, RigSensor, Scenario, Simulation, Trajectory};
+use shmfusion_sim::{Preset, RigSensor, Scenario, SensorSample, Simulation, Trajectory};
 
 const DURATION_S: f64 = 300.0;
 /// The configuration's default site (50.21° N, 180 m); the simulator and the filter share it.
@@ -47,15 +47,15 @@ fn engine() -> Engine {
     Engine::new(&settings).expect("valid engine settings")
 }
 
-fn sample(t_s: f64, measurement: &Measurement) -> Option<Sample> {
+fn sample(t_s: f64, measurement: &SensorSample) -> Option<Sample> {
     match measurement {
-        Measurement::Imu(imu) => Some(Sample::Imu(ImuSample {
+        SensorSample::Imu(imu) => Some(Sample::Imu(ImuSample {
             t_s,
             specific_force: Vector3::from(imu.specific_force_m_s2),
             angular_rate: Vector3::from(imu.angular_rate_rad_s),
             temperature_c: imu.temperature_c,
         })),
-        Measurement::Gnss(fix) => Some(Sample::Gnss(GnssSample {
+        SensorSample::Gnss(fix) => Some(Sample::Gnss(GnssSample {
             t_s,
             latitude_rad: fix.latitude_rad,
             longitude_rad: fix.longitude_rad,
