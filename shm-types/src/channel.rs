@@ -1,8 +1,7 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::{
-    AnySample, ClimateSample, ControllerCommand, FusedState, GnssFix, Header, HealthReport,
-    ImuSample, LogLine, MagSample, OdometrySample, RangeSample, SensorKind, SensorPayload,
+    AnySample, ControllerCommand, FusedState, Header, HealthReport, LogLine, SensorKind,
     TruthSample,
 };
 
@@ -10,15 +9,11 @@ use crate::{
 /// any change to any payload.
 pub const LAYOUT_VERSION: u32 = 3;
 
-/// The kinds of channel a shmfusion pipeline has; each is one payload type.
+/// The kinds of channel a shmfusion pipeline has; each is one payload type. A sensor's channel
+/// is its kind's ([`SensorKind`], the registry's one list of sensors).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Channel {
-    Imu,
-    Magnetometer,
-    Climate,
-    Ultrasonic,
-    Gnss,
-    Odometry,
+    Sensor(SensorKind),
     Fused,
     Command,
     Health,
@@ -28,16 +23,20 @@ pub enum Channel {
     Log,
 }
 
+/// The channels that are no sensor's, in [`Channel::ALL`] order after the sensors.
+const OTHER_CHANNELS: [Channel; 5] = [
+    Channel::Fused,
+    Channel::Command,
+    Channel::Health,
+    Channel::Truth,
+    Channel::Log,
+];
+
 impl Channel {
     /// The channel's segment in service names and log topics.
     pub const fn name(self) -> &'static str {
         match self {
-            Channel::Imu => "imu",
-            Channel::Magnetometer => "magnetometer",
-            Channel::Climate => "climate",
-            Channel::Ultrasonic => "ultrasonic",
-            Channel::Gnss => "gnss",
-            Channel::Odometry => "odometry",
+            Channel::Sensor(kind) => kind.name(),
             Channel::Fused => "fused",
             Channel::Command => "command",
             Channel::Health => "health",
@@ -52,23 +51,28 @@ impl Channel {
     }
 
     /// The sensor kind whose samples travel on this channel; `None` for the others.
-    pub fn sensor(self) -> Option<SensorKind> {
-        SensorKind::ALL.into_iter().find(|k| k.channel() == self)
+    pub const fn sensor(self) -> Option<SensorKind> {
+        match self {
+            Channel::Sensor(kind) => Some(kind),
+            _ => None,
+        }
     }
 
-    pub const ALL: [Channel; 11] = [
-        Channel::Imu,
-        Channel::Magnetometer,
-        Channel::Climate,
-        Channel::Ultrasonic,
-        Channel::Gnss,
-        Channel::Odometry,
-        Channel::Fused,
-        Channel::Command,
-        Channel::Health,
-        Channel::Truth,
-        Channel::Log,
-    ];
+    /// Every channel: the sensors' in status-bit order, then the others.
+    pub const ALL: [Channel; SensorKind::COUNT + OTHER_CHANNELS.len()] = {
+        let mut all = [Channel::Fused; SensorKind::COUNT + OTHER_CHANNELS.len()];
+        let mut i = 0;
+        while i < SensorKind::COUNT {
+            all[i] = Channel::Sensor(SensorKind::ALL[i]);
+            i += 1;
+        }
+        let mut j = 0;
+        while j < OTHER_CHANNELS.len() {
+            all[SensorKind::COUNT + j] = OTHER_CHANNELS[j];
+            j += 1;
+        }
+        all
+    };
 }
 
 /// The iceoryx2 service name of `channel` published by `process` under `prefix`:
@@ -118,11 +122,12 @@ pub trait Payload: ZeroCopySend + Copy + Default + core::fmt::Debug + 'static {
     fn into_any(self) -> AnySample;
 }
 
-// The large payloads are boxed in an `AnySample`; a sensor's goes into its `SensorSample`.
+// The payloads of the other channels (a sensor's is in the registry); the large ones are
+// boxed in an `AnySample`.
 macro_rules! payload {
-    ($($ty:ty => $channel:ident, $any:expr);* $(;)?) => {
+    ($($ty:ty => $channel:expr, $any:expr);* $(;)?) => {
         $(impl Payload for $ty {
-            const CHANNEL: Channel = Channel::$channel;
+            const CHANNEL: Channel = $channel;
             fn header(&self) -> &Header {
                 &self.header
             }
@@ -137,22 +142,17 @@ macro_rules! payload {
 }
 
 payload! {
-    ImuSample => Imu, |p: Self| AnySample::Sensor(p.into_sample());
-    MagSample => Magnetometer, |p: Self| AnySample::Sensor(p.into_sample());
-    ClimateSample => Climate, |p: Self| AnySample::Sensor(p.into_sample());
-    RangeSample => Ultrasonic, |p: Self| AnySample::Sensor(p.into_sample());
-    GnssFix => Gnss, |p: Self| AnySample::Sensor(p.into_sample());
-    OdometrySample => Odometry, |p: Self| AnySample::Sensor(p.into_sample());
-    FusedState => Fused, AnySample::Fused;
-    ControllerCommand => Command, AnySample::Command;
-    HealthReport => Health, |p| AnySample::Health(Box::new(p));
-    TruthSample => Truth, AnySample::Truth;
-    LogLine => Log, |p| AnySample::Log(Box::new(p));
+    FusedState => Channel::Fused, AnySample::Fused;
+    ControllerCommand => Channel::Command, AnySample::Command;
+    HealthReport => Channel::Health, |p| AnySample::Health(Box::new(p));
+    TruthSample => Channel::Truth, AnySample::Truth;
+    LogLine => Channel::Log, |p| AnySample::Log(Box::new(p));
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::{ClimateSample, GnssFix, ImuSample, MagSample, OdometrySample, RangeSample};
 
     fn type_name<T: ZeroCopySend>() -> &'static str {
         // SAFETY: type_name only returns the name given by the derive attribute.
@@ -193,7 +193,12 @@ mod tests {
     #[test]
     fn service_names_are_prefixed_and_versioned() {
         assert_eq!(
-            service_name("sf", LAYOUT_VERSION, Channel::Imu, "imu0"),
+            service_name(
+                "sf",
+                LAYOUT_VERSION,
+                Channel::Sensor(SensorKind::Imu),
+                "imu0"
+            ),
             "sf/v3/imu/imu0"
         );
     }

@@ -67,14 +67,7 @@ impl SensorKind {
 
     /// The channel its samples travel on.
     pub const fn channel(self) -> crate::Channel {
-        match self {
-            SensorKind::Imu => crate::Channel::Imu,
-            SensorKind::Magnetometer => crate::Channel::Magnetometer,
-            SensorKind::Climate => crate::Channel::Climate,
-            SensorKind::Ultrasonic => crate::Channel::Ultrasonic,
-            SensorKind::Gnss => crate::Channel::Gnss,
-            SensorKind::Odometry => crate::Channel::Odometry,
-        }
+        crate::Channel::Sensor(self)
     }
 }
 
@@ -101,9 +94,23 @@ pub enum SensorSample {
     Odometry(OdometrySample),
 }
 
+// Each sensor payload's line: its kind, and its channel as a payload.
 macro_rules! sensor_payloads {
     ($($ty:ident => $kind:ident),* $(,)?) => {
-        $(impl SensorPayload for $ty {
+        $(impl Payload for $ty {
+            const CHANNEL: Channel = Channel::Sensor(SensorKind::$kind);
+            fn header(&self) -> &Header {
+                &self.header
+            }
+            fn header_mut(&mut self) -> &mut Header {
+                &mut self.header
+            }
+            fn into_any(self) -> AnySample {
+                AnySample::Sensor(self.into_sample())
+            }
+        }
+
+        impl SensorPayload for $ty {
             const KIND: SensorKind = SensorKind::$kind;
             const NAME: &'static str = stringify!($ty);
             fn into_sample(self) -> SensorSample {
@@ -186,30 +193,7 @@ macro_rules! with_sensor_sample {
 macro_rules! with_channel_type {
     ($channel:expr, $T:ident => $body:expr) => {
         match $channel {
-            $crate::Channel::Imu => {
-                type $T = $crate::ImuSample;
-                $body
-            }
-            $crate::Channel::Magnetometer => {
-                type $T = $crate::MagSample;
-                $body
-            }
-            $crate::Channel::Climate => {
-                type $T = $crate::ClimateSample;
-                $body
-            }
-            $crate::Channel::Ultrasonic => {
-                type $T = $crate::RangeSample;
-                $body
-            }
-            $crate::Channel::Gnss => {
-                type $T = $crate::GnssFix;
-                $body
-            }
-            $crate::Channel::Odometry => {
-                type $T = $crate::OdometrySample;
-                $body
-            }
+            $crate::Channel::Sensor(kind) => $crate::with_sensor_type!(kind, $T => $body),
             $crate::Channel::Fused => {
                 type $T = $crate::FusedState;
                 $body

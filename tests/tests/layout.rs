@@ -1,7 +1,7 @@
 //! A process built from another payload layout is refused with a clear error, whichever of the
 //! two joins first.
 
-use shm_types::LAYOUT_VERSION;
+use shm_types::{SensorKind, LAYOUT_VERSION};
 use shmfusion_tests::{leftovers, run, unique_prefix, Started};
 
 /// Waits for the first shared-memory file of `prefix` (the layout-v999 process creates one
@@ -29,7 +29,7 @@ fn a_newer_layout_is_refused_by_a_running_driver_s_service() {
     assert!(
         shmfusion_tests::sources::wait_for_service(
             &prefix,
-            shm_types::Channel::Imu,
+            shm_types::Channel::Sensor(SensorKind::Imu),
             "imu",
             std::time::Duration::from_secs(20)
         ),

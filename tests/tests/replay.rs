@@ -4,7 +4,7 @@
 use std::time::Duration;
 
 use shm_types::Channel;
-use shm_types::{ImuSample, MagSample};
+use shm_types::{ImuSample, MagSample, SensorKind};
 use shmfusion_formats::{Format, SensorSample};
 use shmfusion_runtime::{Bus, Subscriber};
 use shmfusion_tests::sources::{collect, wait_for_service, xio_file};
@@ -69,10 +69,15 @@ fn xio_recording_is_published_completely_by_imu_and_magnetometer_drivers() {
         ],
     );
     let wait = Duration::from_secs(10);
-    assert!(wait_for_service(&prefix, Channel::Imu, "imu", wait));
     assert!(wait_for_service(
         &prefix,
-        Channel::Magnetometer,
+        Channel::Sensor(SensorKind::Imu),
+        "imu",
+        wait
+    ));
+    assert!(wait_for_service(
+        &prefix,
+        Channel::Sensor(SensorKind::Magnetometer),
         "magnetometer",
         wait
     ));
@@ -223,7 +228,12 @@ fn an_mcap_log_is_republished_sample_for_sample_with_its_timing() {
         &["--config", replay_config.to_str().unwrap(), "--name", "imu"],
     );
     let wait = Duration::from_secs(10);
-    assert!(wait_for_service(&replay_prefix, Channel::Imu, "imu", wait));
+    assert!(wait_for_service(
+        &replay_prefix,
+        Channel::Sensor(SensorKind::Imu),
+        "imu",
+        wait
+    ));
     let bus = Bus::open(&replay_prefix, "counter").unwrap();
     let sub = Subscriber::<ImuSample>::create(&bus, "imu").unwrap();
     let replayed = collect(&sub, logged.len(), Duration::from_secs(10));

@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::time::Duration;
 
-use shm_types::{Channel, GnssFix, ImuSample};
+use shm_types::{Channel, GnssFix, ImuSample, SensorKind};
 use shmfusion_runtime::clock::monotonic_ns;
 use shmfusion_runtime::{Bus, Subscriber};
 use shmfusion_tests::sources::{
@@ -124,7 +124,7 @@ fn device_lines_bad_lines_and_a_device_that_goes_away() {
         driver,
         bus,
         sub,
-    } = attach::<ImuSample>("tty", "imu", Channel::Imu, "device");
+    } = attach::<ImuSample>("tty", "imu", Channel::Sensor(SensorKind::Imu), "device");
 
     let before = monotonic_ns();
     let mut stream = Vec::new();
@@ -212,7 +212,7 @@ fn nmea_sentences_with_bad_checksums_and_garbage() {
         bus,
         sub,
         ..
-    } = attach::<GnssFix>("nmea", "gnss", Channel::Gnss, "nmea");
+    } = attach::<GnssFix>("nmea", "gnss", Channel::Sensor(SensorKind::Gnss), "nmea");
 
     // Real receiver output (u-blox order: RMC, VTG, GGA per epoch), with bad lines between.
     let epoch = [
@@ -260,7 +260,12 @@ fn encoder_lines_become_odometry_with_bad_lines_counted() {
         bus,
         sub,
         ..
-    } = attach::<shm_types::OdometrySample>("odo", "odometry", Channel::Odometry, "encoders");
+    } = attach::<shm_types::OdometrySample>(
+        "odo",
+        "odometry",
+        Channel::Sensor(SensorKind::Odometry),
+        "encoders",
+    );
 
     // The default geometry: 50 mm wheels, 1024 counts per revolution. Every 20 ms on the
     // board's clock the left wheel advances 16 counts and the right 32.

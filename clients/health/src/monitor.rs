@@ -325,7 +325,7 @@ mod tests {
 
     fn channel(owner: &str, rate: f64) -> PublishedChannel {
         PublishedChannel {
-            channel: shm_types::Channel::Imu,
+            channel: shm_types::Channel::Sensor(shm_types::SensorKind::Imu),
             owner: owner.to_string(),
             process: owner.to_string(),
             rate_hz: rate,

@@ -98,10 +98,7 @@ pub fn outputs(published: &PublishedChannel) -> Vec<Output> {
             well_known::<FrameTransform>(format!("{topic}/transform"), m),
         ],
         Channel::Log => vec![well_known::<Log>(LOG_TOPIC.to_string(), m)],
-        sensor => {
-            let kind = sensor
-                .sensor()
-                .expect("the other channels are listed above");
+        Channel::Sensor(kind) => {
             let record = with_sensor_type!(kind, T => record::<<T as SensorRecord>::Record>(topic.clone(), m));
             let mut outputs = vec![record];
             // A fix is also a point on a map.

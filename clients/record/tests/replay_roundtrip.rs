@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use mcap::records::MessageHeader;
 use shm_types::AnySample;
 use shm_types::PublishedChannel;
-use shm_types::{FixKind, GnssFix, Header, ImuSample, RangeSample};
+use shm_types::{FixKind, GnssFix, Header, ImuSample, RangeSample, SensorKind};
 use shmfusion_formats::{open, Format, SensorSample};
 use shmfusion_record::{outputs, Encoder, UnixClock};
 
@@ -72,9 +72,12 @@ fn logged_sensor_samples_read_back_exactly() {
         ),
     ];
     let published = [
-        channel(shm_types::Channel::Imu, "imu"),
-        channel(shm_types::Channel::Ultrasonic, "ultrasonic"),
-        channel(shm_types::Channel::Gnss, "gnss"),
+        channel(shm_types::Channel::Sensor(SensorKind::Imu), "imu"),
+        channel(
+            shm_types::Channel::Sensor(SensorKind::Ultrasonic),
+            "ultrasonic",
+        ),
+        channel(shm_types::Channel::Sensor(SensorKind::Gnss), "gnss"),
     ];
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("log.mcap");

@@ -41,7 +41,7 @@ use std::path::Path;
 
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use shm_types::{
-    Channel, ClimateSample, GnssFix, ImuSample, MagSample, OdometrySample, RangeSample,
+    Channel, ClimateSample, GnssFix, ImuSample, MagSample, OdometrySample, RangeSample, SensorKind,
 };
 
 use crate::simulation::SimRecord;
@@ -518,7 +518,7 @@ impl Row<'_> {
             .find(|c| c.name() == self.cell(1))
             .ok_or_else(|| self.error(1, SENSOR_NAMES))?;
         let mut measurement = match channel {
-            Channel::Imu => {
+            Channel::Sensor(SensorKind::Imu) => {
                 let [temperature_c] = self.numbers(IMU + 6)?;
                 SensorSample::Imu(ImuSample {
                     specific_force_m_s2: self.numbers(IMU)?,
@@ -527,11 +527,11 @@ impl Row<'_> {
                     ..Default::default()
                 })
             }
-            Channel::Magnetometer => SensorSample::Magnetometer(MagSample {
+            Channel::Sensor(SensorKind::Magnetometer) => SensorSample::Magnetometer(MagSample {
                 field_ut: self.numbers(MAG)?,
                 ..Default::default()
             }),
-            Channel::Climate => {
+            Channel::Sensor(SensorKind::Climate) => {
                 let [temperature_c, pressure_pa, humidity_percent] = self.numbers(CLIMATE)?;
                 SensorSample::Climate(ClimateSample {
                     temperature_c,
@@ -540,7 +540,7 @@ impl Row<'_> {
                     ..Default::default()
                 })
             }
-            Channel::Ultrasonic => {
+            Channel::Sensor(SensorKind::Ultrasonic) => {
                 let [counter_period_s, speed_of_sound_m_s, distance_m] = self.numbers(RANGE + 1)?;
                 let valid = match self.cell(RANGE + 4) {
                     "1" => true,
@@ -556,7 +556,7 @@ impl Row<'_> {
                     ..Default::default()
                 })
             }
-            Channel::Gnss => {
+            Channel::Sensor(SensorKind::Gnss) => {
                 let [latitude_rad, longitude_rad, height_m] = self.numbers(GNSS)?;
                 let [horizontal_accuracy_m, vertical_accuracy_m, speed_accuracy_m_s] =
                     self.numbers(GNSS + 6)?;
@@ -573,7 +573,7 @@ impl Row<'_> {
                     ..Default::default()
                 })
             }
-            Channel::Odometry => {
+            Channel::Sensor(SensorKind::Odometry) => {
                 let [left_speed_m_s, right_speed_m_s, forward_speed_m_s, yaw_rate_rad_s] =
                     self.numbers(ODOMETRY + 2)?;
                 SensorSample::Odometry(OdometrySample {

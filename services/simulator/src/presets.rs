@@ -4,7 +4,7 @@
 
 use std::f64::consts::PI;
 
-use shm_types::Channel;
+use shm_types::{Channel, SensorKind};
 use shmfusion_estimators::calibration::{seed, LinearSensorModel};
 use shmfusion_estimators::STANDARD_GRAVITY;
 
@@ -95,12 +95,14 @@ impl Preset {
     /// The channel a sensor of this preset publishes on.
     pub fn channel(self) -> Channel {
         match self {
-            Preset::Mpu6050 | Preset::Gemini | Preset::Mpu6050Seed => Channel::Imu,
-            Preset::Hmc5883l => Channel::Magnetometer,
-            Preset::Bme280 => Channel::Climate,
-            Preset::Ma40b8 => Channel::Ultrasonic,
-            Preset::GnssL1 => Channel::Gnss,
-            Preset::Encoders => Channel::Odometry,
+            Preset::Mpu6050 | Preset::Gemini | Preset::Mpu6050Seed => {
+                Channel::Sensor(SensorKind::Imu)
+            }
+            Preset::Hmc5883l => Channel::Sensor(SensorKind::Magnetometer),
+            Preset::Bme280 => Channel::Sensor(SensorKind::Climate),
+            Preset::Ma40b8 => Channel::Sensor(SensorKind::Ultrasonic),
+            Preset::GnssL1 => Channel::Sensor(SensorKind::Gnss),
+            Preset::Encoders => Channel::Sensor(SensorKind::Odometry),
         }
     }
 
@@ -362,16 +364,31 @@ mod tests {
             assert_eq!(Preset::from_name(p.name()), Some(p));
             let matches = matches!(
                 (p.channel(), p.settings()),
-                (Channel::Imu, SensorSettings::Imu(_))
-                    | (Channel::Magnetometer, SensorSettings::Magnetometer(_))
-                    | (Channel::Climate, SensorSettings::Climate(_))
-                    | (Channel::Ultrasonic, SensorSettings::Ultrasonic(_))
-                    | (Channel::Gnss, SensorSettings::Gnss(_))
-                    | (Channel::Odometry, SensorSettings::Odometry(_))
+                (Channel::Sensor(SensorKind::Imu), SensorSettings::Imu(_))
+                    | (
+                        Channel::Sensor(SensorKind::Magnetometer),
+                        SensorSettings::Magnetometer(_)
+                    )
+                    | (
+                        Channel::Sensor(SensorKind::Climate),
+                        SensorSettings::Climate(_)
+                    )
+                    | (
+                        Channel::Sensor(SensorKind::Ultrasonic),
+                        SensorSettings::Ultrasonic(_)
+                    )
+                    | (Channel::Sensor(SensorKind::Gnss), SensorSettings::Gnss(_))
+                    | (
+                        Channel::Sensor(SensorKind::Odometry),
+                        SensorSettings::Odometry(_)
+                    )
             );
             assert!(matches, "{p:?}");
         }
-        assert_eq!(Preset::default_for(Channel::Imu), Some(Preset::Mpu6050));
+        assert_eq!(
+            Preset::default_for(Channel::Sensor(SensorKind::Imu)),
+            Some(Preset::Mpu6050)
+        );
         assert_eq!(Preset::default_for(Channel::Fused), None);
     }
 }

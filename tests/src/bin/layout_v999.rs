@@ -6,7 +6,7 @@
 use std::process::ExitCode;
 
 use iceoryx2::prelude::ZeroCopySend;
-use shm_types::{AnySample, Channel, Header, ImuSample, Payload};
+use shm_types::{AnySample, Channel, Header, ImuSample, Payload, SensorKind};
 use shmfusion_runtime::bus::{Bus, BusError};
 use shmfusion_runtime::{Publisher, Subscriber};
 
@@ -21,7 +21,7 @@ struct ImuSampleV999 {
 }
 
 impl Payload for ImuSampleV999 {
-    const CHANNEL: Channel = Channel::Imu;
+    const CHANNEL: Channel = Channel::Sensor(SensorKind::Imu);
     const LAYOUT: u32 = 999;
     fn header(&self) -> &Header {
         &self.header
