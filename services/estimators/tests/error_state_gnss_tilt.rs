@@ -14,13 +14,11 @@
 //! 0.02°. See `InitialSigma::accel_bias_m_s2`, and `error_state/gnss.rs` for why a fix at rest
 //! leaves the bias alone.
 
-use nalgebra::Vector3;
-use shm_types::FixKind;
-use shmfusion_estimators::engine::{
-    Engine, EngineSettings, EstimatorSpec, GnssSample, ImuSample, Method, Output, Sample,
-};
+mod sim_samples;
+
+use shmfusion_estimators::engine::{Engine, EngineSettings, EstimatorSpec, Method, Output, Sample};
 use shmfusion_estimators::error_state::ErrorStateSettings;
-use shmfusion_sim::{Preset, RigSensor, Scenario, SensorSample, Simulation, Trajectory};
+use shmfusion_sim::{Preset, RigSensor, Scenario, Simulation, Trajectory};
 
 const DURATION_S: f64 = 300.0;
 /// The configuration's default site (50.21° N, 180 m); the simulator and the filter share it.
@@ -45,29 +43,6 @@ fn engine() -> Engine {
         ..Default::default()
     };
     Engine::new(&settings).expect("valid engine settings")
-}
-
-fn sample(t_s: f64, measurement: &SensorSample) -> Option<Sample> {
-    match measurement {
-        SensorSample::Imu(imu) => Some(Sample::Imu(ImuSample {
-            t_s,
-            specific_force: Vector3::from(imu.specific_force_m_s2),
-            angular_rate: Vector3::from(imu.angular_rate_rad_s),
-            temperature_c: imu.temperature_c,
-        })),
-        SensorSample::Gnss(fix) => Some(Sample::Gnss(GnssSample {
-            t_s,
-            latitude_rad: fix.latitude_rad,
-            longitude_rad: fix.longitude_rad,
-            height_m: fix.height_m,
-            velocity_ned_m_s: Vector3::from(fix.velocity_ned_m_s),
-            horizontal_accuracy_m: fix.horizontal_accuracy_m,
-            vertical_accuracy_m: fix.vertical_accuracy_m,
-            speed_accuracy_m_s: fix.speed_accuracy_m_s,
-            has_fix: fix.fix_kind != FixKind::None as u32,
-        })),
-        _ => None,
-    }
 }
 
 /// One engine and the pitch errors of its outputs.
@@ -140,7 +115,7 @@ fn run(scenario: Scenario, seed: u64) -> (f64, f64) {
     let mut out = Vec::new();
     for record in simulation {
         let t_s = record.t_ns as f64 * 1e-9;
-        let Some(sample) = sample(t_s, &record.measurement) else {
+        let Some(sample) = sim_samples::engine_sample(t_s, &record.measurement) else {
             continue;
         };
         if !matches!(sample, Sample::Gnss(_)) {

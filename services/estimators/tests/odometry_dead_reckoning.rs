@@ -9,14 +9,13 @@
 //! `straight`). Straight seed 3 ended 17 m off before the heading stopped jumping at rests
 //! and the velocity followed the wheels (`error_state/kalman.rs`, `Gain`).
 
-use nalgebra::Vector3;
-use shmfusion_estimators::engine::{
-    Engine, EngineSettings, EstimatorSpec, ImuSample, Method, OdometrySample, Output, Sample,
-};
+mod sim_samples;
+
+use shmfusion_estimators::engine::{Engine, EngineSettings, EstimatorSpec, Method, Output};
 use shmfusion_estimators::error_state::ErrorStateSettings;
 use shmfusion_estimators::lns::ground::GroundLnsSettings;
 use shmfusion_estimators::lns::LnsModel;
-use shmfusion_sim::{Preset, RigSensor, Scenario, SensorSample, Simulation};
+use shmfusion_sim::{Preset, RigSensor, Scenario, Simulation};
 
 const DURATION_S: f64 = 300.0;
 /// The configuration's default site (50.21° N, 180 m) has about this gravity; the simulator
@@ -50,25 +49,6 @@ fn engine() -> Engine {
     Engine::new(&settings).expect("valid engine settings")
 }
 
-fn sample(t_s: f64, measurement: &SensorSample) -> Option<Sample> {
-    match measurement {
-        SensorSample::Imu(imu) => Some(Sample::Imu(ImuSample {
-            t_s,
-            specific_force: Vector3::from(imu.specific_force_m_s2),
-            angular_rate: Vector3::from(imu.angular_rate_rad_s),
-            temperature_c: imu.temperature_c,
-        })),
-        SensorSample::Odometry(o) => Some(Sample::Odometry(OdometrySample {
-            t_s,
-            left_speed_m_s: o.left_speed_m_s,
-            right_speed_m_s: o.right_speed_m_s,
-            forward_speed_m_s: o.forward_speed_m_s,
-            yaw_rate_rad_s: o.yaw_rate_rad_s,
-        })),
-        _ => None,
-    }
-}
-
 /// Horizontal and vertical position error (m) of each estimator (lns, error_state) at its last
 /// output, and whether any of its outputs came after a divergence reset.
 fn run(scenario: Scenario, seed: u64) -> [(f64, bool); 2] {
@@ -99,7 +79,7 @@ fn run(scenario: Scenario, seed: u64) -> [(f64, bool); 2] {
     let mut last_t: Option<f64> = None;
     for record in simulation {
         let t_s = record.t_ns as f64 * 1e-9;
-        let Some(sample) = sample(t_s, &record.measurement) else {
+        let Some(sample) = sim_samples::engine_sample(t_s, &record.measurement) else {
             continue;
         };
         // Every tick sees exactly the samples up to its time (the daemon's and eval's rule).
