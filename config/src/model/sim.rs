@@ -51,6 +51,8 @@ impl SimSettings {
 
 /// The trajectory of a simulation.
 #[derive(Debug, Clone, PartialEq)]
+// One per simulated sensor, never in bulk: boxing the script's trajectory would buy nothing.
+#[allow(clippy::large_enum_variant)]
 pub enum SimScenario {
     Builtin(Scenario),
     /// A script file, read and checked with the configuration; `path` as resolved.
