@@ -109,7 +109,7 @@ fn on_every_state(
     let states = Subscriber::<FusedState>::create(&context.bus, estimator)?;
     let wait_parts = WaitParts::new()?;
     let inbox = Inbox::new(&wait_parts, &context.shutdown)?;
-    let watch = inbox.watch_subscriber(&states)?;
+    let watch = states.watch_in(&inbox)?;
     let watchdog_ns = (1e9 / rate_hz) as u64;
     // The watchdog runs from the newest command: while states come, it never fires.
     let mut watchdog_at = monotonic_ns() + watchdog_ns;

@@ -92,7 +92,7 @@ pub trait AnyInput {
 
 impl<T: InputPayload> AnyInput for Input<T> {
     fn watch<'w, 'l>(&'l self, inbox: &'w Inbox) -> anyhow::Result<WatchGuard<'w, 'l>> {
-        inbox.watch_subscriber(&self.subscriber)
+        self.subscriber.watch_in(inbox)
     }
     fn drain(
         &self,

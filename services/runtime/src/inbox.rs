@@ -16,9 +16,7 @@ use iceoryx2::waitset::{WaitSetAttachmentId, WaitSetGuard, WaitSetRunResult};
 use crate::clock::{monotonic_ns, sleep_until_ns};
 use crate::deadline_timer::DeadlineTimer;
 use crate::shutdown::Shutdown;
-use crate::subscriber::Subscriber;
 use crate::wait_mode;
-use shm_types::Payload;
 
 /// How much longer than the deadline the WaitSet's own timeout is: only a safety net, should the
 /// timer descriptor ever fail to fire.
@@ -99,21 +97,6 @@ impl<'p> Inbox<'p> {
         self.waitset
             .attach_notification(listener)
             .map_err(|e| anyhow::anyhow!("cannot attach a listener to the WaitSet: {e:?}"))
-    }
-
-    /// Wakes this inbox whenever `subscriber` receives a sample; fails for a
-    /// [`Subscriber::polling`] one, which has no wake-ups.
-    pub fn watch_subscriber<'w, 'l, T: Payload>(
-        &'w self,
-        subscriber: &'l Subscriber<T>,
-    ) -> anyhow::Result<WatchGuard<'w, 'l>> {
-        let listener = subscriber.listener().ok_or_else(|| {
-            anyhow::anyhow!(
-                "{}: a polling subscriber has no wake-ups to watch",
-                subscriber.service()
-            )
-        })?;
-        self.watch(listener)
     }
 
     /// Whether the listener `guard` watches signalled in the last [`Inbox::wait_until`] that

@@ -88,6 +88,21 @@ impl<T: Payload> Subscriber<T> {
         Self::open(bus, owner, false)
     }
 
+    /// Wakes `inbox` whenever this subscriber receives a sample; fails for a
+    /// [`Subscriber::polling`] one, which has no wake-ups.
+    pub fn watch_in<'w, 'l>(
+        &'l self,
+        inbox: &'w crate::Inbox<'_>,
+    ) -> anyhow::Result<crate::inbox::WatchGuard<'w, 'l>> {
+        let listener = self.listener().ok_or_else(|| {
+            anyhow::anyhow!(
+                "{}: a polling subscriber has no wake-ups to watch",
+                self.service()
+            )
+        })?;
+        inbox.watch(listener)
+    }
+
     fn open(bus: &Bus, owner: &str, wakeups: bool) -> Result<Self, BusError> {
         let channel = bus.open_channel::<T>(owner)?;
         let subscriber = channel

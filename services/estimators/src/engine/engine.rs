@@ -8,6 +8,7 @@
 //! wall clock: replaying a file gives the same rows every time, and the daemon gives what a
 //! replay of its inputs would.
 
+use super::adapters;
 use super::checks::InputLimits;
 use super::conditioning::Calibration;
 use super::estimate::Estimate;
@@ -117,7 +118,7 @@ impl Engine {
                 return Err(EngineError::DuplicateName(spec.name.clone()));
             }
             slots.push(Slot {
-                estimator: spec.method.build(),
+                estimator: adapters::build(&spec.method),
                 spec: spec.clone(),
                 period_s: 1.0 / spec.rate_hz,
                 next_tick: 0,
@@ -275,7 +276,7 @@ impl Engine {
             self.newest_imu_s = Some(imu.t_s);
             for slot in &mut self.slots {
                 if gap.is_some_and(|g| g > slot.estimator.max_imu_gap_s()) {
-                    slot.estimator = slot.spec.method.build();
+                    slot.estimator = adapters::build(&slot.spec.method);
                     slot.restart_pending = true;
                     slot.counts.gap_restarts += 1;
                 }
@@ -303,7 +304,7 @@ impl Engine {
         if !estimate.is_finite() {
             // Never publish a non-finite state: start the estimator afresh and say so in its
             // next output.
-            slot.estimator = slot.spec.method.build();
+            slot.estimator = adapters::build(&slot.spec.method);
             slot.reset_pending = true;
             slot.counts.resets += 1;
             slot.counts.silent_ticks += 1;

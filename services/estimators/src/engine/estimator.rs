@@ -1,6 +1,5 @@
 //! The interface every estimator offers the engine, and the description it is built from.
 
-use super::adapters;
 use super::estimate::Estimate;
 use super::sample::Sample;
 
@@ -75,26 +74,6 @@ pub enum Method {
     /// An estimator made by a function, for the engine's own tests.
     #[cfg(test)]
     Test(fn() -> Box<dyn Estimator>),
-}
-
-impl Method {
-    /// A fresh estimator of this method.
-    pub fn build(&self) -> Box<dyn Estimator> {
-        match self {
-            Method::Complementary(c) => Box::new(adapters::complementary::Complementary::new(c)),
-            Method::GravityKf(s) => Box::new(adapters::gravity_kf::GravityKfAdapter::new(s)),
-            Method::Lns(crate::lns::LnsModel::Dissertation(s)) => {
-                Box::new(adapters::lns::LnsAdapter::new(s))
-            }
-            Method::Lns(crate::lns::LnsModel::Ground(s)) => {
-                Box::new(adapters::error_state::ErrorStateAdapter::ground_lns(s))
-            }
-            Method::ErrorState(s) => Box::new(adapters::error_state::ErrorStateAdapter::new(s)),
-            Method::Mekf(s) => Box::new(adapters::mekf::Mekf::new(s)),
-            #[cfg(test)]
-            Method::Test(make) => make(),
-        }
-    }
 }
 
 /// One estimator the engine runs: its name (unique, it names its output service), its output

@@ -25,7 +25,6 @@
 
 use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, UnitQuaternion, Vector3};
 
-use super::nominal::CorrectedImu;
 use super::settings::{ImuNoise, InitialSigma};
 
 /// Number of error states.
@@ -42,6 +41,15 @@ pub const REPORTED: usize = 15;
 
 pub type ErrorVector = SVector<f64, N>;
 pub type ErrorCovariance = SMatrix<f64, N, N>;
+
+/// The bias-corrected IMU sample of one step, what the covariance propagation takes (the nominal state makes it).
+#[derive(Debug, Clone, Copy)]
+pub struct CorrectedImu {
+    /// ω_m − b_g, body, rad/s.
+    pub angular_rate: Vector3<f64>,
+    /// f_m − b_a, body, m/s².
+    pub specific_force: Vector3<f64>,
+}
 
 /// The skew-symmetric (cross-product) matrix of `v`: `skew(v)·x = v × x`.
 pub fn skew(v: &Vector3<f64>) -> Matrix3<f64> {

@@ -187,7 +187,7 @@ impl ErrorStateEkf {
         // error neither grows nor couples to the gyro bias over the step.
         let hold = self.settings.hold_attitude_at_rest && self.status.stationary;
         let turning = if hold {
-            nominal::CorrectedImu {
+            covariance::CorrectedImu {
                 angular_rate: Vector3::zeros(),
                 ..imu
             }

@@ -7,7 +7,7 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 
-use super::covariance::ErrorVector;
+use super::covariance::{CorrectedImu, ErrorVector};
 
 /// The nominal state: attitude, velocity and position in ENU, and the two IMU biases.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -38,15 +38,6 @@ impl Default for NominalState {
             gnss_bias: Vector3::zeros(),
         }
     }
-}
-
-/// The bias-corrected IMU sample of one step, kept for the covariance propagation.
-#[derive(Debug, Clone, Copy)]
-pub struct CorrectedImu {
-    /// ω_m − b_g, body, rad/s.
-    pub angular_rate: Vector3<f64>,
-    /// f_m − b_a, body, m/s².
-    pub specific_force: Vector3<f64>,
 }
 
 impl NominalState {

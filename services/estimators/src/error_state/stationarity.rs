@@ -15,7 +15,7 @@
 
 use nalgebra::Vector3;
 
-use super::nominal::CorrectedImu;
+use super::covariance::CorrectedImu;
 use super::settings::StationaritySettings;
 
 #[derive(Debug, Clone, Copy)]

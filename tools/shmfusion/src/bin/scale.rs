@@ -164,7 +164,7 @@ fn subscribe(bus: &Bus, shutdown: &Shutdown, args: &Args) -> anyhow::Result<()> 
     let inbox = Inbox::new(&wait_parts, shutdown)?;
     let guards = subscribers
         .iter()
-        .map(|s| inbox.watch_subscriber(s))
+        .map(|s| s.watch_in(&inbox))
         .collect::<anyhow::Result<Vec<_>>>()?;
     let mut received = 0usize;
     loop {

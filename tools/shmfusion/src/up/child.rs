@@ -13,11 +13,10 @@ use shmfusion_process::readiness::{self, Pipe};
 use shmfusion_runtime::clock::monotonic_ns;
 
 use super::plan::ChildSpec;
+use super::stderr_tail::{keep_line, StderrTail};
 
 /// How long a child may take from its start to reporting ready ([`readiness`]), by default.
 pub const READY_TIMEOUT: Duration = Duration::from_secs(10);
-/// Lines of a child's standard error kept for the error that gives up on it.
-const KEPT_STDERR_LINES: usize = 20;
 
 /// How often a child may crash before `up` gives up on it (systemd's `StartLimitBurst` within
 /// `StartLimitIntervalSec`): a child that cannot run is an error to report, not a loop.
@@ -366,18 +365,6 @@ fn forward_stderr(name: &str, stderr: std::process::ChildStderr, tail: StderrTai
     if let Err(e) = spawned {
         tracing::warn!("cannot forward a child's standard error: {e}");
     }
-}
-
-/// The newest lines of a child's standard error, over all its runs.
-pub type StderrTail = Arc<Mutex<VecDeque<String>>>;
-
-/// Keeps `line` among the newest [`KEPT_STDERR_LINES`] of `tail`.
-pub fn keep_line(tail: &StderrTail, line: String) {
-    let mut kept = tail.lock().unwrap_or_else(|p| p.into_inner());
-    if kept.len() == KEPT_STDERR_LINES {
-        kept.pop_front();
-    }
-    kept.push_back(line);
 }
 
 /// "exit 0", "exit 3", "signal 9".

@@ -10,6 +10,7 @@ mod nodes;
 pub mod plan;
 pub mod relay;
 pub mod state;
+mod stderr_tail;
 
 use std::net::SocketAddr;
 use std::path::PathBuf;

@@ -16,8 +16,8 @@ use shm_types::{LogLevel, LogLine};
 use shmfusion_runtime::clock::monotonic_ns;
 use shmfusion_runtime::{Bus, Publisher};
 
-use super::child::{keep_line, StderrTail};
 use super::console::Console;
+use super::stderr_tail::{keep_line, StderrTail};
 
 /// Log lines waiting for the log bus; beyond this they are dropped (the console has them).
 const QUEUE_LINES: usize = 4096;
