@@ -186,7 +186,10 @@ impl Cadence {
         };
         follow.target_ns = Some(target);
         let delta = wrapped(target, self.schedule.next_deadline(), period);
-        if delta.unsigned_abs() <= follow.hysteresis_ns {
+        // Ticks a little after the target stay put (the lock's noise); ticks before it move at
+        // once: the target is only a guard after the samples, and a tick that falls before its
+        // period's sample takes the previous one, a whole period old.
+        if delta == 0 || (delta < 0 && delta.unsigned_abs() <= follow.hysteresis_ns) {
             return None;
         }
         self.schedule.shift(delta);
@@ -309,6 +312,48 @@ mod tests {
         );
         c.saw_imu(next - 10_000);
         assert_eq!(c.step(next + 70_000), Step::Tick { deadline_ns: next });
+    }
+
+    /// An IMU whose clock runs slow against the daemon's (its stamps move later by `drift_ns`
+    /// a sample): every tick, once locked, still falls after its period's sample, never just
+    /// before it (which would take the previous sample, a whole period old).
+    #[test]
+    fn ticks_follow_a_drifting_imu_without_falling_before_its_samples() {
+        let config = Config::load(None).unwrap();
+        let start = 1_000_000_000u64;
+        let period = 5_000_000u64;
+        let drift_ns = 300u64;
+        let stamp = |i: u64| start + i * period + 1_000_000 + i * drift_ns;
+        let mut c = Cadence::new(&config, &fusion(&config), start, start);
+        let mut now = start;
+        let mut late_ticks = Vec::new();
+        for i in 0..3000 {
+            loop {
+                match c.step(now) {
+                    Step::Tick { deadline_ns } => {
+                        // The newest stamp at or before the deadline, and how old it is.
+                        let k = (0..=i).rev().find(|&k| stamp(k) <= deadline_ns);
+                        if let (true, Some(k)) = (i > 200, k) {
+                            if deadline_ns - stamp(k) > period / 4 {
+                                late_ticks.push((deadline_ns, deadline_ns - stamp(k)));
+                            }
+                        }
+                        c.follow();
+                    }
+                    Step::Wait { until_ns } if until_ns <= stamp(i) => now = until_ns,
+                    Step::Wait { .. } => break,
+                }
+            }
+            now = stamp(i) + 60_000;
+            c.saw_imu(stamp(i));
+        }
+        assert!(c.following_imu());
+        assert!(
+            late_ticks.is_empty(),
+            "{} ticks fell just before their sample, e.g. {:?}",
+            late_ticks.len(),
+            &late_ticks[..late_ticks.len().min(3)]
+        );
     }
 
     #[test]
