@@ -18,7 +18,7 @@ mod sim_samples;
 
 use shmfusion_estimators::engine::{Engine, EngineSettings, EstimatorSpec, Method, Output, Sample};
 use shmfusion_estimators::error_state::ErrorStateSettings;
-use shmfusion_sim::{Preset, RigSensor, Scenario, Simulation, Trajectory};
+use shmfusion_sim::{Preset, Scenario, Trajectory};
 
 const DURATION_S: f64 = 300.0;
 /// The configuration's default site (50.21° N, 180 m); the simulator and the filter share it.
@@ -97,27 +97,16 @@ impl Lane {
 
 /// Pitch RMS (°) with GNSS and without, over the same IMU records.
 fn run(scenario: Scenario, seed: u64) -> (f64, f64) {
-    let rig = vec![
-        RigSensor {
-            name: "imu".into(),
-            rate_hz: 200.0,
-            settings: Preset::Mpu6050.settings(),
-        },
-        RigSensor {
-            name: "gnss".into(),
-            rate_hz: 5.0,
-            settings: Preset::GnssL1.settings(),
-        },
-    ];
-    let trajectory = scenario.trajectory(seed).with_gravity(GRAVITY_M_S2);
-    let simulation = Simulation::new(trajectory.clone(), rig, seed, false, DURATION_S);
+    let (trajectory, samples) = sim_samples::imu_with(
+        ("gnss", 5.0, Preset::GnssL1),
+        scenario,
+        seed,
+        DURATION_S,
+        GRAVITY_M_S2,
+    );
     let (mut with_gnss, mut imu_only) = (Lane::new(), Lane::new());
     let mut out = Vec::new();
-    for record in simulation {
-        let t_s = record.t_ns as f64 * 1e-9;
-        let Some(sample) = sim_samples::engine_sample(t_s, &record.measurement) else {
-            continue;
-        };
+    for sample in samples {
         if !matches!(sample, Sample::Gnss(_)) {
             imu_only.push(sample, &trajectory, &mut out);
         }

@@ -15,7 +15,7 @@ use shmfusion_estimators::engine::{Engine, EngineSettings, EstimatorSpec, Method
 use shmfusion_estimators::error_state::ErrorStateSettings;
 use shmfusion_estimators::lns::ground::GroundLnsSettings;
 use shmfusion_estimators::lns::LnsModel;
-use shmfusion_sim::{Preset, RigSensor, Scenario, Simulation};
+use shmfusion_sim::{Preset, Scenario};
 
 const DURATION_S: f64 = 300.0;
 /// The configuration's default site (50.21° N, 180 m) has about this gravity; the simulator
@@ -52,20 +52,13 @@ fn engine() -> Engine {
 /// Horizontal and vertical position error (m) of each estimator (lns, error_state) at its last
 /// output, and whether any of its outputs came after a divergence reset.
 fn run(scenario: Scenario, seed: u64) -> [(f64, bool); 2] {
-    let rig = vec![
-        RigSensor {
-            name: "imu".into(),
-            rate_hz: 200.0,
-            settings: Preset::Mpu6050.settings(),
-        },
-        RigSensor {
-            name: "odometry".into(),
-            rate_hz: 50.0,
-            settings: Preset::Encoders.settings(),
-        },
-    ];
-    let trajectory = scenario.trajectory(seed).with_gravity(GRAVITY_M_S2);
-    let simulation = Simulation::new(trajectory.clone(), rig, seed, false, DURATION_S);
+    let (trajectory, samples) = sim_samples::imu_with(
+        ("odometry", 50.0, Preset::Encoders),
+        scenario,
+        seed,
+        DURATION_S,
+        GRAVITY_M_S2,
+    );
     let mut engine = engine();
     let mut last: [Option<Output>; 2] = [None; 2];
     let mut reset = [false; 2];
@@ -77,11 +70,8 @@ fn run(scenario: Scenario, seed: u64) -> [(f64, bool); 2] {
         }
     };
     let mut last_t: Option<f64> = None;
-    for record in simulation {
-        let t_s = record.t_ns as f64 * 1e-9;
-        let Some(sample) = sim_samples::engine_sample(t_s, &record.measurement) else {
-            continue;
-        };
+    for sample in samples {
+        let t_s = sample.t_s();
         // Every tick sees exactly the samples up to its time (the daemon's and eval's rule).
         if let Some(previous) = last_t.filter(|&previous| t_s > previous) {
             engine.advance_to(previous, &mut out);

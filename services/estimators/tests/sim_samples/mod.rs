@@ -4,7 +4,36 @@
 use nalgebra::Vector3;
 use shm_types::FixKind;
 use shmfusion_estimators::engine::{GnssSample, ImuSample, OdometrySample, Sample};
-use shmfusion_sim::SensorSample;
+use shmfusion_sim::{Preset, RigSensor, Scenario, SensorSample, Simulation, Trajectory};
+
+/// The simulator's MPU-6050 at 200 Hz and one `other` sensor (name, rate, preset) on `scenario`
+/// of `seed` for `duration_s` at gravity `gravity_m_s2`: the trajectory (the truth) and the
+/// records as engine samples in time order (the kinds [`engine_sample`] feeds).
+pub fn imu_with(
+    (name, rate_hz, preset): (&str, f64, Preset),
+    scenario: Scenario,
+    seed: u64,
+    duration_s: f64,
+    gravity_m_s2: f64,
+) -> (Trajectory, impl Iterator<Item = Sample>) {
+    let rig = vec![
+        RigSensor {
+            name: "imu".into(),
+            rate_hz: 200.0,
+            settings: Preset::Mpu6050.settings(),
+        },
+        RigSensor {
+            name: name.into(),
+            rate_hz,
+            settings: preset.settings(),
+        },
+    ];
+    let trajectory = scenario.trajectory(seed).with_gravity(gravity_m_s2);
+    let simulation = Simulation::new(trajectory.clone(), rig, seed, false, duration_s);
+    let samples = simulation
+        .filter_map(|record| engine_sample(record.t_ns as f64 * 1e-9, &record.measurement));
+    (trajectory, samples)
+}
 
 /// The engine sample of `measurement` at `t_s`; `None` for the kinds these tests do not feed.
 pub fn engine_sample(t_s: f64, measurement: &SensorSample) -> Option<Sample> {
