@@ -130,14 +130,7 @@ fn gnss_does_not_make_the_pitch_worse_on_straight_and_manoeuvre_drives() {
         .into_iter()
         .flat_map(|scenario| SEEDS.map(move |seed| (scenario, seed)))
         .collect();
-    // The runs are independent.
-    let results: Vec<_> = std::thread::scope(|scope| {
-        let handles: Vec<_> = cases
-            .iter()
-            .map(|&(scenario, seed)| scope.spawn(move || (scenario, seed, run(scenario, seed))))
-            .collect();
-        handles.into_iter().map(|h| h.join().unwrap()).collect()
-    });
+    let results = sim_samples::run_all(&cases, run);
     for scenario in [Scenario::Straight, Scenario::Manoeuvre] {
         let name = scenario.name();
         let mut ratios = Vec::new();

@@ -101,14 +101,7 @@ fn imu_and_wheels_stay_within_5_m_error_state_and_10_m_lns_after_300_s() {
         .into_iter()
         .chain([1, 2, 3, 4].map(|seed| (Scenario::Manoeuvre, seed)))
         .collect();
-    // The runs are independent.
-    let results: Vec<_> = std::thread::scope(|scope| {
-        let handles: Vec<_> = cases
-            .iter()
-            .map(|&(scenario, seed)| scope.spawn(move || (scenario, seed, run(scenario, seed))))
-            .collect();
-        handles.into_iter().map(|h| h.join().unwrap()).collect()
-    });
+    let results = sim_samples::run_all(&cases, run);
     for (scenario, seed, [(lns, lns_reset), (error_state, es_reset)]) in results {
         let name = scenario.name();
         eprintln!("{name} seed {seed}: lns {lns:.2} m, error_state {error_state:.2} m");

@@ -65,3 +65,17 @@ pub fn engine_sample(t_s: f64, measurement: &SensorSample) -> Option<Sample> {
         _ => None,
     }
 }
+
+/// `run` on every case, each on its own thread (the runs are independent), with its case.
+pub fn run_all<R: Send>(
+    cases: &[(Scenario, u64)],
+    run: fn(Scenario, u64) -> R,
+) -> Vec<(Scenario, u64, R)> {
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = cases
+            .iter()
+            .map(|&(scenario, seed)| scope.spawn(move || (scenario, seed, run(scenario, seed))))
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    })
+}
