@@ -122,8 +122,8 @@ pub trait Payload: ZeroCopySend + Copy + Default + core::fmt::Debug + 'static {
     fn into_any(self) -> AnySample;
 }
 
-// The payloads of the other channels (a sensor's is in the registry); the large ones are
-// boxed in an `AnySample`.
+// One payload per line: its channel and how it becomes an `AnySample`. The registry lists the
+// sensors' with it; the other channels' are below (the large ones boxed in an `AnySample`).
 macro_rules! payload {
     ($($ty:ty => $channel:expr, $any:expr);* $(;)?) => {
         $(impl Payload for $ty {
@@ -140,6 +140,7 @@ macro_rules! payload {
         })*
     };
 }
+pub(crate) use payload;
 
 payload! {
     FusedState => Channel::Fused, AnySample::Fused;

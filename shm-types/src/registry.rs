@@ -6,6 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::channel::payload;
 use crate::{
     Channel, ClimateSample, ControllerCommand, FusedState, GnssFix, Header, HealthReport,
     ImuSample, LogLine, MagSample, OdometrySample, Payload, RangeSample, TruthSample,
@@ -97,20 +98,11 @@ pub enum SensorSample {
 // Each sensor payload's line: its kind, and its channel as a payload.
 macro_rules! sensor_payloads {
     ($($ty:ident => $kind:ident),* $(,)?) => {
-        $(impl Payload for $ty {
-            const CHANNEL: Channel = Channel::Sensor(SensorKind::$kind);
-            fn header(&self) -> &Header {
-                &self.header
-            }
-            fn header_mut(&mut self) -> &mut Header {
-                &mut self.header
-            }
-            fn into_any(self) -> AnySample {
-                AnySample::Sensor(self.into_sample())
-            }
+        payload! {
+            $($ty => Channel::Sensor(SensorKind::$kind), |p: $ty| AnySample::Sensor(p.into_sample()));*
         }
 
-        impl SensorPayload for $ty {
+        $(impl SensorPayload for $ty {
             const KIND: SensorKind = SensorKind::$kind;
             const NAME: &'static str = stringify!($ty);
             fn into_sample(self) -> SensorSample {
