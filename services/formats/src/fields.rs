@@ -30,6 +30,11 @@ impl<'a> Fields<'a> {
         format!("{} (field {})", self.names[index], index + 1)
     }
 
+    /// Field `index` as it stands (trimmed).
+    pub fn text(&self, index: usize) -> &'a str {
+        self.fields[index]
+    }
+
     /// Field `index` as a finite number.
     pub fn number(&self, index: usize) -> Result<f64, LineError> {
         let text = self.fields[index];

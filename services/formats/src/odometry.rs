@@ -95,7 +95,7 @@ const ENCODER_FIELDS: [&str; 4] = [ENCODER_TAG, "t_ms", "left", "right"];
 /// Parses one encoder line (without its line end).
 pub fn parse_encoder_line(line: &str) -> Result<EncoderLine, LineError> {
     let fields = Fields::split(line, &ENCODER_FIELDS)?;
-    if line.split(',').next().map(str::trim) != Some(ENCODER_TAG) {
+    if fields.text(0) != ENCODER_TAG {
         return Err(LineError::line(
             Problem::Format,
             format!("not an encoder line (expected it to start with `{ENCODER_TAG},`)"),

@@ -211,8 +211,6 @@ pub fn private_files() {
     unsafe { libc::umask(0o077) };
 }
 
-pub use shmfusion_runtime::bus::state_dir;
-
 /// Parses the command line into `T`. On `--help` or `--version` it prints them and gives
 /// `Err(success)`; on a usage error it prints clap's message and gives `Err(2)`.
 pub fn parse_args<T: Parser>() -> Result<T, ExitCode> {
