@@ -39,7 +39,6 @@ impl<T: SensorPayload + Plausible + EngineSample> InputPayload for T {}
 
 /// One subscribed sensor.
 pub struct Input<T: Payload> {
-    pub index: SensorKind,
     pub subscriber: Subscriber<T>,
     /// Interior-mutable so that draining needs only `&self`: the WaitSet guards borrow the
     /// subscribers' listeners for as long as the daemon runs.
@@ -50,17 +49,11 @@ pub struct Input<T: Payload> {
 }
 
 impl<T: Payload> Input<T> {
-    fn open(
-        bus: &Bus,
-        owner: &str,
-        index: SensorKind,
-        rate_hz: f64,
-    ) -> anyhow::Result<Box<dyn AnyInput>>
+    fn open(bus: &Bus, owner: &str, rate_hz: f64) -> anyhow::Result<Box<dyn AnyInput>>
     where
         T: InputPayload,
     {
         Ok(Box::new(Self {
-            index,
             subscriber: Subscriber::create(bus, owner)?,
             freshness: RefCell::new(Freshness::new(rate_hz)),
             gate: RefCell::new(Gate::new(rate_hz)),
@@ -103,7 +96,7 @@ impl<T: InputPayload> AnyInput for Input<T> {
         drain(self, (inbox, guard), |s| keep(s.admitted()))
     }
     fn index(&self) -> SensorKind {
-        self.index
+        T::KIND
     }
     fn owner(&self) -> &str {
         self.subscriber.owner()
@@ -137,9 +130,7 @@ impl Inputs {
         let mut all = Vec::new();
         for (process, sensor) in config.sensors() {
             let (name, rate, kind) = (process.name.as_str(), sensor.rate_hz, sensor.kind);
-            all.push(
-                shm_types::with_sensor_type!(kind, T => Input::<T>::open(bus, name, kind, rate)?),
-            );
+            all.push(shm_types::with_sensor_type!(kind, T => Input::<T>::open(bus, name, rate)?));
         }
         Ok(Inputs { all })
     }
