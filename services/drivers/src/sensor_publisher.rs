@@ -7,12 +7,12 @@ use shm_types::{with_sensor_type, SensorKind, SensorPayload, SensorSample};
 use shmfusion_runtime::{Bus, BusError, Publisher, Shutdown};
 
 pub struct SensorPublisher {
-    kind: SensorKind,
     publisher: Box<dyn Publishes>,
 }
 
 /// A publisher of one payload type, behind the interface every kind shares.
 trait Publishes {
+    fn kind(&self) -> SensorKind;
     /// Publishes `sample` if it is of this publisher's payload type; returns whether it was.
     fn publish_sample(&mut self, sample: &SensorSample) -> Result<bool, BusError>;
     fn service(&self) -> &str;
@@ -21,6 +21,9 @@ trait Publishes {
 }
 
 impl<T: SensorPayload> Publishes for Publisher<T> {
+    fn kind(&self) -> SensorKind {
+        T::KIND
+    }
     fn publish_sample(&mut self, sample: &SensorSample) -> Result<bool, BusError> {
         let Some(payload) = T::from_sample(sample) else {
             return Ok(false);
@@ -57,12 +60,12 @@ impl SensorPublisher {
             }))
         }
         let publisher = with_sensor_type!(kind, T => make::<T>(bus, lossless)?);
-        Ok(SensorPublisher { kind, publisher })
+        Ok(SensorPublisher { publisher })
     }
 
     /// Whether `sample` is of this publisher's kind.
     pub fn accepts(&self, sample: &SensorSample) -> bool {
-        sample.kind() == self.kind
+        sample.kind() == self.publisher.kind()
     }
 
     /// Publishes `sample` as it is (its `sample_ns` must be set) if it is of this kind; returns
