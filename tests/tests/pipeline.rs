@@ -66,31 +66,27 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
             );
         }
     }
-    let expected = [
-        ("/imu/imu", 200.0),
-        ("/magnetometer/magnetometer", 50.0),
-        ("/climate/climate", 10.0),
-        ("/ultrasonic/ultrasonic", 10.0),
-        ("/gnss/gnss", 5.0),
-        ("/odometry/odometry", 50.0),
-        ("/fused/complementary", 200.0),
-        ("/fused/gravity_kf", 100.0),
-        ("/fused/lns", 100.0),
-        ("/fused/error_state", 100.0),
-        ("/fused/mekf", 200.0),
-        // A command per state of the controller's estimator (mekf, 200 Hz).
-        ("/command/controller", 200.0),
-        ("/health/health", 1.0),
-        ("/truth/imu", 200.0),
-    ];
+    // Every channel the default configuration publishes, at the rate it says (a controller
+    // woken by its estimator's states commands at that estimator's rate), with the sixth sensor
+    // among them at 50 Hz: it is the one a new kind was proved by.
+    let config = Config::load(None).unwrap();
+    let channels = shmfusion_config::channels::published_channels(&config);
+    let expected: Vec<(String, f64)> = channels.iter().map(|c| (c.topic(), c.rate_hz)).collect();
+    assert!(
+        expected.contains(&("/odometry/odometry".to_string(), 50.0)),
+        "{expected:?}"
+    );
     // Beside them: Foxglove's well-known messages, the log lines and the logger's loss account.
-    let estimators = ["complementary", "gravity_kf", "lns", "error_state", "mekf"];
+    let estimators: Vec<String> = config
+        .estimators()
+        .map(|(_, _, e)| e.name.clone())
+        .collect();
     let mut well_known: Vec<String> = vec![
         "/gnss/gnss/fix".into(),
         "/truth/imu/transform".into(),
         "/log".into(),
     ];
-    for e in estimators {
+    for e in &estimators {
         well_known.push(format!("/fused/{e}/transform"));
         well_known.push(format!("/fused/{e}/pose"));
     }
@@ -105,7 +101,7 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
         assert!(!log.topics[topic].is_empty(), "{topic} is empty");
     }
     // Each state, fix and truth has its well-known message.
-    for e in estimators {
+    for e in &estimators {
         let states = log.topics[&format!("/fused/{e}")].len();
         assert_eq!(log.topics[&format!("/fused/{e}/transform")].len(), states);
         assert_eq!(log.topics[&format!("/fused/{e}/pose")].len(), states);
@@ -143,7 +139,8 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
             m.json
         );
     }
-    for (topic, rate) in expected {
+    for (topic, rate) in &expected {
+        let (topic, rate) = (topic.as_str(), *rate);
         let messages = log
             .topics
             .get(topic)
@@ -192,9 +189,9 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
 
     // Every estimator's states are finite throughout, and name their estimator. Velocity and
     // position are there exactly when the estimator estimates them (a variance, not null).
-    for estimator in estimators {
+    for estimator in &estimators {
         for m in &log.topics[&format!("/fused/{estimator}")] {
-            assert_eq!(m.json["estimator"], estimator);
+            assert_eq!(m.json["estimator"], estimator.as_str());
             let variance = m.json["covariance_diagonal"].as_array().unwrap();
             assert_eq!(variance.len(), 15);
             assert_eq!(m.json.get("velocity_m_s").is_some(), !variance[3].is_null());
@@ -230,7 +227,6 @@ fn up_runs_the_default_pipeline_and_logs_every_channel() {
     let epoch: u64 = log.metadata["shmfusion"]["motion_epoch_ns"]
         .parse()
         .unwrap();
-    let config = Config::load(None).unwrap();
     let Role::Sensor(imu) = &config.process("imu").unwrap().role else {
         panic!("the default's imu is a sensor")
     };
