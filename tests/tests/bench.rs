@@ -135,6 +135,16 @@ fn a_short_bench_run_reports_every_figure_and_cleans_up() {
     // command it computed from a fresh state traces back to an IMU sample.
     quantiles(&report["sample_to_command_ns"], "sample_to_command_ns");
     assert!(number(&report["sample_to_command_ns"], "count") > 0.0);
+    // The ages leave out only what was made after the IMU's last sample, while the pipeline
+    // stopped (drivers first): a few ticks' worth, not the run.
+    for ages in ["sample_to_estimate_ns", "sample_to_command_ns"] {
+        let left_out = number(&report[ages], "after_last_sample");
+        assert!(
+            left_out < 0.05 * number(&report[ages], "count"),
+            "{ages}: {}",
+            report[ages]
+        );
+    }
     assert_eq!(hop("mekf", "controller")["reader"], "woken");
     assert_eq!(hop("imu", "logger")["reader"], "own schedule");
     let ticks = &report["ticks"];

@@ -15,7 +15,7 @@ use std::process::ExitCode;
 use shm_types::{ControllerCommand, FusedState};
 use shmfusion_config::{Role, Trigger};
 use shmfusion_process::ProcessContext;
-use shmfusion_runtime::bench::Series;
+use shmfusion_runtime::bench::{AgeSeries, Series};
 use shmfusion_runtime::clock::monotonic_ns;
 use shmfusion_runtime::schedule::Due;
 use shmfusion_runtime::{Inbox, Publisher, Schedule, Subscriber, WaitParts};
@@ -33,7 +33,7 @@ struct Loop {
     /// The same ages as a histogram, and IMU sample to command, for `shmfusion bench` (inert
     /// otherwise).
     age_series: Series,
-    sample_to_command: Series,
+    sample_to_command: AgeSeries,
 }
 
 impl Loop {
@@ -52,7 +52,7 @@ impl Loop {
         let published_ns = self.commands.publish(cmd)?;
         if fresh && cmd.imu_sample_ns > 0 {
             self.sample_to_command
-                .record(published_ns.saturating_sub(cmd.imu_sample_ns));
+                .record(cmd.imu_sample_ns, published_ns);
         }
         Ok(())
     }
@@ -77,7 +77,7 @@ fn run(context: ProcessContext) -> anyhow::Result<()> {
         ),
         ages: command::AgeStats::default(),
         age_series: Series::new("state_age"),
-        sample_to_command: Series::new("sample_to_command"),
+        sample_to_command: AgeSeries::new("sample_to_command"),
     };
     match settings.trigger {
         Trigger::State => {

@@ -2,12 +2,12 @@
 //! each tick starts after its absolute deadline, how old the newest IMU sample in each published
 //! state is, and whether the loop ran as many ticks as the wall clock says it should have.
 
-use shmfusion_runtime::bench::{self, Series};
+use shmfusion_runtime::bench::{self, AgeSeries, Series};
 use shmfusion_runtime::Schedule;
 
 pub struct Probe {
     tick_jitter: Series,
-    sample_to_estimate: Series,
+    sample_to_estimate: AgeSeries,
     /// From a tick's start to its first state's publication: the daemon's own work on the path.
     tick_to_state: Series,
     tick_started_ns: Option<u64>,
@@ -17,7 +17,7 @@ impl Probe {
     pub fn new() -> Self {
         Self {
             tick_jitter: Series::new("tick_jitter"),
-            sample_to_estimate: Series::new("sample_to_estimate"),
+            sample_to_estimate: AgeSeries::new("sample_to_estimate"),
             tick_to_state: Series::new("tick_to_state"),
             tick_started_ns: None,
         }
@@ -36,7 +36,7 @@ impl Probe {
             self.tick_to_state.record(publish_ns.saturating_sub(start));
         }
         if let Some(t) = imu_sample_ns {
-            self.sample_to_estimate.record(publish_ns.saturating_sub(t));
+            self.sample_to_estimate.record(t, publish_ns);
         }
     }
 

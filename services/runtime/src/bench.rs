@@ -125,6 +125,69 @@ impl Drop for Series {
     }
 }
 
+/// The ages of results made from a source's samples (IMU sample → fused state, → command) as
+/// a [`Series`], without the results made after the source's last sample. When a pipeline
+/// stops, its drivers stop first and the daemons go on publishing from the last sample, which
+/// ages by a loop period every tick for as long as the stop takes (up to 25 ms at 200 Hz, the
+/// whole p99.9 of a 10 s run): that is the pipeline stopping, not its latency. So a result
+/// that reuses a sample already seen is held until a newer sample shows that the source was
+/// still publishing (then it counts, a stall mid-run in full); those still held at the end are
+/// only counted, in the label `after_last_sample`.
+pub struct AgeSeries {
+    series: Series,
+    newest_sample_ns: u64,
+    held_ns: Vec<u64>,
+    /// Held results beyond [`AgeSeries::MAX_HELD`] (a source that died long before the end).
+    dropped: u64,
+}
+
+impl AgeSeries {
+    /// Results held at most: 20 s of a 1 kHz loop with three estimators, then only counted.
+    const MAX_HELD: usize = 60_000;
+
+    pub fn new(name: &str) -> Self {
+        Self {
+            series: Series::new(name),
+            newest_sample_ns: 0,
+            held_ns: Vec::new(),
+            dropped: 0,
+        }
+    }
+
+    /// A result made from the sample stamped `sample_ns` was published at `result_ns`.
+    pub fn record(&mut self, sample_ns: u64, result_ns: u64) {
+        if !self.series.is_on() {
+            return;
+        }
+        let age_ns = result_ns.saturating_sub(sample_ns);
+        if sample_ns > self.newest_sample_ns {
+            self.newest_sample_ns = sample_ns;
+            for held in self.held_ns.drain(..) {
+                self.series.record(held);
+            }
+            self.series.record(age_ns);
+        } else if self.held_ns.len() < Self::MAX_HELD {
+            self.held_ns.push(age_ns);
+        } else {
+            self.dropped += 1;
+        }
+    }
+
+    /// Results made after the newest sample so far: at the end, after the source's last.
+    pub fn after_last_sample(&self) -> u64 {
+        self.held_ns.len() as u64 + self.dropped
+    }
+}
+
+impl Drop for AgeSeries {
+    fn drop(&mut self) {
+        if self.series.is_on() {
+            let after_last = self.after_last_sample();
+            self.series.set_label("after_last_sample", after_last);
+        }
+    }
+}
+
 /// Writes this process's file (`DIR/{process}.json`) if recording is on; returns its path.
 pub fn write() -> anyhow::Result<Option<PathBuf>> {
     let Some((path, text)) = with_registry(|r| {
@@ -235,6 +298,33 @@ pub fn read_dir(dir: &Path) -> anyhow::Result<BTreeMap<String, Recorded>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn ages_after_the_sources_last_sample_are_only_counted() {
+        // Recording on for this series alone (the registry is the process's, shared by tests
+        // running in parallel).
+        let mut ages = AgeSeries::new("sample_to_estimate");
+        ages.series.histogram = Some(histogram());
+        // Two results per sample, then a stall (the sample reused three times) that the next
+        // sample ends, then the source stops and results go on from its last sample.
+        ages.record(1_000, 1_100);
+        ages.record(1_000, 1_200);
+        ages.record(2_000, 2_100);
+        for late in [7_000, 12_000, 17_000] {
+            ages.record(2_000, late);
+        }
+        ages.record(20_000, 20_300);
+        for after in [25_000, 30_000, 35_000, 40_000] {
+            ages.record(20_000, after);
+        }
+        let counted = ages.series.histogram.clone().unwrap();
+        assert_eq!(counted.len(), 7);
+        // The stall's 15 µs counts; what came after the last sample (up to 20 µs) does not.
+        assert!(counted.max() >= 15_000 && counted.max() < 16_000);
+        assert_eq!(ages.after_last_sample(), 4);
+        // Off again before the drop, which would hand the series to a registry.
+        ages.series.histogram = None;
+    }
 
     #[test]
     fn series_round_trip_through_the_file() {
