@@ -28,7 +28,9 @@ fn evaluate(
     dir: &Path,
     extra: &[&str],
 ) -> serde_json::Value {
-    let csv = dir.join(format!("{scenario}-{seed}.csv"));
+    // (A script's scenario is a path: its file name names the CSV.)
+    let name = Path::new(scenario).file_name().unwrap().to_str().unwrap();
+    let csv = dir.join(format!("{name}-{seed}.csv"));
     let (config, csv_path) = (config.to_str().unwrap(), csv.to_str().unwrap());
     let seed = seed.to_string();
     let sim = shmfusion(&[
@@ -126,6 +128,67 @@ fn a_drive_is_measured_against_its_truth() {
     let status: u32 = first.rsplit(',').next().unwrap().parse().unwrap();
     assert!(status & 1 != 0, "the IMU-used bit in {first}");
     assert!(std::fs::read_to_string(&plot).unwrap().contains("<svg"));
+}
+
+/// A patrol that sets off at once, with no rest to learn the gyro's bias from before its first
+/// stop 40 s later: 3 m/s legs and 90° turns.
+const PATROL_FROM_THE_START: &str = "repeat = true
+[[segment]]
+duration_s = 3
+accel_m_s2 = 1
+[[segment]]
+duration_s = 15
+[[segment]]
+duration_s = 4.5
+yaw_rate_deg_s = 20
+[[segment]]
+duration_s = 10
+[[segment]]
+duration_s = 4.5
+yaw_rate_deg_s = -20
+[[segment]]
+duration_s = 3
+accel_m_s2 = -1
+[[segment]]
+duration_s = 5
+";
+
+/// Dead reckoning as a user measures it (issue 16's done-when): the IMU and the wheels, no GNSS,
+/// 300 s of each drive; the error-state filter ends within 5 m of the truth, the ground LNS
+/// within 10 m, neither reset. Besides the simulator's drives, a patrol that sets off at once:
+/// the wheels' yaw rate, whose error grows with the speed, then taught the gyro a false bias
+/// before any rest did, and the filter ended 17 m off. (The estimators' own test runs more
+/// seeds of the simulator's drives through the engine.)
+#[test]
+fn dead_reckoning_on_imu_and_wheels_stays_bounded() {
+    let dir = tempfile::tempdir().unwrap();
+    let patrol = dir.path().join("patrol.toml");
+    std::fs::write(&patrol, PATROL_FROM_THE_START).unwrap();
+    for (scenario, seed) in [
+        ("straight", 7),
+        ("manoeuvre", 8),
+        (patrol.to_str().unwrap(), 1),
+    ] {
+        let report = evaluate(
+            &example("nav-odometry.toml"),
+            scenario,
+            "300",
+            seed,
+            dir.path(),
+            &[],
+        );
+        for (name, bound_m) in [("error_state", 5.0), ("lns", 10.0)] {
+            let e = estimator(&report, name);
+            let at_300 = &e["checkpoints"][3];
+            assert_eq!(number(&at_300["t_s"]), 300.0, "{e}");
+            let error_m = number(&at_300["position_m"]);
+            assert!(
+                error_m <= bound_m,
+                "{scenario} seed {seed}: {name} {error_m:.2} m off after 300 s"
+            );
+            assert_eq!(number(&e["resets"]), 0.0, "{scenario}: {name} reset: {e}");
+        }
+    }
 }
 
 /// The ground LNS against the dissertation's printed one, on the simulator's MPU-6050 and on

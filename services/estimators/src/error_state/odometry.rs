@@ -13,7 +13,9 @@
 //! `ω_odo = (ω_gyro − b_g)·z + n`; like the zero-rate update it may turn an unobserved heading
 //! only by what the bias error integrated (`Gain::heading_by_bias`). Its noise grows with the
 //! speed (unequal wheel radii read as a turn) and with the turn rate (the track's error scales
-//! it), so it teaches the filter the bias mostly while the robot drives straight or slowly.
+//! it). Those two parts are the wheels' geometry, the same at every sample, so the update is
+//! skipped once the filter knows the bias better than they are: it teaches the bias while the
+//! robot turns on the spot or drives slowly, before a rest's zero-rate update pins it.
 
 use nalgebra::{Matrix1, Matrix3, RowSVector, Vector1, Vector3};
 
@@ -132,9 +134,22 @@ impl ErrorStateEkf {
         let mut jacobian = RowSVector::<f64, { super::N }>::zeros();
         jacobian[GYRO_BIAS + 2] = -1.0;
         let predicted = gyro.z - self.nominal.gyro_bias.z;
-        let sigma = noise.yaw_rate_rad_s
-            + noise.yaw_rate_per_speed_rad_m * forward_speed_m_s.abs()
+        // The speed's and the turn's parts of the error are the wheels' geometry (the radii's
+        // difference, the track): the same at every sample, so averaging samples does not
+        // shrink them. Once the filter knows the bias better than they are, the wheels can only
+        // bias it (a drive begun in motion, 3 m/s with 0.2 % unequal radii, learnt a 0.02 rad/s
+        // false bias and ended 17 m off; at rest the zero-rate update sets it first).
+        let systematic = noise.yaw_rate_per_speed_rad_m * forward_speed_m_s.abs()
             + noise.yaw_rate_relative * yaw_rate_rad_s.abs();
+        let bias_sigma = self.covariance[(GYRO_BIAS + 2, GYRO_BIAS + 2)].sqrt();
+        if bias_sigma <= systematic {
+            return Err(Rejected::NotInformative {
+                aid: Aid::OdometryYawRate,
+                systematic,
+                sigma: bias_sigma,
+            });
+        }
+        let sigma = noise.yaw_rate_rad_s + systematic;
         let measurement = Measurement::<1> {
             jacobian,
             residual: Vector1::new(yaw_rate_rad_s - predicted),

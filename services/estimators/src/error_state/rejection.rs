@@ -59,6 +59,12 @@ pub enum Rejected {
     InnovationNotPositiveDefinite { aid: Aid },
     #[error("{aid:?} innovation gated: NIS {nis} > {threshold}")]
     Gated { aid: Aid, nis: f64, threshold: f64 },
+    #[error("{aid:?}: its systematic error {systematic} exceeds the state's uncertainty {sigma}")]
+    NotInformative {
+        aid: Aid,
+        systematic: f64,
+        sigma: f64,
+    },
 }
 
 /// Why the filter reset itself.
