@@ -123,19 +123,19 @@ impl<'a> Report<'a> {
 
     /// How many results an age series (`AgeSeries`) left out: those made after its source's
     /// last sample, while the pipeline stopped.
-    fn after_last_sample(&self, is_role: impl Fn(&Role) -> bool, name: &str) -> u64 {
-        self.series_of(is_role, name)
+    fn after_last_sample(series: Option<&RecordedSeries>) -> u64 {
+        series
             .and_then(|s| s.number("after_last_sample"))
             .unwrap_or(0)
     }
 
     /// An age series' figures, with what it left out.
-    fn age_json(&self, is_role: impl Fn(&Role) -> bool + Copy, name: &str) -> Value {
-        let mut figures = Self::quantiles(self.series_of(is_role, name)).json();
+    fn age_json(series: Option<&RecordedSeries>) -> Value {
+        let mut figures = Self::quantiles(series).json();
         if let Value::Object(m) = &mut figures {
             m.insert(
                 "after_last_sample".into(),
-                self.after_last_sample(is_role, name).into(),
+                Self::after_last_sample(series).into(),
             );
         }
         figures
@@ -359,7 +359,9 @@ impl<'a> Report<'a> {
                 "lost_pings": self.baseline_before.lost + self.baseline_after.lost,
             },
             "hops": hops,
-            "sample_to_estimate_ns": self.age_json(|r| matches!(r, Role::Fusion(_)), "sample_to_estimate"),
+            "sample_to_estimate_ns": Self::age_json(
+                self.series_of(|r| matches!(r, Role::Fusion(_)), "sample_to_estimate")
+            ),
             "tick_jitter_ns": fusion("tick_jitter"),
             "tick_to_state_ns": fusion("tick_to_state"),
             "tick_drift": self.fusion_value("tick_drift").cloned().unwrap_or(Value::Null),
@@ -372,7 +374,9 @@ impl<'a> Report<'a> {
             "state_age_ns": Self::quantiles(
                 self.series_of(|r| matches!(r, Role::Controller(_)), "state_age")
             ).json(),
-            "sample_to_command_ns": self.age_json(|r| matches!(r, Role::Controller(_)), "sample_to_command"),
+            "sample_to_command_ns": Self::age_json(
+                self.series_of(|r| matches!(r, Role::Controller(_)), "sample_to_command")
+            ),
             "all_targets_met": self.all_met(),
             "processes": processes,
             "pipeline_cpu_percent": (self.pipeline_cpu_percent() * 10.0).round() / 10.0,
@@ -508,10 +512,12 @@ impl<'a> Report<'a> {
             "sample-to-command (IMU → cmd)",
             row(&controller("sample_to_command"))
         );
-        let states_after =
-            self.after_last_sample(|r| matches!(r, Role::Fusion(_)), "sample_to_estimate");
-        let commands_after =
-            self.after_last_sample(|r| matches!(r, Role::Controller(_)), "sample_to_command");
+        let states_after = Self::after_last_sample(
+            self.series_of(|r| matches!(r, Role::Fusion(_)), "sample_to_estimate"),
+        );
+        let commands_after = Self::after_last_sample(
+            self.series_of(|r| matches!(r, Role::Controller(_)), "sample_to_command"),
+        );
         if states_after + commands_after > 0 {
             let _ = writeln!(
                 out,
