@@ -131,3 +131,47 @@ fn a_child_that_keeps_crashing_stops_the_pipeline_naming_it() {
     assert!(runs.iter().all(|r| r["exit"] == "signal 9"), "{ultrasonic}");
     assert!(leftovers(&prefix).is_empty(), "{:?}", leftovers(&prefix));
 }
+
+#[test]
+fn drivers_killed_while_they_start_leave_nothing_that_stops_the_next_run() {
+    // Alone on its prefix, the driver creates its node and its service; killed part-way
+    // through (0 to 60 ms after its start), it leaves files no iceoryx2 listing shows, or a
+    // service that "hangs in creation", which every later process that opens it fails on.
+    let prefix = unique_prefix("killstart");
+    let dir = tempfile::tempdir().unwrap();
+    let log_dir = dir.path().to_str().unwrap();
+    for i in 0..40 {
+        let driver = Started::spawn(
+            "shmfusion-ultrasonic",
+            &[
+                "--name",
+                "ultrasonic",
+                "--prefix",
+                &prefix,
+                "--log-dir",
+                log_dir,
+            ],
+        );
+        std::thread::sleep(Duration::from_micros(i * 1_500));
+        drop(driver); // SIGKILL, by pid
+    }
+    let left_by_kills = leftovers(&prefix).len();
+    let up = shmfusion_tests::run(
+        "shmfusion",
+        &[
+            "up",
+            "--duration",
+            "1",
+            "--prefix",
+            &prefix,
+            "--log-dir",
+            log_dir,
+        ],
+    );
+    assert!(
+        up.status.success(),
+        "after the kills ({left_by_kills} files left):\n{}",
+        String::from_utf8_lossy(&up.stderr)
+    );
+    assert!(leftovers(&prefix).is_empty(), "{:?}", leftovers(&prefix));
+}

@@ -16,6 +16,7 @@ pub mod publisher;
 pub mod schedule;
 pub mod screen;
 pub mod shutdown;
+pub mod stale;
 pub mod subscriber;
 pub mod wait_mode;
 pub mod wire;

@@ -152,6 +152,9 @@ impl Setup {
                 running.join(", ")
             )));
         }
+        // What an earlier run's killed processes left (a service that hangs in creation would
+        // stop this one from starting).
+        nodes::remove_dead(&iox_config);
         let unix_s = std::time::SystemTime::now()
             .duration_since(std::time::UNIX_EPOCH)
             .map_or(0, |d| d.as_secs());
@@ -285,6 +288,7 @@ impl Pipeline {
         supervise(
             &mut self.children,
             &self.supervision,
+            &self.iox_config,
             shutdown,
             duration,
             &mut self.record,
@@ -410,6 +414,7 @@ fn start_all(
 fn supervise(
     children: &mut [Supervised],
     supervision: &Supervision,
+    iox_config: &iceoryx2::config::Config,
     shutdown: &Shutdown,
     duration: Option<f64>,
     record: &mut StateRecord,
@@ -422,6 +427,9 @@ fn supervise(
         }
         if changed {
             record.update(children);
+            // A child that exited may have been killed half-way through making its node or a
+            // service: what it left would fail its restart.
+            nodes::remove_dead(iox_config);
         }
         std::thread::sleep(SUPERVISE_PERIOD);
     }

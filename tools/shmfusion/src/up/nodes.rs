@@ -10,8 +10,14 @@ pub fn alive(config: &Config) -> anyhow::Result<Vec<String>> {
 
 /// Removes what dead nodes of the pipeline left behind (a child that was killed). A node whose
 /// process was killed a moment ago may still be listed half-gone: the listing is repeated
-/// (a few times, 50 ms apart) until it shows no dead node.
+/// (a few times, 50 ms apart) until it shows no dead node. What iceoryx2's cleanup does not
+/// reach (a child killed while it was creating its node or a service) is removed after it.
 pub fn remove_dead(config: &Config) {
+    sweep_dead(config);
+    shmfusion_runtime::stale::remove(config);
+}
+
+fn sweep_dead(config: &Config) {
     for _ in 0..5 {
         let mut found = false;
         let _ = Node::<ipc::Service>::list(config, |state| {
