@@ -101,8 +101,7 @@ fn current_uid() -> u32 {
 pub fn state_dir() -> std::path::PathBuf {
     match std::env::var_os("XDG_RUNTIME_DIR").filter(|d| !d.is_empty()) {
         Some(dir) => std::path::PathBuf::from(dir).join("shmfusion"),
-        // SAFETY: getuid cannot fail.
-        None => std::path::PathBuf::from(format!("/tmp/shmfusion-{}", unsafe { libc::getuid() })),
+        None => std::path::PathBuf::from(format!("/tmp/shmfusion-{}", current_uid())),
     }
 }
 
@@ -209,14 +208,14 @@ pub fn source_id(process: &str) -> u32 {
     })
 }
 
-/// Names of the live nodes of the pipeline configured by `config`.
-pub fn alive_nodes(config: &IoxConfig) -> Result<Vec<String>, BusError> {
-    let mut names = Vec::new();
+/// The live nodes of the pipeline configured by `config`, as iceoryx2 lists them.
+pub fn alive_node_views(
+    config: &IoxConfig,
+) -> Result<Vec<iceoryx2::node::AliveNodeView<ipc::Service>>, BusError> {
+    let mut alive = Vec::new();
     Node::<ipc::Service>::list(config, |state| {
         if let NodeState::Alive(view) = state {
-            if let Some(details) = view.details() {
-                names.push(details.name().as_str().to_string());
-            }
+            alive.push(view);
         }
         CallbackProgression::Continue
     })
@@ -224,7 +223,15 @@ pub fn alive_nodes(config: &IoxConfig) -> Result<Vec<String>, BusError> {
         name: "(all)".to_string(),
         reason: format!("cannot list the nodes: {e:?}"),
     })?;
-    Ok(names)
+    Ok(alive)
+}
+
+/// Names of the live nodes of the pipeline configured by `config`.
+pub fn alive_nodes(config: &IoxConfig) -> Result<Vec<String>, BusError> {
+    Ok(alive_node_views(config)?
+        .iter()
+        .filter_map(|view| Some(view.details().as_ref()?.name().as_str().to_string()))
+        .collect())
 }
 
 /// Removes the pipeline's global management segment (a 16-byte node counter iceoryx2 keeps per

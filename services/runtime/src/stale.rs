@@ -20,7 +20,7 @@
 //! or opens it). Node files are removed by hand because iceoryx2's node removal is
 //! crate-private; a finished service goes through `Node::force_remove_service`.
 
-use std::collections::HashSet;
+use std::collections::{BTreeMap, HashSet};
 use std::ffi::OsStr;
 use std::os::unix::ffi::OsStrExt;
 use std::os::unix::fs::PermissionsExt;
@@ -36,37 +36,58 @@ use iceoryx2_bb_posix::unique_system_id::UniqueSystemId;
 
 /// Removes the stale nodes, then the stale services, of the pipeline configured by `config`.
 pub fn remove(config: &IoxConfig) {
-    let Some(alive) = alive_node_ids(config) else {
-        return;
+    // Nothing is judged stale when the nodes cannot be listed.
+    let alive: HashSet<u128> = match crate::bus::alive_node_views(config) {
+        Ok(views) => views.iter().map(|view| view.id().value()).collect(),
+        Err(e) => {
+            tracing::debug!("{e}");
+            return;
+        }
     };
     let domain = Domain::of(config);
-    domain.remove_stale_nodes(&alive);
-    domain.remove_stale_services(config, &alive);
+    let (live, stale): (Vec<_>, Vec<_>) = domain
+        .nodes()
+        .into_iter()
+        .partition(|node| node.is_live(&alive));
+    for node in stale {
+        node.remove();
+    }
+    domain.remove_stale_services(config, &live);
 }
 
-/// The ids of the nodes a listing shows alive; `None` when the nodes cannot be listed (then
-/// nothing is judged stale).
-fn alive_node_ids(config: &IoxConfig) -> Option<HashSet<u128>> {
-    let mut alive = HashSet::new();
-    let listed = Node::<ipc::Service>::list(config, |state| {
-        if let NodeState::Alive(view) = &state {
-            alive.insert(view.id().value());
-        }
-        CallbackProgression::Continue
-    });
-    match listed {
-        Ok(()) => Some(alive),
-        Err(e) => {
-            tracing::debug!("cannot list the nodes: {e:?}");
-            None
+/// What one node of the pipeline has in its domain's node directory.
+struct NodeFiles {
+    id: u128,
+    /// Its details directory (named by the id) and the names of the files in it.
+    directory: Option<(PathBuf, Vec<std::ffi::OsString>)>,
+    /// The files of its monitor token, `<prefix><id>.<suffix>`, beside the directories.
+    monitor: Vec<PathBuf>,
+}
+
+impl NodeFiles {
+    fn new(id: u128) -> Self {
+        Self {
+            id,
+            directory: None,
+            monitor: Vec::new(),
         }
     }
-}
 
-/// Whether node `id` is live: listed alive, or its process still runs (a node being created
-/// is not listed yet).
-fn is_live(id: u128, alive: &HashSet<u128>) -> bool {
-    alive.contains(&id) || Process::from_pid(UniqueSystemId::from(id).pid()).is_alive()
+    /// Whether the node is live: listed alive, or its process still runs (a node being
+    /// created is not listed yet).
+    fn is_live(&self, alive: &HashSet<u128>) -> bool {
+        alive.contains(&self.id)
+            || Process::from_pid(UniqueSystemId::from(self.id).pid()).is_alive()
+    }
+
+    fn remove(&self) {
+        if let Some((dir, _)) = &self.directory {
+            removed(std::fs::remove_dir_all(dir), dir);
+        }
+        for file in &self.monitor {
+            removed(std::fs::remove_file(file), file);
+        }
+    }
 }
 
 /// Where a pipeline keeps its iceoryx2 files, and the names they bear.
@@ -102,61 +123,54 @@ impl Domain {
             .strip_suffix(suffix)
     }
 
-    /// The pipeline's node directories (named by the node id), each with its file names; a
-    /// directory holding a file of another prefix is not the pipeline's and is left out.
-    fn node_directories(&self) -> Vec<(u128, PathBuf, Vec<std::ffi::OsString>)> {
+    /// The pipeline's nodes, from one reading of the node directory (shared by every pipeline
+    /// of the user). A details directory holding a file of another prefix is not the
+    /// pipeline's and is left out.
+    fn nodes(&self) -> Vec<NodeFiles> {
         let Ok(entries) = std::fs::read_dir(&self.node_dir) else {
             return Vec::new();
         };
-        entries
-            .flatten()
-            .filter(|entry| entry.path().is_dir())
-            .filter_map(|entry| {
-                let id = entry.file_name().to_str()?.parse::<u128>().ok()?;
-                let files: Vec<_> = std::fs::read_dir(entry.path())
-                    .ok()?
-                    .flatten()
-                    .map(|file| file.file_name())
-                    .collect();
-                let ours = files.iter().all(|f| f.as_bytes().starts_with(&self.prefix));
-                ours.then(|| (id, entry.path(), files))
-            })
-            .collect()
-    }
-
-    fn remove_stale_nodes(&self, alive: &HashSet<u128>) {
-        for (id, dir, _) in self.node_directories() {
-            if !is_live(id, alive) {
-                removed(std::fs::remove_dir_all(&dir), &dir);
-            }
-        }
-        // The monitor token's files: `<prefix><id>.<suffix>` beside the directories.
-        let Ok(entries) = std::fs::read_dir(&self.node_dir) else {
-            return;
-        };
+        let mut nodes = BTreeMap::<u128, NodeFiles>::new();
         for entry in entries.flatten() {
-            let name = entry.file_name();
-            let Some(rest) = name.as_bytes().strip_prefix(self.prefix.as_slice()) else {
-                continue;
-            };
-            let id = rest
-                .split(|&b| b == b'.')
-                .next()
-                .and_then(|id| std::str::from_utf8(id).ok()?.parse::<u128>().ok());
-            if id.is_some_and(|id| !is_live(id, alive)) {
-                removed(std::fs::remove_file(entry.path()), &entry.path());
+            let (name, path) = (entry.file_name(), entry.path());
+            if path.is_dir() {
+                let Some(id) = name.to_str().and_then(|n| n.parse::<u128>().ok()) else {
+                    continue;
+                };
+                let Ok(files) = std::fs::read_dir(&path) else {
+                    continue;
+                };
+                let files: Vec<_> = files.flatten().map(|file| file.file_name()).collect();
+                if files.iter().all(|f| f.as_bytes().starts_with(&self.prefix)) {
+                    nodes
+                        .entry(id)
+                        .or_insert_with(|| NodeFiles::new(id))
+                        .directory = Some((path, files));
+                }
+            } else if let Some(rest) = name.as_bytes().strip_prefix(self.prefix.as_slice()) {
+                let id = rest
+                    .split(|&b| b == b'.')
+                    .next()
+                    .and_then(|id| std::str::from_utf8(id).ok()?.parse::<u128>().ok());
+                if let Some(id) = id {
+                    nodes
+                        .entry(id)
+                        .or_insert_with(|| NodeFiles::new(id))
+                        .monitor
+                        .push(path);
+                }
             }
         }
+        nodes.into_values().collect()
     }
 
-    fn remove_stale_services(&self, config: &IoxConfig, alive: &HashSet<u128>) {
+    fn remove_stale_services(&self, config: &IoxConfig, live: &[NodeFiles]) {
         // The services a live node has tagged: it uses them, or is creating or opening them.
-        let in_use: HashSet<Vec<u8>> = self
-            .node_directories()
-            .into_iter()
-            .filter(|(id, _, _)| is_live(*id, alive))
-            .flat_map(|(_, _, files)| files)
-            .filter_map(|f| Some(self.stem(&f, &self.service_tag_suffix)?.to_vec()))
+        let in_use: HashSet<&[u8]> = live
+            .iter()
+            .filter_map(|node| node.directory.as_ref())
+            .flat_map(|(_, files)| files)
+            .filter_map(|f| self.stem(f, &self.service_tag_suffix))
             .collect();
         let Ok(entries) = std::fs::read_dir(&self.service_dir) else {
             return;
